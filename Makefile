@@ -1,0 +1,44 @@
+# pmilc — the two commands a newcomer needs are `make run` and `make test`.
+# Everything else here is for developers.
+.PHONY: setup configure build run test bench asan clean help
+
+BUILD      ?= build
+BUILD_TYPE ?= Release
+JOBS       ?= $(shell nproc)
+VENV       := .venv
+PY         := $(VENV)/bin/python
+SITE        = $(shell $(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
+CMAKE_ARGS ?=
+
+help:
+	@echo "make run    - set up if needed, build, run the main job (simulated plant)"
+	@echo "make test   - set up if needed, build, run every test through ctest"
+	@echo "make bench  - build and run the benchmarks (JSON in $(BUILD)/bench/)"
+	@echo "make asan   - Debug + AddressSanitizer/UBSan build and tests in build-asan/"
+
+setup:
+	@scripts/setup.sh
+
+$(BUILD)/build.ninja: | setup
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DPMILC_WERROR=ON \
+	  -Dlcm_DIR=$(SITE)/lib/lcm/cmake -DPMILC_PYTHON=$(CURDIR)/$(PY) $(CMAKE_ARGS)
+
+configure: setup $(BUILD)/build.ninja
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+run: build
+	scripts/run-main.sh $(BUILD)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600
+
+bench: build
+	scripts/run-bench.sh $(BUILD)
+
+asan:
+	$(MAKE) test BUILD=build-asan BUILD_TYPE=Debug CMAKE_ARGS=-DPMILC_SANITIZE=address,undefined
+
+clean:
+	rm -rf $(BUILD) build-asan

@@ -1,0 +1,1 @@
+# src: targets are added here
