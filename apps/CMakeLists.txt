@@ -1,1 +1,6 @@
-# apps: targets are added here
+# apps: one executable per folder; folders appear as colleagues land them.
+foreach(d pmilc-sim pmilcd pmilc-replay pmilc-hwcheck)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
+    add_subdirectory(${d})
+  endif()
+endforeach()
