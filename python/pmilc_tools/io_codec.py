@@ -1,0 +1,183 @@
+"""Frame codec of the rig's I/O node CAN protocol (docs/pmilc_io.dbc), via cantools.
+
+The DBC is the single source of truth: IDs, layout, scaling, ranges and the
+reserved-bit masks all come from it. On top of cantools this module adds what a
+DBC cannot say: the CRC-8 byte, reserved bits that must be zero, range checks on
+decode, and per-message sequence tracking. Rejection reasons are stable strings
+shared with the C++ codec (test/vectors/can_frames.json), checked in this order:
+    unknown_id, wrong_dlc, bad_checksum, reserved_bits_set, out_of_range,
+    sequence_repeat, sequence_gap
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cantools
+
+# The repository's DBC (the package is installed editable from python/); PMILC_DBC overrides.
+DEFAULT_DBC = Path(os.environ.get("PMILC_DBC", Path(__file__).resolve().parents[2] / "docs" / "pmilc_io.dbc"))
+
+VALVE_SETPOINT = "VALVE_SETPOINT"
+SENSOR = "SENSOR"
+NODE_HEARTBEAT = "NODE_HEARTBEAT"
+
+REASONS = ("unknown_id", "wrong_dlc", "bad_checksum", "reserved_bits_set", "out_of_range",
+           "sequence_repeat", "sequence_gap")
+
+# Bytes 0..6 carry signals; byte 7 is the CRC (see the DBC's file comment).
+CRC_BYTE = 7
+SEQ_SIGNAL = "SEQ"
+CRC_SIGNAL = "CRC"
+
+
+def crc8_sae_j1850(data: bytes) -> int:
+    """CRC-8/SAE-J1850: poly 0x1D, init 0xFF, no reflection, xorout 0xFF (check("123456789") = 0x4B)."""
+    crc = 0xFF
+    for byte in data:
+        crc ^= byte
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1D) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
+    return crc ^ 0xFF
+
+
+class FrameError(ValueError):
+    """A frame rejected by the codec; .reason is one of REASONS."""
+
+    def __init__(self, reason: str, detail: str):
+        assert reason in REASONS
+        super().__init__(f"{reason}: {detail}")
+        self.reason = reason
+        self.detail = detail
+
+
+@dataclass(frozen=True)
+class Decoded:
+    name: str
+    frame_id: int
+    physical: dict[str, float | int]  # scaled values (SETPOINT_V in V, counts, flags 0/1 …)
+    raw: dict[str, int]               # integers as on the wire
+
+
+@dataclass
+class SequenceTracker:
+    """Last SEQ per message: the next frame must carry last + 1 (mod 256).
+
+    A repeated SEQ (duplicate or stale frame) is rejected and leaves the tracker as it was.
+    A gap (lost or reordered frames) is rejected and resynchronises the tracker to the new SEQ,
+    so a stream that lost frames is accepted again from its next frame on.
+    """
+
+    last: dict[str, int] = field(default_factory=dict)
+
+    def check(self, name: str, seq: int) -> None:
+        prev = self.last.get(name)
+        if prev is not None:
+            if seq == prev:
+                raise FrameError("sequence_repeat", f"{name} SEQ {seq} repeats the last accepted one")
+            expected = (prev + 1) % 256
+            if seq != expected:
+                missed = (seq - expected) % 256
+                self.last[name] = seq  # resync: the frame after this one is in order again
+                raise FrameError("sequence_gap", f"{name} SEQ {seq}, expected {expected} ({missed} frame(s) missed)")
+
+    def accept(self, name: str, seq: int) -> None:
+        self.last[name] = seq
+
+
+class IoCodec:
+    def __init__(self, dbc_path: str | Path = DEFAULT_DBC):
+        if not Path(dbc_path).is_file():
+            raise FileNotFoundError(f"{dbc_path}: DBC file not found (set PMILC_DBC)")
+        self.db = cantools.database.load_file(str(dbc_path))
+        self._by_id = {m.frame_id: m for m in self.db.messages}
+        self._reserved: dict[int, int] = {}
+        for m in self.db.messages:
+            if m.is_extended_frame or m.length != 8:
+                raise ValueError(f"{dbc_path}: {m.name}: the protocol uses 11-bit IDs and DLC 8 only")
+            used = 0
+            for s in m.signals:
+                if s.byte_order != "little_endian":
+                    raise ValueError(f"{dbc_path}: {m.name}.{s.name}: signals must be little-endian")
+                used |= ((1 << s.length) - 1) << s.start
+            self._reserved[m.frame_id] = ~used & ((1 << 64) - 1)
+
+    def frame_id(self, name: str) -> int:
+        return self.db.get_message_by_name(name).frame_id
+
+    def message(self, name: str):
+        return self.db.get_message_by_name(name)
+
+    # --- encode -------------------------------------------------------------------------------
+    def encode(self, name: str, physical: dict[str, float | int]) -> tuple[int, bytes]:
+        """Encode physical values (CRC filled in; SEQ must be given). Raises ValueError when out of range."""
+        m = self.db.get_message_by_name(name)
+        values = dict(physical)
+        values[CRC_SIGNAL] = 0
+        missing = [s.name for s in m.signals if s.name not in values]
+        if missing:
+            raise ValueError(f"{name}: missing signal(s) {', '.join(missing)}")
+        raw = {}
+        for s in m.signals:
+            v = values[s.name]
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+                raise ValueError(f"{name}.{s.name}: {v!r} is not a finite number")
+            if s.scale == 1 and not s.offset:
+                if v != int(v):
+                    raise ValueError(f"{name}.{s.name}: {v} is not an integer")
+                r = int(v)
+            else:
+                r = round((v - s.offset) / s.scale)  # nearest raw step
+            lo, hi = self._raw_limits(s)
+            if not lo <= r <= hi:
+                raise ValueError(f"{name}.{s.name}: {v} outside [{s.minimum}, {s.maximum}] {s.unit or ''}".rstrip())
+            raw[s.name] = r
+        data = bytearray(m.encode(raw, scaling=False, strict=True))
+        data[CRC_BYTE] = crc8_sae_j1850(bytes(data[:CRC_BYTE]))
+        return m.frame_id, bytes(data)
+
+    def encode_setpoint(self, setpoint_V: float, enable: bool, seq: int) -> tuple[int, bytes]:
+        return self.encode(VALVE_SETPOINT, {"SETPOINT_V": setpoint_V, "ENABLE": int(enable), "SEQ": seq})
+
+    # --- decode -------------------------------------------------------------------------------
+    def decode(self, frame_id: int, data: bytes, tracker: SequenceTracker | None = None) -> Decoded:
+        """Validate and decode one frame; raises FrameError (never anything else) for a bad frame.
+
+        With a tracker, the SEQ is checked against the last accepted one and, when the frame is
+        accepted, recorded.
+        """
+        m = self._by_id.get(frame_id)
+        if m is None:
+            raise FrameError("unknown_id", f"ID 0x{frame_id:X} is not in the protocol")
+        data = bytes(data)
+        if len(data) != m.length:
+            raise FrameError("wrong_dlc", f"{m.name} needs DLC {m.length}, got {len(data)}")
+        crc = crc8_sae_j1850(data[:CRC_BYTE])
+        if data[CRC_BYTE] != crc:
+            raise FrameError("bad_checksum", f"{m.name} CRC 0x{data[CRC_BYTE]:02X}, computed 0x{crc:02X}")
+        word = int.from_bytes(data, "little")
+        if word & self._reserved[frame_id]:
+            raise FrameError("reserved_bits_set", f"{m.name} reserved bits 0x{word & self._reserved[frame_id]:016X}")
+        raw = m.decode(data, decode_choices=False, scaling=False)
+        for s in m.signals:
+            lo, hi = self._raw_limits(s)
+            if not lo <= raw[s.name] <= hi:
+                raise FrameError("out_of_range", f"{m.name}.{s.name} raw {raw[s.name]} outside [{lo}, {hi}]")
+        seq = int(raw[SEQ_SIGNAL])
+        if tracker is not None:
+            tracker.check(m.name, seq)
+            tracker.accept(m.name, seq)
+        physical = {s.name: (raw[s.name] * s.scale + s.offset if s.scale != 1 or s.offset else int(raw[s.name]))
+                    for s in m.signals}
+        return Decoded(m.name, frame_id, physical, {k: int(v) for k, v in raw.items()})
+
+    @staticmethod
+    def _raw_limits(s) -> tuple[int, int]:
+        """The DBC's [min|max] as raw integers (min/max default to the field's full width)."""
+        full = (1 << s.length) - 1
+        lo = 0 if s.minimum is None else round((s.minimum - s.offset) / s.scale)
+        hi = full if s.maximum is None else round((s.maximum - s.offset) / s.scale)
+        return max(lo, 0), min(hi, full)

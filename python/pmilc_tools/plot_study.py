@@ -1,0 +1,196 @@
+"""pmilc-plot: figures of a study run (paper Figs. 3, 4 and 8 style).
+
+    pmilc-plot --json rcilc.json pd-ilc.json --csv-dir runs/csv --out figs/
+
+Writes PNGs into --out:
+  first_trial_x1.png        x1 of each controller's first recorded trial, x_r1, ±ks1   (Fig. 3a/5a)
+  first_trial_x2.png        x2 likewise with x_r2 and ±ks2                             (Fig. 4a/7a)
+  max_error_convergence.png max|z1| and max|ż1| per trial, all controllers, kb lines   (Fig. 3b/4b)
+  control_<controller>.png  u, u_ilc and the robust part, one panel per recorded trial (Fig. 8)
+Missing or malformed input: one line on stderr, exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # no display: files only
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from pmilc_tools.study_io import CSV_CONTROL, Study, StudyInputError, Trial, load_study, load_trials  # noqa: E402
+
+EXIT_BAD_INPUT = 2
+DPI = 120
+
+
+def _constraint_lines(ax, bound: float | None, label: str) -> None:
+    if bound is None:
+        return
+    ax.axhline(bound, color="red", linestyle="--", linewidth=1.0, label=label)
+    ax.axhline(-bound, color="red", linestyle="--", linewidth=1.0)
+
+
+def _first_trials(trials: list[Trial]) -> list[Trial]:
+    first: dict[str, Trial] = {}
+    for tr in trials:
+        if tr.controller not in first or tr.trial < first[tr.controller].trial:
+            first[tr.controller] = tr
+    return [first[c] for c in sorted(first)]
+
+
+def plot_first_trial(trials: list[Trial], state: int, bound: float | None, out: Path) -> Path:
+    """state 1: x1 [m] with x_r1, ±ks1; state 2: x2 [m/s] with x_r2, ±ks2."""
+    col, ref = f"x{state}", f"x_r{state}"
+    unit = "m" if state == 1 else "m/s"
+    firsts = _first_trials(trials)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ref_tr = firsts[0]
+    ax.plot(ref_tr.columns["t"], ref_tr.columns[ref], color="black", linestyle=":", linewidth=1.5,
+            label=f"$x_{{r,{state}}}$")
+    for tr in firsts:
+        ax.plot(tr.columns["t"], tr.columns[col], linewidth=1.2, label=f"{tr.controller} (trial {tr.trial})")
+    _constraint_lines(ax, bound, f"$\\pm k_{{s,{state}}}$ = {bound:g} {unit}" if bound else "")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(f"$x_{state}$ [{unit}]")
+    ax.set_title(f"$x_{state}$ in the first recorded trial")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    path = out / f"first_trial_x{state}.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def plot_convergence(studies: list[Study], kb1: float | None, kb2: float | None, out: Path) -> Path:
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    for s in studies:
+        it = s.iterations["iteration"]
+        a1.plot(it, s.iterations["max_abs_z1"], marker="o", markersize=3, label=s.controller)
+        a2.plot(it, s.iterations["max_abs_z1dot"], marker="o", markersize=3, label=s.controller)
+    if kb1:
+        a1.axhline(kb1, color="red", linestyle="--", linewidth=1.0, label=f"$k_{{b,1}}$ = {kb1:g} m")
+    if kb2:
+        a2.axhline(kb2, color="red", linestyle="--", linewidth=1.0, label=f"$k_{{b,2}}$ = {kb2:g} m/s")
+    a1.set_ylabel("max $|z_1|$ [m]")
+    a2.set_ylabel("max $|\\dot z_1|$ [m/s]")
+    a2.set_xlabel("trial i")
+    a1.set_title("Maximum tracking error per trial")
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+        a.legend(loc="best", fontsize=8)
+        a.set_ylim(bottom=0.0)
+    path = out / "max_error_convergence.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def plot_control(trials: list[Trial], out: Path) -> list[Path]:
+    """Fig. 8: u = u_ilc + u_r per recorded trial of each controller [kPa]."""
+    paths = []
+    by_ctrl: dict[str, list[Trial]] = {}
+    for tr in trials:
+        if tr.has(*CSV_CONTROL):
+            by_ctrl.setdefault(tr.controller, []).append(tr)
+    for ctrl, trs in sorted(by_ctrl.items()):
+        trs.sort(key=lambda t: t.trial)
+        fig, axes = plt.subplots(len(trs), 1, figsize=(8, 3.2 * len(trs)), squeeze=False, sharex=True)
+        for ax, tr in zip(axes[:, 0], trs):
+            t = tr.columns["t"]
+            ax.plot(t, tr.columns["u"] / 1e3, linewidth=1.2, label="$u$")
+            ax.plot(t, tr.columns["u_ilc"] / 1e3, linewidth=1.0, linestyle="--", label="$u^{ilc}$")
+            ax.plot(t, tr.columns["u_robust"] / 1e3, linewidth=1.0, linestyle=":", label="$u^{r}$ (robust)")
+            ax.set_ylabel("[kPa]")
+            ax.set_title(f"{ctrl}: control signal, trial {tr.trial}")
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="best", fontsize=8)
+        axes[-1, 0].set_xlabel("t [s]")
+        path = out / f"control_{ctrl}.png"
+        fig.tight_layout()
+        fig.savefig(path, dpi=DPI)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def _warn_non_finite(studies: list[Study], trials: list[Trial]) -> None:
+    for s in studies:
+        for name, v in s.iterations.items():
+            if not np.all(np.isfinite(v)):
+                print(f"pmilc-plot: warning: {s.path}: non-finite values in '{name}' (gaps in the plot)",
+                      file=sys.stderr)
+    for tr in trials:
+        for name, v in tr.columns.items():
+            if not np.all(np.isfinite(v)):
+                print(f"pmilc-plot: warning: {tr.path}: non-finite values in column '{name}' (gaps in the plot)",
+                      file=sys.stderr)
+
+
+def run(args: argparse.Namespace) -> list[Path]:
+    studies = [load_study(p) for p in args.json]
+    names = [s.controller for s in studies]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise StudyInputError(f"controller {sorted(dup)[0]!r} appears in more than one --json file")
+    trials = load_trials(args.csv_dir) if args.csv_dir else []
+    _warn_non_finite(studies, trials)
+    limits: dict[str, float] = {}
+    for s in studies:
+        for k, v in s.constraints.items():
+            limits.setdefault(k, v)
+    for k in ("ks1", "ks2", "kb1", "kb2"):
+        if getattr(args, k) is not None:
+            limits[k] = getattr(args, k)
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise StudyInputError(f"{out}: cannot create output directory: {e.strerror}") from None
+    written = [plot_convergence(studies, limits.get("kb1"), limits.get("kb2"), out)]
+    if trials:
+        written.append(plot_first_trial(trials, 1, limits.get("ks1"), out))
+        written.append(plot_first_trial(trials, 2, limits.get("ks2"), out))
+        written.extend(plot_control(trials, out))
+    return written
+
+
+def _positive(text: str) -> float:
+    v = float(text)
+    if not v > 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="pmilc-plot", description=__doc__.splitlines()[0])
+    ap.add_argument("--json", nargs="+", required=True, metavar="FILE",
+                    help="per-controller study JSON from pmilc-sim --json")
+    ap.add_argument("--csv-dir", metavar="DIR", help="directory of <controller>_trial<N>.csv from pmilc-sim --csv")
+    ap.add_argument("--out", required=True, metavar="DIR", help="directory for the PNG figures")
+    for k, what in (("ks1", "state constraint on x1 [m]"), ("ks2", "state constraint on x2 [m/s]"),
+                    ("kb1", "error bound on z1 [m]"), ("kb2", "error bound on z2 [m/s]")):
+        ap.add_argument(f"--{k}", type=_positive, help=f"{what}; default: from the JSON scenario")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        written = run(args)
+    except StudyInputError as e:
+        print(f"pmilc-plot: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    for p in written:
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,193 @@
+"""Readers for the study runner's outputs (pmilc-sim --json / --csv).
+
+JSON (one file per controller, issue 3):
+    {"scenario": {...}, "controller": "rcilc",
+     "iterations": [{"iteration": 1, "max_abs_z1": ..., "max_abs_z1dot": ..., ...}, ...]}
+CSV (one file per chosen trial, named <controller>_trial<N>.csv), header row:
+    t,k,x1,x2,x_r1,x_r2,z1,z2,u,u_ilc,u_robust,P_cmd,P_applied,theta_hat_1,theta_hat_2
+Units: t [s], x1/x_r1/z1 [m], x2/x_r2/z2 [m/s], u/u_ilc/u_robust/P_* [Pa].
+
+Every reader raises StudyInputError with a one-line message naming the file.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+
+class StudyInputError(Exception):
+    """A missing or malformed input file; the message is one line."""
+
+
+ITERATION_FIELDS = (
+    "iteration",
+    "max_abs_z1",
+    "max_abs_z1dot",
+    "max_abs_x1",
+    "max_abs_x2",
+    "constraint_violations",
+    "barrier_breaches",
+    "max_abs_u",
+    "saturated_fraction",
+    "tv_u",
+)
+# Needed for the convergence figure; the others are read when present.
+REQUIRED_ITERATION_FIELDS = ("iteration", "max_abs_z1", "max_abs_z1dot")
+
+CSV_REQUIRED = ("t", "x1", "x2", "x_r1", "x_r2")
+CSV_CONTROL = ("u", "u_ilc", "u_robust")
+CSV_NAME = re.compile(r"^(?P<controller>.+)_trial(?P<trial>\d+)\.csv$")
+
+# Names under which the scenario may carry the constraints ks1, ks2, kb1, kb2.
+_ALIASES = {
+    "ks1": ("ks1", "k_s1", "k_s_1", "ks_1"),
+    "ks2": ("ks2", "k_s2", "k_s_2", "ks_2"),
+    "kb1": ("kb1", "k_b1", "k_b_1", "kb_1"),
+    "kb2": ("kb2", "k_b2", "k_b_2", "kb_2"),
+}
+# Pair forms: "ks": [ks1, ks2], "kb": [kb1, kb2].
+_PAIRS = {"ks": ("ks1", "ks2"), "k_s": ("ks1", "ks2"), "kb": ("kb1", "kb2"), "k_b": ("kb1", "kb2")}
+
+
+@dataclass
+class Study:
+    path: Path
+    controller: str
+    scenario: dict
+    iterations: dict[str, np.ndarray]  # field -> values ordered by iteration
+    constraints: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class Trial:
+    path: Path
+    controller: str
+    trial: int
+    columns: dict[str, np.ndarray]
+
+    def has(self, *names: str) -> bool:
+        return all(n in self.columns for n in names)
+
+
+def find_constraints(scenario: object) -> dict[str, float]:
+    """Search the scenario (any nesting) for ks1, ks2, kb1, kb2 [m, m/s]."""
+    found: dict[str, float] = {}
+
+    def number(v: object) -> float | None:
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0:
+            return float(v)
+        return None
+
+    def walk(node: object) -> None:
+        if isinstance(node, dict):
+            for key, value in node.items():
+                k = str(key).lower()
+                for canon, names in _ALIASES.items():
+                    if k in names and canon not in found and number(value) is not None:
+                        found[canon] = number(value)  # type: ignore[assignment]
+                if k in _PAIRS and isinstance(value, (list, tuple)) and len(value) == 2:
+                    for canon, v in zip(_PAIRS[k], value):
+                        if canon not in found and number(v) is not None:
+                            found[canon] = number(v)  # type: ignore[assignment]
+                walk(value)
+        elif isinstance(node, list):
+            for item in node:
+                walk(item)
+
+    walk(scenario)
+    return found
+
+
+def load_study(path: str | Path) -> Study:
+    p = Path(path)
+    if not p.is_file():
+        raise StudyInputError(f"{p}: no such file")
+    try:
+        doc = json.loads(p.read_text())
+    except (OSError, UnicodeDecodeError) as e:
+        raise StudyInputError(f"{p}: cannot read: {e}") from None
+    except json.JSONDecodeError as e:
+        raise StudyInputError(f"{p}: not valid JSON: {e.msg} at line {e.lineno} column {e.colno}") from None
+    if not isinstance(doc, dict):
+        raise StudyInputError(f"{p}: top level must be a JSON object")
+    controller = doc.get("controller")
+    if not isinstance(controller, str) or not controller:
+        raise StudyInputError(f"{p}: missing or empty string field 'controller'")
+    scenario = doc.get("scenario", {})
+    if not isinstance(scenario, dict):
+        raise StudyInputError(f"{p}: field 'scenario' must be an object")
+    its = doc.get("iterations")
+    if not isinstance(its, list) or not its:
+        raise StudyInputError(f"{p}: field 'iterations' must be a non-empty list")
+    rows = []
+    for n, row in enumerate(its):
+        if not isinstance(row, dict):
+            raise StudyInputError(f"{p}: iterations[{n}] must be an object")
+        for f in REQUIRED_ITERATION_FIELDS:
+            v = row.get(f)
+            if not isinstance(v, (int, float)) or isinstance(v, bool):
+                raise StudyInputError(f"{p}: iterations[{n}].{f} missing or not a number")
+        rows.append(row)
+    rows.sort(key=lambda r: r["iteration"])
+    iters = [r["iteration"] for r in rows]
+    if len(set(iters)) != len(iters):
+        raise StudyInputError(f"{p}: duplicate iteration numbers")
+    data: dict[str, np.ndarray] = {}
+    for f in ITERATION_FIELDS:
+        vals = [r.get(f) for r in rows]
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
+            data[f] = np.asarray(vals, dtype=float)
+    return Study(p, controller, scenario, data, find_constraints(scenario))
+
+
+def load_trial(path: str | Path) -> Trial:
+    p = Path(path)
+    m = CSV_NAME.match(p.name)
+    if not m:
+        raise StudyInputError(f"{p}: file name must be <controller>_trial<N>.csv")
+    try:
+        with p.open(newline="") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            if header is None:
+                raise StudyInputError(f"{p}: empty file (no header row)")
+            header = [h.strip() for h in header]
+            missing = [c for c in CSV_REQUIRED if c not in header]
+            if missing:
+                raise StudyInputError(f"{p}: missing column(s) {', '.join(missing)}")
+            values: list[list[float]] = []
+            for line_no, row in enumerate(reader, start=2):
+                if not row:
+                    continue
+                if len(row) != len(header):
+                    raise StudyInputError(f"{p}: line {line_no} has {len(row)} fields, header has {len(header)}")
+                try:
+                    values.append([float(v) for v in row])
+                except ValueError:
+                    raise StudyInputError(f"{p}: line {line_no} has a non-numeric value") from None
+    except OSError as e:
+        raise StudyInputError(f"{p}: cannot read: {e}") from None
+    except UnicodeDecodeError:
+        raise StudyInputError(f"{p}: not a text CSV file") from None
+    if len(values) < 2:
+        raise StudyInputError(f"{p}: needs at least 2 data rows, has {len(values)}")
+    arr = np.asarray(values, dtype=float)
+    cols = {name: arr[:, i] for i, name in enumerate(header)}
+    return Trial(p, m.group("controller"), int(m.group("trial")), cols)
+
+
+def load_trials(csv_dir: str | Path) -> list[Trial]:
+    d = Path(csv_dir)
+    if not d.is_dir():
+        raise StudyInputError(f"{d}: no such directory")
+    files = sorted(f for f in d.iterdir() if CSV_NAME.match(f.name))
+    if not files:
+        raise StudyInputError(f"{d}: no <controller>_trial<N>.csv files")
+    return [load_trial(f) for f in files]

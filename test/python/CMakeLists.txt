@@ -1,0 +1,9 @@
+# The Python suite (pytest) as one ctest test. PMILC_PYTHON is the venv's python
+# (cache variable of the top CMakeLists); PYTHONPATH makes the package importable
+# even where the editable install is missing. No cache dir in the source tree.
+add_test(NAME python_tests
+  COMMAND ${PMILC_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(python_tests PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1"
+  TIMEOUT 300
+  LABELS python)
