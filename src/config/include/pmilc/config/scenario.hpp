@@ -1,0 +1,165 @@
+// A study/daemon scenario: the sections the study owns ([plant] [valve] [sensor]
+// [reference] [constraints] [controller] [estimator] [[faults]]), read strictly
+// from TOML. Plain data in SI units; the sim and the laws get their own settings
+// from it (see src/study/).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pmilc/config/reader.hpp"
+#include "pmilc/core/controller.hpp"
+#include "pmilc/core/physical_model.hpp"
+#include "pmilc/core/reference.hpp"
+
+namespace pmilc::config {
+
+enum class PlantModel { physical, reduced };
+
+struct PlantSection {
+  PlantModel model = PlantModel::physical;
+  core::PhysicalParams params{};  // (44) with the load mass applied
+  double P0_Pa = 1.8e5;           // nominal pressure of (2)
+  // d(x) = sign·(m·sgn(x2) + n·x2) added to ẋ2 of (4). sign = −1: friction opposes motion
+  // (dissipative); +1: the paper's formula taken literally.
+  double friction_m_mps2 = 0.02;
+  double friction_n_per_s = 2.0;
+  double friction_sign = -1.0;
+  int substeps = 10;              // RK4 substeps per controller tick
+  double initial_x1_m = 0.0;      // x(0) = x_s(0) − x0 of the first trial
+  double initial_x2_mps = 0.0;
+};
+
+struct ValveSection {
+  double min_Pa = 0.0;            // VPPM-6L range 0–6 bar
+  double max_Pa = 6e5;
+  double lag_s = 0.0;             // first-order lag time constant; 0 = none
+  double rate_limit_Pa_per_s = 0.0;  // 0 = none
+  int dead_time_ticks = 0;
+};
+
+struct SensorSection {
+  double quantisation_m = 0.0;    // 0 = none
+  double noise_std_m = 0.0;
+  int delay_ticks = 0;
+  std::uint64_t seed = 1;
+  bool pressure_sensor = false;
+  double pressure_noise_std_Pa = 0.0;
+};
+
+enum class ReferenceKind { sine, samples };
+
+struct ReferenceSection {
+  ReferenceKind kind = ReferenceKind::sine;
+  core::SineReference sine{};     // (45) by default
+  std::vector<double> positions_m;  // kind = samples: x_r1 at t = 0, T/n, …, T (last = first)
+  std::string samples_file;       // where positions came from ("" = inline array)
+  double T_s = 1.0;               // trial period
+};
+
+struct ConstraintsSection {
+  double ks1_m = 0.05;            // (9)
+  double ks2_mps = 0.18;
+  double kc1_m = 0.0;             // (5); default: max|x_r1| of the reference
+  double kc2_mps = 0.0;           // default: max|x_r2|
+};
+
+struct RcilcGains {               // (15)–(19), Section V.B values by default
+  double kb1_m = 0.01;
+  double kb2_mps = 0.024;
+  double kappa1 = 3.0;            // [1/s]
+  double kappa2 = 10.0;           // [1/s]
+  double p = 1e6;                 // (16b) learning gain [Pa/(m/s)]
+  double q = 5e4;                 // (16c) adaptation gain [1/(m·s)·…], see configs
+  double alpha = 0.00039;         // (7) LLC bound of g
+  double beta = 2.02;             // (8) LLC bound of d
+  double g_min = 5.87e-4;         // Property 1 [(m/s²)/Pa]
+  double u_ilc_bar_Pa = 4.2e5;    // (18) projection bound ū_ilc
+  double theta_bar1 = 7000.0;     // (19) projection bounds θ̄ ≥ sup|θ|: K̄ < 6320 [1/s²]
+  double theta_bar2 = 1200.0;     //                          B̄ < 1084 [1/s]
+  bool allow_violating_15 = false;  // run although (15) fails (then only with --allow-infeasible)
+};
+
+struct PdIlcGains {               // (46)
+  double gamma_Pa_per_m = 6e6;
+  double upsilon_Pa_per_mps = 2e6;
+};
+
+struct InverseIlcGains {          // (47)
+  double psi = 1.0;
+};
+
+struct NoilcGains {               // norm-optimal ILC: min ‖e‖²_Q + ‖Δu‖²_R
+  double weight_error = 1.0;      // Q [1/m²]
+  double weight_input = 1e-12;    // R [1/Pa²]
+};
+
+struct ControllerSection {
+  core::ControllerKind kind = core::ControllerKind::rcilc;
+  double dt_s = 1e-3;             // controller tick period
+  RcilcGains rcilc{};
+  PdIlcGains pd_ilc{};
+  InverseIlcGains inverse_ilc{};
+  NoilcGains noilc{};
+};
+
+enum class EstimatorKind { plant_state, finite_difference, kalman };
+
+struct EstimatorSection {
+  EstimatorKind kind = EstimatorKind::plant_state;
+  double fd_cutoff_Hz = 0.0;      // finite-difference: first-order low-pass on ẋ; 0 = none
+  double kalman_accel_std_mps2 = 1.0;
+  double kalman_position_std_m = 1e-5;
+};
+
+enum class FaultKind { sensor_stuck, sensor_dropout, sensor_nan, sensor_spike, valve_stuck, added_delay };
+
+struct FaultSpec {
+  FaultKind kind = FaultKind::sensor_stuck;
+  int trial = 1;                  // 1-based trial it starts in
+  double start_s = 0.0;           // time into that trial
+  double duration_s = 0.0;
+  double magnitude = 0.0;         // spike: m; added-delay: ticks; others unused
+};
+
+struct Scenario {
+  std::string name;
+  std::string source_file;
+  PlantSection plant;
+  ValveSection valve;
+  SensorSection sensor;
+  ReferenceSection reference;
+  ConstraintsSection constraints;
+  ControllerSection controller;
+  EstimatorSection estimator;
+  std::vector<FaultSpec> faults;
+
+  [[nodiscard]] std::size_t ticks_per_trial() const { return core::ticks_per_trial(reference.T_s, controller.dt_s); }
+  // The reference sampled at the controller tick.
+  [[nodiscard]] core::ReferenceTrajectory sampled_reference() const;
+  [[nodiscard]] core::ReferenceTrajectory sampled_reference(double dt_s) const;
+};
+
+// Reads the study's sections from a document (does not call finish(): the caller
+// may read further sections, e.g. the daemon's, and then calls doc.finish()).
+[[nodiscard]] Scenario read_scenario(const Document& doc);
+
+// load_file + read_scenario + ignore the daemon's sections + finish.
+[[nodiscard]] Scenario load_scenario(const std::string& path);
+
+[[nodiscard]] core::ControllerKind parse_controller_kind(std::string_view s);  // throws ConfigError
+[[nodiscard]] std::string_view to_string(EstimatorKind k) noexcept;
+[[nodiscard]] std::string_view to_string(FaultKind k) noexcept;
+
+// (15): kb1 ≤ ks1 − kc1 and kb2 ≤ ks2 − kc2 − κ1·kb1.
+struct Condition15 {
+  bool kb1_ok = false;
+  bool kb2_ok = false;
+  double kb1_max = 0.0;
+  double kb2_max = 0.0;
+  [[nodiscard]] bool holds() const noexcept { return kb1_ok && kb2_ok; }
+};
+[[nodiscard]] Condition15 check_condition_15(const ConstraintsSection& c, const RcilcGains& g) noexcept;
+
+}  // namespace pmilc::config
