@@ -1,0 +1,103 @@
+// Learning-memory state file: the previous trial's buffers (N rows × C channels of
+// double) with the facts that make them meaningful, written atomically
+// (temp file in the same directory → fsync → rename → fsync directory) and
+// validated completely on load. Layout: docs in state_file_format.md beside this.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pmilc/core/controller.hpp"
+
+namespace pmilc::persistence {
+
+inline constexpr char kStateMagic[8] = {'P', 'M', 'I', 'L', 'C', 'S', 'T', '\0'};
+inline constexpr std::uint32_t kStateFormatVersion = 1;
+inline constexpr std::size_t kStateHeaderBytes = 80;
+// Upper bound on N·C accepted from any file (64 Mi doubles = 512 MiB): a length field
+// beyond it is rejected before anything is allocated.
+inline constexpr std::uint64_t kMaxStateValues = 64ull << 20;
+
+// Stable on-disk codes of the controller kinds (never reorder; append new kinds).
+[[nodiscard]] std::uint32_t kind_code(core::ControllerKind k) noexcept;
+
+// What a file must match to be used (from the running configuration).
+struct StateExpectation {
+  std::uint64_t trial_length = 0;  // N = T/dt
+  std::uint64_t channels = 0;      // C
+  double dt_s = 0.0;               // tick period [s]; compared exactly (bit pattern)
+  core::ControllerKind kind = core::ControllerKind::rcilc;
+  std::uint64_t settings_hash = 0;  // caller's hash of the settings that give the buffers meaning
+};
+
+struct LearningState {
+  StateExpectation meta;
+  std::uint64_t trial_index = 0;  // index of the trial whose buffers these are
+  // Column-major N×C (channel ch, phase k at data[ch·N + k]) — Eigen's default layout.
+  std::vector<double> data;
+};
+
+enum class LoadError {
+  none,
+  missing,          // no such file
+  unreadable,       // open/read failed for another reason (permissions, I/O error, not a file)
+  zero_length,      // empty file
+  truncated,        // shorter than its header or its declared payload
+  bad_magic,
+  bad_version,
+  bad_length,       // length field inconsistent with N·C, trailing bytes, or beyond kMaxStateValues
+  checksum,         // a flipped bit anywhere
+  // Mismatches: an intact file written for other settings (the daemon refuses or ignores it as configured).
+  mismatch_trial_length,
+  mismatch_channels,
+  mismatch_dt,
+  mismatch_kind,
+  mismatch_settings_hash,
+};
+
+[[nodiscard]] std::string_view to_string(LoadError e) noexcept;
+// Intact file, other settings (as opposed to corruption or absence).
+[[nodiscard]] constexpr bool is_mismatch(LoadError e) noexcept {
+  return e >= LoadError::mismatch_trial_length;
+}
+[[nodiscard]] constexpr bool is_corruption(LoadError e) noexcept {
+  return e >= LoadError::zero_length && e <= LoadError::checksum;
+}
+
+struct LoadResult {
+  LoadError error = LoadError::none;
+  std::string message;  // one line naming the file and what is wrong; empty when ok
+  LearningState state;  // valid only when error == none
+  [[nodiscard]] bool ok() const noexcept { return error == LoadError::none; }
+};
+
+struct SaveResult {
+  bool ok = false;
+  int sys_errno = 0;
+  std::string message;  // one line when !ok
+};
+
+// Never throws; never allocates more than expect.trial_length·expect.channels doubles.
+[[nodiscard]] LoadResult load_state(const std::filesystem::path& file, const StateExpectation& expect);
+
+// Writes dir/name atomically. Creates dir (mode 0700) if missing; the file is 0600.
+// Refuses when dir or dir/name is a symlink. On failure the previous file is intact.
+// Not for the RT thread (syscalls, fsync). Never throws.
+[[nodiscard]] SaveResult save_state(const std::filesystem::path& dir, std::string_view name, const LearningState& state);
+
+// Encodes header+payload exactly as written to disk (for tests and fuzz seeds).
+[[nodiscard]] std::vector<unsigned char> encode_state(const LearningState& state);
+
+// FNV-1a 64-bit over bytes (the file checksum; every single-byte change alters it).
+[[nodiscard]] std::uint64_t fnv1a64(const unsigned char* p, std::size_t n, std::uint64_t h = 0xcbf29ce484222325ull) noexcept;
+
+// Copies a LearningMemory's previous-trial buffers into a state / back (dimension-checked).
+[[nodiscard]] LearningState snapshot_previous(const core::LearningMemory& mem, const StateExpectation& meta,
+                                              std::uint64_t trial_index);
+// Returns false (and leaves mem unchanged) if the dimensions differ.
+bool restore_previous(const LearningState& s, core::LearningMemory& mem) noexcept;
+
+}  // namespace pmilc::persistence

@@ -1,0 +1,131 @@
+#include "pmilc/supervisor/supervisor.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace pmilc::supervisor {
+
+std::string_view to_string(TripReason r) noexcept {
+  switch (r) {
+    case TripReason::none: return "none";
+    case TripReason::position_limit: return "position-limit";
+    case TripReason::velocity_limit: return "velocity-limit";
+    case TripReason::barrier_breach: return "barrier-breach";
+    case TripReason::sensor_non_finite: return "sensor-non-finite";
+    case TripReason::sensor_out_of_range: return "sensor-out-of-range";
+    case TripReason::sensor_stale: return "sensor-stale";
+    case TripReason::sensor_fault: return "sensor-fault";
+    case TripReason::command_out_of_range: return "command-out-of-range";
+    case TripReason::command_non_finite: return "command-non-finite";
+    case TripReason::overrun_run: return "overrun-run";
+    case TripReason::external: return "external";
+  }
+  return "unknown";
+}
+
+namespace {
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("supervisor: " + what);
+}
+}  // namespace
+
+Supervisor::Supervisor(const SupervisorConfig& cfg) : cfg_(cfg) {
+  require(cfg.ks1_m > 0 && std::isfinite(cfg.ks1_m), "ks1_m must be > 0, got " + std::to_string(cfg.ks1_m));
+  require(cfg.ks2_mps > 0 && std::isfinite(cfg.ks2_mps), "ks2_mps must be > 0, got " + std::to_string(cfg.ks2_mps));
+  require(cfg.margin1_m >= 0 && cfg.margin1_m < cfg.ks1_m, "margin1_m must be in [0, ks1_m), got " + std::to_string(cfg.margin1_m));
+  require(cfg.margin2_mps >= 0 && cfg.margin2_mps < cfg.ks2_mps, "margin2_mps must be in [0, ks2_mps), got " + std::to_string(cfg.margin2_mps));
+  require(cfg.position_min_m < cfg.position_max_m, "position_min_m must be < position_max_m");
+  require(cfg.stale_after_ns > 0, "stale_after_ns must be > 0, got " + std::to_string(cfg.stale_after_ns));
+  require(cfg.valve_min_Pa < cfg.valve_max_Pa, "valve_min_Pa must be < valve_max_Pa");
+  require(cfg.safe_pressure_Pa >= cfg.valve_min_Pa && cfg.safe_pressure_Pa <= cfg.valve_max_Pa,
+          "safe_pressure_Pa " + std::to_string(cfg.safe_pressure_Pa) + " is outside the valve range");
+  require(cfg.overrun_run_limit >= 1, "overrun_run_limit must be >= 1");
+  require(cfg.history_capacity >= 1, "history_capacity must be >= 1");
+  ring_.resize(cfg.history_capacity);
+}
+
+SupervisorOutput Supervisor::latch(TripReason r) noexcept {
+  SupervisorOutput o;
+  o.newly_tripped = state_ != SupervisorState::tripped;
+  if (o.newly_tripped) {
+    state_ = SupervisorState::tripped;
+    reason_ = r;
+    ++trips_;
+  }
+  o.state = state_;
+  o.reason = reason_;
+  o.cmd.pressure_Pa = cfg_.safe_pressure_Pa;
+  o.cmd.enable = false;  // the backend/node holds its safe output
+  return o;
+}
+
+void Supervisor::trip(TripReason r) noexcept { (void)latch(r); }
+
+void Supervisor::reset() noexcept {
+  state_ = SupervisorState::ok;
+  reason_ = TripReason::none;
+  frozen_ = false;
+  have_sample_ = false;
+}
+
+SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
+  if (state_ == SupervisorState::tripped) return latch(reason_);
+  const hal::SensorSample& s = in.sample;
+
+  // Sensor sanity first: nothing downstream means anything without it.
+  if (!std::isfinite(s.position_m) || !std::isfinite(in.x.x1) || !std::isfinite(in.x.x2))
+    return latch(TripReason::sensor_non_finite);
+  if (s.position_m < cfg_.position_min_m || s.position_m > cfg_.position_max_m || (s.status & hal::kSensorOutOfRange))
+    return latch(TripReason::sensor_out_of_range);
+  if (s.status & (hal::kSensorHeartbeatLost | hal::kNodeFault | hal::kValveRejected)) return latch(TripReason::sensor_fault);
+  if (!have_sample_ || s.sequence != last_seq_) {
+    have_sample_ = true;
+    last_seq_ = s.sequence;
+    last_new_ns_ = in.now_ns;
+  }
+  if (in.now_ns - last_new_ns_ > cfg_.stale_after_ns || s.age_ns > cfg_.stale_after_ns)
+    return latch(TripReason::sensor_stale);
+
+  // State constraints (9) with margin.
+  if (std::fabs(in.x.x1) >= cfg_.ks1_m - cfg_.margin1_m) return latch(TripReason::position_limit);
+  if (std::fabs(in.x.x2) >= cfg_.ks2_mps - cfg_.margin2_mps) return latch(TripReason::velocity_limit);
+
+  // Error constraints (14): the law reports its barrier margins 1 − |z|/kb.
+  const bool breach = in.law.barrier_breached || !(in.law.barrier_margin1 > 0.0) || !(in.law.barrier_margin2 > 0.0);
+  if (breach) {
+    ++breaches_;
+    if (cfg_.barrier_policy == BreachPolicy::trip) return latch(TripReason::barrier_breach);
+  }
+
+  if (in.consecutive_overruns >= cfg_.overrun_run_limit) return latch(TripReason::overrun_run);
+
+  // Command: P = P0 + u (3).
+  const double p = in.p0_Pa + in.law.u;
+  if (!std::isfinite(p)) return latch(TripReason::command_non_finite);
+  SupervisorOutput o;
+  o.cmd.enable = true;
+  o.cmd.pressure_Pa = p;
+  if (p < cfg_.valve_min_Pa || p > cfg_.valve_max_Pa) {
+    if (cfg_.command_policy == RangePolicy::trip) return latch(TripReason::command_out_of_range);
+    o.cmd.pressure_Pa = p < cfg_.valve_min_Pa ? cfg_.valve_min_Pa : cfg_.valve_max_Pa;
+    o.clamped = true;
+    ++clamps_;
+  }
+  return o;
+}
+
+void Supervisor::record(const runtime::TickRecord& r) noexcept {
+  if (frozen_) return;
+  ring_[head_] = r;
+  head_ = (head_ + 1) % ring_.size();
+  if (size_ < ring_.size()) ++size_;
+  if (state_ == SupervisorState::tripped) frozen_ = true;  // keep the tripping tick, then freeze
+}
+
+const runtime::TickRecord& Supervisor::history(std::size_t i) const noexcept {
+  const std::size_t oldest = (head_ + ring_.size() - size_) % ring_.size();
+  return ring_[(oldest + i) % ring_.size()];
+}
+
+}  // namespace pmilc::supervisor

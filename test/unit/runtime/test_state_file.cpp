@@ -1,0 +1,262 @@
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <random>
+
+#include "pmilc/persistence/state_file.hpp"
+
+namespace fs = std::filesystem;
+using namespace pmilc::persistence;
+using pmilc::core::ControllerKind;
+
+namespace {
+StateExpectation meta() {
+  StateExpectation m;
+  m.trial_length = 1000;  // N = T/dt = 1 s / 1 ms
+  m.channels = 3;         // u_ilc, θ̂1, θ̂2
+  m.dt_s = 1e-3;
+  m.kind = ControllerKind::rcilc;
+  m.settings_hash = 0x1234'5678'9abc'def0ull;
+  return m;
+}
+// Distinct, trial-dependent content so a mix of two trials is detectable.
+LearningState make_state(std::uint64_t trial) {
+  LearningState s;
+  s.meta = meta();
+  s.trial_index = trial;
+  s.data.resize(s.meta.trial_length * s.meta.channels);
+  for (std::size_t i = 0; i < s.data.size(); ++i) s.data[i] = static_cast<double>(trial) * 1e6 + static_cast<double>(i) * 0.5;
+  return s;
+}
+bool content_is_trial(const LearningState& s, std::uint64_t trial) {
+  const LearningState want = make_state(trial);
+  return s.trial_index == trial && s.data == want.data;
+}
+
+class StateFile : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/pmilc-state-test-XXXXXX";
+    ASSERT_NE(mkdtemp(tmpl), nullptr);
+    root = tmpl;
+    dir = root / "state";
+  }
+  void TearDown() override { fs::remove_all(root); }
+  fs::path file() const { return dir / "learning.state"; }
+  void write_bytes(const std::vector<unsigned char>& b) {
+    fs::create_directories(dir);
+    std::ofstream o(file(), std::ios::binary | std::ios::trunc);
+    o.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+  }
+  fs::path root, dir;
+};
+}  // namespace
+
+TEST_F(StateFile, RoundTripAndModes) {
+  const SaveResult w = save_state(dir, "learning.state", make_state(7));
+  ASSERT_TRUE(w.ok) << w.message;
+  struct stat st{};
+  ASSERT_EQ(stat(dir.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0700u);
+  ASSERT_EQ(stat(file().c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+  EXPECT_EQ(static_cast<std::size_t>(st.st_size), kStateHeaderBytes + 1000 * 3 * 8);
+  const LoadResult r = load_state(file(), meta());
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_TRUE(content_is_trial(r.state, 7));
+  EXPECT_FALSE(fs::exists(dir / ".learning.state.tmp"));
+}
+
+TEST_F(StateFile, HeaderLayoutIsAsDocumented) {
+  const auto b = encode_state(make_state(5));
+  EXPECT_EQ(std::memcmp(b.data(), "PMILCST", 8), 0);
+  auto u64 = [&](std::size_t off) { std::uint64_t v; std::memcpy(&v, b.data() + off, 8); return v; };
+  auto u32 = [&](std::size_t off) { std::uint32_t v; std::memcpy(&v, b.data() + off, 4); return v; };
+  EXPECT_EQ(u32(8), 1u);
+  EXPECT_EQ(u32(12), 80u);
+  EXPECT_EQ(u64(16), 1000u);
+  EXPECT_EQ(u64(24), 3u);
+  double dt;
+  std::memcpy(&dt, b.data() + 32, 8);
+  EXPECT_EQ(dt, 1e-3);
+  EXPECT_EQ(u32(40), 1u);  // rcilc
+  EXPECT_EQ(u64(48), 0x1234'5678'9abc'def0ull);
+  EXPECT_EQ(u64(56), 5u);
+  EXPECT_EQ(u64(64), 24000u);
+  // Checksum: FNV-1a 64 of bytes [0,72) then the payload; reference value of FNV-1a("a").
+  EXPECT_EQ(fnv1a64(reinterpret_cast<const unsigned char*>("a"), 1), 0xaf63dc4c8601ec8cull);
+  std::uint64_t h = fnv1a64(b.data(), 72);
+  h = fnv1a64(b.data() + 80, b.size() - 80, h);
+  EXPECT_EQ(u64(72), h);
+}
+
+TEST_F(StateFile, Missing) {
+  const LoadResult r = load_state(file(), meta());
+  EXPECT_EQ(r.error, LoadError::missing);
+  EXPECT_EQ(r.message, "state file " + file().string() + ": missing (no such file)");
+}
+
+TEST_F(StateFile, ZeroLength) {
+  write_bytes({});
+  EXPECT_EQ(load_state(file(), meta()).error, LoadError::zero_length);
+}
+
+TEST_F(StateFile, TruncatedHeaderAndPayload) {
+  auto b = encode_state(make_state(1));
+  write_bytes(std::vector<unsigned char>(b.begin(), b.begin() + 40));
+  EXPECT_EQ(load_state(file(), meta()).error, LoadError::truncated);
+  write_bytes(std::vector<unsigned char>(b.begin(), b.end() - 1));
+  const LoadResult r = load_state(file(), meta());
+  EXPECT_EQ(r.error, LoadError::truncated);
+  EXPECT_NE(r.message.find("header declares 24080 B"), std::string::npos) << r.message;
+}
+
+TEST_F(StateFile, WrongMagic) {
+  auto b = encode_state(make_state(1));
+  b[0] = 'X';
+  write_bytes(b);
+  EXPECT_EQ(load_state(file(), meta()).error, LoadError::bad_magic);
+}
+
+TEST_F(StateFile, WrongVersion) {
+  auto b = encode_state(make_state(1));
+  b[8] = 2;
+  write_bytes(b);
+  const LoadResult r = load_state(file(), meta());
+  EXPECT_EQ(r.error, LoadError::bad_version);
+  EXPECT_NE(r.message.find("format version 2, this build reads 1"), std::string::npos) << r.message;
+}
+
+TEST_F(StateFile, HugeLengthFieldIsRejectedBeforeAllocating) {
+  auto b = encode_state(make_state(1));
+  const std::uint64_t huge = 1ull << 62;
+  std::memcpy(b.data() + 64, &huge, 8);
+  write_bytes(b);
+  EXPECT_EQ(load_state(file(), meta()).error, LoadError::bad_length);
+  // Huge N with a matching huge length: stopped by the N·C bound.
+  b = encode_state(make_state(1));
+  const std::uint64_t n = 1ull << 40;
+  std::memcpy(b.data() + 16, &n, 8);
+  write_bytes(b);
+  const LoadResult r = load_state(file(), meta());
+  EXPECT_EQ(r.error, LoadError::bad_length);
+  EXPECT_NE(r.message.find("exceeds the limit"), std::string::npos) << r.message;
+}
+
+TEST_F(StateFile, TrailingBytes) {
+  auto b = encode_state(make_state(1));
+  b.push_back(0);
+  write_bytes(b);
+  EXPECT_EQ(load_state(file(), meta()).error, LoadError::bad_length);
+}
+
+// Every single bit flipped in a small file (header and payload) is detected, as
+// corruption — never accepted, never reported as a settings mismatch.
+TEST_F(StateFile, EveryFlippedBitIsCorruption) {
+  LearningState s = make_state(3);
+  s.meta.trial_length = 4;
+  s.meta.channels = 2;
+  s.data.assign(8, 1.5);
+  StateExpectation m = s.meta;
+  const auto good = encode_state(s);
+  for (std::size_t byte = 0; byte < good.size(); ++byte) {
+    for (int bit = 0; bit < 8; ++bit) {
+      auto b = good;
+      b[byte] ^= static_cast<unsigned char>(1u << bit);
+      write_bytes(b);
+      const LoadResult r = load_state(file(), m);
+      ASSERT_FALSE(r.ok()) << "byte " << byte << " bit " << bit;
+      ASSERT_TRUE(is_corruption(r.error)) << "byte " << byte << " bit " << bit << ": " << r.message;
+    }
+  }
+}
+
+TEST_F(StateFile, MismatchesAreReportedSeparatelyFromCorruption) {
+  ASSERT_TRUE(save_state(dir, "learning.state", make_state(2)).ok);
+  struct Case {
+    StateExpectation m;
+    LoadError want;
+  };
+  std::vector<Case> cases;
+  auto m = meta(); m.trial_length = 2000; cases.push_back({m, LoadError::mismatch_trial_length});
+  m = meta(); m.channels = 1; cases.push_back({m, LoadError::mismatch_channels});
+  m = meta(); m.dt_s = 2e-3; cases.push_back({m, LoadError::mismatch_dt});
+  m = meta(); m.kind = ControllerKind::pd_ilc; cases.push_back({m, LoadError::mismatch_kind});
+  m = meta(); m.settings_hash ^= 1; cases.push_back({m, LoadError::mismatch_settings_hash});
+  for (const auto& c : cases) {
+    const LoadResult r = load_state(file(), c.m);
+    EXPECT_EQ(r.error, c.want) << r.message;
+    EXPECT_TRUE(is_mismatch(r.error));
+    EXPECT_FALSE(is_corruption(r.error));
+    EXPECT_EQ(r.message.find('\n'), std::string::npos);
+    EXPECT_TRUE(r.state.data.empty()) << "nothing sized by a mismatching file is allocated";
+  }
+}
+
+TEST_F(StateFile, RefusesSymlinks) {
+  fs::create_directories(root / "elsewhere");
+  fs::create_directories(dir);
+  fs::create_symlink(root / "elsewhere" / "target", file());
+  SaveResult w = save_state(dir, "learning.state", make_state(1));
+  EXPECT_FALSE(w.ok);
+  EXPECT_NE(w.message.find("symlink"), std::string::npos) << w.message;
+  EXPECT_FALSE(fs::exists(root / "elsewhere" / "target"));
+  fs::create_directory_symlink(root / "elsewhere", root / "linkdir");
+  w = save_state(root / "linkdir", "learning.state", make_state(1));
+  EXPECT_FALSE(w.ok);
+  EXPECT_NE(w.message.find("symlink"), std::string::npos) << w.message;
+  EXPECT_TRUE(fs::is_empty(root / "elsewhere"));
+}
+
+TEST_F(StateFile, LearningMemoryRoundTrip) {
+  pmilc::core::LearningMemory mem(4, 3);
+  for (std::size_t k = 0; k < 4; ++k)
+    for (std::size_t c = 0; c < 3; ++c) mem.previous_trial_mutable()(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(c)) = static_cast<double>(10 * k + c);
+  StateExpectation m = meta();
+  const LearningState s = snapshot_previous(mem, m, 9);
+  EXPECT_EQ(s.data[1 * 4 + 2], 21.0);  // column-major: channel 1, phase 2
+  pmilc::core::LearningMemory back(4, 3);
+  ASSERT_TRUE(restore_previous(s, back));
+  EXPECT_EQ(back.previous(3, 2), 32.0);
+  pmilc::core::LearningMemory wrong(5, 3);
+  EXPECT_FALSE(restore_previous(s, wrong));
+}
+
+// A child writes trials 1, 2, 3 … in a loop; it is SIGKILLed at random points.
+// After every kill the file must load and hold one complete trial, never older
+// than the last one seen. (Process crash, not power loss: the page cache survives.)
+TEST_F(StateFile, SigkillDuringWritesAlwaysLeavesALoadableFile) {
+  ASSERT_TRUE(save_state(dir, "learning.state", make_state(0)).ok);
+  std::mt19937 rng(1234);
+  std::uniform_int_distribution<int> delay_us(0, 3000);
+  std::uint64_t last_seen = 0, start_trial = 1;
+  const auto t_end = std::chrono::steady_clock::now() + std::chrono::seconds(40);
+  int iterations = 0;
+  for (; iterations < 60 && std::chrono::steady_clock::now() < t_end; ++iterations) {
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      for (std::uint64_t t = start_trial;; ++t)
+        if (!save_state(dir, "learning.state", make_state(t)).ok) _exit(3);
+    }
+    usleep(static_cast<useconds_t>(500 + delay_us(rng)));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "writer failed on its own, status " << status;
+    const LoadResult r = load_state(file(), meta());
+    ASSERT_TRUE(r.ok()) << "iteration " << iterations << ": " << r.message;
+    ASSERT_TRUE(content_is_trial(r.state, r.state.trial_index)) << "mixed content at iteration " << iterations;
+    ASSERT_GE(r.state.trial_index, last_seen);
+    last_seen = r.state.trial_index;
+    start_trial = last_seen + 1;
+  }
+  EXPECT_GE(iterations, 50);
+  EXPECT_GT(last_seen, 0u) << "the writer never completed a write";
+}
