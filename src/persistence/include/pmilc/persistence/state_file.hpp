@@ -1,7 +1,7 @@
 // Learning-memory state file: the previous trial's buffers (N rows × C channels of
 // double) with the facts that make them meaningful, written atomically
 // (temp file in the same directory → fsync → rename → fsync directory) and
-// validated completely on load. Layout: docs in state_file_format.md beside this.
+// validated completely on load. Layout: src/persistence/state_file_format.md.
 #pragma once
 
 #include <cstdint>
