@@ -30,7 +30,7 @@ PlantSection read_plant(const TableReader& t) {
   const double sign = f.number("sign", p.friction_sign, Range::closed(-1.0, 1.0), "");
   if (sign != -1.0 && sign != 1.0) f.fail("sign", "-1 (opposes motion) or 1 (the paper's formula literally)");
   p.friction_sign = sign;
-  p.substeps = static_cast<int>(t.integer("substeps", p.substeps, 1, 100000));
+  p.substeps = static_cast<int>(t.integer("substeps", p.substeps, 0, 100000));
   p.initial_x1_m = t.number("initial_x1_m", 0.0, Range::closed(-0.5, 0.5), "m");
   p.initial_x2_mps = t.number("initial_x2_mps", 0.0, Range::closed(-10.0, 10.0), "m/s");
   return p;
@@ -146,8 +146,9 @@ ControllerSection read_controller(const TableReader& t) {
   const TableReader inv = t.table("inverse_ilc");
   c.inverse_ilc.psi = inv.number("psi", c.inverse_ilc.psi, Range::closed(0.0, 2.0), "");
   const TableReader no = t.table("noilc");
-  c.noilc.weight_error = no.number("weight_error", c.noilc.weight_error, Range::positive(), "1/m^2");
-  c.noilc.weight_input = no.number("weight_input", c.noilc.weight_input, Range::positive(), "1/Pa^2");
+  c.noilc.rho = no.number("rho", c.noilc.rho, Range::non_negative(), "m^2/Pa^2");
+  c.noilc.lambda = no.number("lambda", c.noilc.lambda, Range::non_negative(), "m^2/Pa^2");
+  if (!(c.noilc.rho + c.noilc.lambda > 0.0)) no.fail("lambda", "rho + lambda > 0 (the NOILC step must be bounded)");
   return c;
 }
 

@@ -26,7 +26,7 @@ struct PlantSection {
   double friction_m_mps2 = 0.02;
   double friction_n_per_s = 2.0;
   double friction_sign = -1.0;
-  int substeps = 10;              // RK4 substeps per controller tick
+  int substeps = 0;               // RK4 substeps per controller tick; 0 = automatic (sim picks a converged count)
   double initial_x1_m = 0.0;      // x(0) = x_s(0) − x0 of the first trial
   double initial_x2_mps = 0.0;
 };
@@ -90,9 +90,9 @@ struct InverseIlcGains {          // (47)
   double psi = 1.0;
 };
 
-struct NoilcGains {               // norm-optimal ILC: min ‖e‖²_Q + ‖Δu‖²_R
-  double weight_error = 1.0;      // Q [1/m²]
-  double weight_input = 1e-12;    // R [1/Pa²]
+struct NoilcGains {               // norm-optimal ILC: min ‖e‖² + ρ‖u‖² + λ‖Δu‖² (core/noilc.hpp)
+  double rho = 0.0;               // input-size weight [m²/Pa²]
+  double lambda = 1e-12;          // input-change weight [m²/Pa²]
 };
 
 struct ControllerSection {
