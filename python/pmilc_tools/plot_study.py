@@ -1,6 +1,7 @@
 """pmilc-plot: figures of a study run (paper Figs. 3, 4 and 8 style).
 
     pmilc-plot --json rcilc.json pd-ilc.json --csv-dir runs/csv --out figs/
+    pmilc-plot --json study.json --csv paper-sim-rcilc-trial1.csv paper-sim-rcilc-trial8.csv --out figs/
 
 Writes PNGs into --out:
   first_trial_x1.png        x1 of each controller's first recorded trial, x_r1, ±ks1   (Fig. 3a/5a)
@@ -22,7 +23,8 @@ matplotlib.use("Agg")  # no display: files only
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from pmilc_tools.study_io import CSV_CONTROL, Study, StudyInputError, Trial, load_study, load_trials  # noqa: E402
+from pmilc_tools.study_io import (CSV_CONTROL, Study, StudyInputError, Trial, load_study, load_trial,  # noqa: E402
+                                  load_trials)
 
 EXIT_BAD_INPUT = 2
 DPI = 120
@@ -139,7 +141,11 @@ def run(args: argparse.Namespace) -> list[Path]:
     dup = {n for n in names if names.count(n) > 1}
     if dup:
         raise StudyInputError(f"controller {sorted(dup)[0]!r} appears in more than one --json file")
-    trials = load_trials(args.csv_dir) if args.csv_dir else []
+    trials = load_trials(args.csv_dir, names) if args.csv_dir else []
+    trials += [load_trial(f, names) for f in args.csv or []]
+    seen = {(t.controller, t.trial) for t in trials}
+    if len(seen) != len(trials):
+        raise StudyInputError("the same controller and trial appear in more than one CSV file")
     _warn_non_finite(studies, trials)
     limits: dict[str, float] = {}
     for s in studies:
@@ -173,6 +179,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--json", nargs="+", required=True, metavar="FILE",
                     help="per-controller study JSON from pmilc-sim --json")
     ap.add_argument("--csv-dir", metavar="DIR", help="directory of <controller>_trial<N>.csv from pmilc-sim --csv")
+    ap.add_argument("--csv", nargs="+", action="extend", metavar="FILE", help="trial CSV files (repeatable)")
     ap.add_argument("--out", required=True, metavar="DIR", help="directory for the PNG figures")
     for k, what in (("ks1", "state constraint on x1 [m]"), ("ks2", "state constraint on x2 [m/s]"),
                     ("kb1", "error bound on z1 [m]"), ("kb2", "error bound on z2 [m/s]")):

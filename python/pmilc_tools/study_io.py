@@ -3,8 +3,10 @@
 JSON (one file per controller, issue 3):
     {"scenario": {...}, "controller": "rcilc",
      "iterations": [{"iteration": 1, "max_abs_z1": ..., "max_abs_z1dot": ..., ...}, ...]}
-CSV (one file per chosen trial, named <controller>_trial<N>.csv), header row:
+CSV (one file per chosen trial), header row:
     t,k,x1,x2,x_r1,x_r2,z1,z2,u,u_ilc,u_robust,P_cmd,P_applied,theta_hat_1,theta_hat_2
+File names: <controller>_trial<N>.csv or <scenario>-<controller>-trial<N>.csv (what pmilc-sim
+--csv writes); the controller is recognised from KNOWN_CONTROLLERS and the JSON files' controllers.
 Units: t [s], x1/x_r1/z1 [m], x2/x_r2/z2 [m/s], u/u_ilc/u_robust/P_* [Pa].
 
 Every reader raises StudyInputError with a one-line message naming the file.
@@ -43,7 +45,17 @@ REQUIRED_ITERATION_FIELDS = ("iteration", "max_abs_z1", "max_abs_z1dot")
 
 CSV_REQUIRED = ("t", "x1", "x2", "x_r1", "x_r2")
 CSV_CONTROL = ("u", "u_ilc", "u_robust")
-CSV_NAME = re.compile(r"^(?P<controller>.+)_trial(?P<trial>\d+)\.csv$")
+CSV_NAME = re.compile(r"^(?P<stem>.+)[-_]trial(?P<trial>\d+)\.csv$")
+KNOWN_CONTROLLERS = ("rcilc", "rcilc-paper", "pd-ilc", "inverse-ilc", "noilc")
+
+
+def controller_from_stem(stem: str, known: tuple[str, ...] | list[str] = ()) -> str:
+    """'paper-sim-pd-ilc' -> 'pd-ilc': the longest known controller name the stem ends with,
+    else the part after the last '-' (or the whole stem)."""
+    for name in sorted(set(KNOWN_CONTROLLERS) | set(known), key=len, reverse=True):
+        if stem == name or stem.endswith("-" + name) or stem.endswith("_" + name):
+            return name
+    return stem.rsplit("-", 1)[-1]
 
 # Names under which the scenario may carry the constraints ks1, ks2, kb1, kb2.
 _ALIASES = {
@@ -131,9 +143,12 @@ def load_study(path: str | Path) -> Study:
         if not isinstance(row, dict):
             raise StudyInputError(f"{p}: iterations[{n}] must be an object")
         for f in REQUIRED_ITERATION_FIELDS:
-            v = row.get(f)
-            if not isinstance(v, (int, float)) or isinstance(v, bool):
+            v = row.get(f, "missing")
+            # null is how the runner writes a non-finite value: kept as NaN (a gap), with a warning.
+            if v is not None and (not isinstance(v, (int, float)) or isinstance(v, bool)):
                 raise StudyInputError(f"{p}: iterations[{n}].{f} missing or not a number")
+        if row["iteration"] is None:
+            raise StudyInputError(f"{p}: iterations[{n}].iteration missing or not a number")
         rows.append(row)
     rows.sort(key=lambda r: r["iteration"])
     iters = [r["iteration"] for r in rows]
@@ -141,17 +156,19 @@ def load_study(path: str | Path) -> Study:
         raise StudyInputError(f"{p}: duplicate iteration numbers")
     data: dict[str, np.ndarray] = {}
     for f in ITERATION_FIELDS:
-        vals = [r.get(f) for r in rows]
-        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals):
-            data[f] = np.asarray(vals, dtype=float)
+        vals = [r.get(f, "missing") for r in rows]
+        if all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in vals):
+            data[f] = np.asarray([np.nan if v is None else v for v in vals], dtype=float)
     return Study(p, controller, scenario, data, find_constraints(scenario))
 
 
-def load_trial(path: str | Path) -> Trial:
+def load_trial(path: str | Path, known_controllers: tuple[str, ...] | list[str] = ()) -> Trial:
     p = Path(path)
     m = CSV_NAME.match(p.name)
     if not m:
-        raise StudyInputError(f"{p}: file name must be <controller>_trial<N>.csv")
+        raise StudyInputError(f"{p}: file name must be <controller>_trial<N>.csv or <scenario>-<controller>-trial<N>.csv")
+    if not p.is_file():
+        raise StudyInputError(f"{p}: no such file")
     try:
         with p.open(newline="") as fh:
             reader = csv.reader(fh)
@@ -180,14 +197,14 @@ def load_trial(path: str | Path) -> Trial:
         raise StudyInputError(f"{p}: needs at least 2 data rows, has {len(values)}")
     arr = np.asarray(values, dtype=float)
     cols = {name: arr[:, i] for i, name in enumerate(header)}
-    return Trial(p, m.group("controller"), int(m.group("trial")), cols)
+    return Trial(p, controller_from_stem(m.group("stem"), known_controllers), int(m.group("trial")), cols)
 
 
-def load_trials(csv_dir: str | Path) -> list[Trial]:
+def load_trials(csv_dir: str | Path, known_controllers: tuple[str, ...] | list[str] = ()) -> list[Trial]:
     d = Path(csv_dir)
     if not d.is_dir():
         raise StudyInputError(f"{d}: no such directory")
     files = sorted(f for f in d.iterdir() if CSV_NAME.match(f.name))
     if not files:
         raise StudyInputError(f"{d}: no <controller>_trial<N>.csv files")
-    return [load_trial(f) for f in files]
+    return [load_trial(f, known_controllers) for f in files]

@@ -162,3 +162,36 @@ def test_module_entry_exit_codes(tmp_path: Path):
     r = subprocess.run(cmd + ["--json", "x.json", "--out", "o", "--ks1", "-3"], capture_output=True, text=True,
                        timeout=60)
     assert r.returncode == 2 and "positive" in r.stderr
+
+
+def test_runner_style_names_via_csv_files(tmp_path: Path, capsys):
+    """pmilc-sim --plot passes --csv <scenario>-<controller>-trial<N>.csv files."""
+    write_study_json(tmp_path / "study.json", "pd-ilc")
+    files = [write_trial_csv(tmp_path / "paper-sim-pd-ilc-trial1.csv"),
+             write_trial_csv(tmp_path / "paper-sim-pd-ilc-trial20.csv", err=0.001)]
+    out = tmp_path / "figs"
+    rc, _, _ = run_main(["--json", str(tmp_path / "study.json"), "--csv", *map(str, files), "--out", str(out)], capsys)
+    assert rc == 0
+    # Both files are recognised as controller "pd-ilc" (not "ilc"): one control figure with two panels.
+    assert sorted(p.name for p in out.iterdir()) == ["control_pd-ilc.png", "first_trial_x1.png",
+                                                     "first_trial_x2.png", "max_error_convergence.png"]
+    assert png_size(out / "control_pd-ilc.png")[1] == round(2 * 3.2 * plot_study.DPI)
+
+
+def test_controller_from_stem():
+    from pmilc_tools.study_io import controller_from_stem
+    assert controller_from_stem("paper-sim-inverse-ilc") == "inverse-ilc"
+    assert controller_from_stem("rcilc") == "rcilc"
+    assert controller_from_stem("fig9-mine", ["mine"]) == "mine"
+    assert controller_from_stem("x-unknownctl") == "unknownctl"
+
+
+def test_null_metrics_plot_with_warning(tmp_path: Path, capsys):
+    """The runner writes non-finite metrics as null: plotted as a gap, one warning line, exit 0."""
+    src = write_study_json(tmp_path / "s.json", "rcilc")
+    doc = json.loads(src.read_text())
+    doc["iterations"][3]["max_abs_z1"] = None
+    src.write_text(json.dumps(doc))
+    rc, _, err = run_main(["--json", str(src), "--out", str(tmp_path / "o")], capsys)
+    assert rc == 0 and (tmp_path / "o" / "max_error_convergence.png").is_file()
+    assert "warning" in err and "max_abs_z1" in err and len(err.strip().splitlines()) == 1
