@@ -1,2 +1,20 @@
-# Unit tests of the strict config reader and the scenario sections.
+# Unit tests of the strict config reader and the scenario sections; study runner tests
+# (determinism, JSON fields, CLI exit codes) when the study is built.
 pmilc_add_gtest(test_config SOURCES test_config.cpp LIBS pmilc::config)
+
+if(TARGET pmilc::study)
+  pmilc_add_gtest(test_study SOURCES test_study.cpp LIBS pmilc::study)
+  target_compile_definitions(test_study PRIVATE PMILC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
+endif()
+if(TARGET pmilc-sim)
+  # The CLI: a bad flag → exactly one line on stderr and exit 2; a bad config → exit 2;
+  # an infeasible scenario without --allow-infeasible → exit 3.
+  set(_sim $<TARGET_FILE:pmilc-sim>)
+  set(_chk ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.sh)
+  add_test(NAME pmilc_sim_cli_bad_flag COMMAND sh ${_chk} 2 1 ${_sim} --config ${PROJECT_SOURCE_DIR}/configs/paper-sim.toml --no-such-flag)
+  add_test(NAME pmilc_sim_cli_bad_controller COMMAND sh ${_chk} 2 1 ${_sim} --config ${PROJECT_SOURCE_DIR}/configs/paper-sim.toml --controller foo)
+  add_test(NAME pmilc_sim_cli_missing_config COMMAND sh ${_chk} 2 1 ${_sim} --config /nonexistent/x.toml)
+  add_test(NAME pmilc_sim_cli_bad_dt COMMAND sh ${_chk} 2 1 ${_sim} --config ${PROJECT_SOURCE_DIR}/configs/paper-sim.toml --dt 0.0003)
+  add_test(NAME pmilc_sim_cli_infeasible_refused COMMAND sh ${_chk} 3 1 ${_sim} --config ${PROJECT_SOURCE_DIR}/configs/paper-sim.toml --quiet)
+  add_test(NAME pmilc_sim_cli_help COMMAND sh ${_chk} 0 0 ${_sim} --help)
+endif()

@@ -1,0 +1,150 @@
+#include "pmilc/study/factory.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "pmilc/core/discretize.hpp"
+#include "pmilc/core/inverse_ilc.hpp"
+#include "pmilc/core/lifted_model.hpp"
+#include "pmilc/core/noilc.hpp"
+#include "pmilc/core/pd_ilc.hpp"
+#include "pmilc/core/rcilc.hpp"
+
+namespace pmilc::study {
+
+namespace {
+
+[[noreturn]] void refuse(const config::Scenario& s, const std::string& key, const std::string& what) {
+  throw config::ConfigError("config error: " + s.source_file + ": " + key + " = " +
+                            std::string(core::to_string(s.controller.kind)) + ": " + what);
+}
+
+core::DiscreteStateSpace<2> nominal_model(const config::Scenario& s) {
+  // The nominal model the model-based laws invert: (3) at P0 on the inflation branch, ZOH at dt.
+  return core::nominal_discrete_model(s.plant.params, s.plant.P0_Pa, core::DampingBranch::inflation,
+                                      s.controller.dt_s);
+}
+
+std::unique_ptr<core::VelocityEstimator> make_estimator_unchecked(const config::Scenario& s);
+
+}  // namespace
+
+std::unique_ptr<core::Controller> make_controller(const config::Scenario& s) {
+  const std::size_t N = s.ticks_per_trial();
+  const auto& c = s.controller;
+  try {
+    switch (c.kind) {
+      case core::ControllerKind::rcilc:
+      case core::ControllerKind::rcilc_paper: {
+        core::RcilcGains g;
+        g.kb1 = c.rcilc.kb1_m;
+        g.kb2 = c.rcilc.kb2_mps;
+        g.kappa1 = c.rcilc.kappa1;
+        g.kappa2 = c.rcilc.kappa2;
+        g.p = c.rcilc.p;
+        g.q = c.rcilc.q;
+        g.g_min = c.rcilc.g_min;
+        g.alpha = c.rcilc.alpha;
+        g.beta = c.rcilc.beta;
+        g.u_ilc_bound = c.rcilc.u_ilc_bar_Pa;
+        g.theta_bound = {c.rcilc.theta_bar1, c.rcilc.theta_bar2};
+        core::RcilcOptions o;  // defaults: the paper's (16)–(19)
+        if (c.kind == core::ControllerKind::rcilc) {
+          o.cap_gains = true;
+          o.sign = core::SignFunction::boundary_layer;
+        }
+        return std::make_unique<core::RcilcController>(g, o, N);
+      }
+      case core::ControllerKind::pd_ilc:
+        return std::make_unique<core::PdIlc>(N, core::PdIlcGains{c.pd_ilc.gamma_Pa_per_m, c.pd_ilc.upsilon_Pa_per_mps});
+      case core::ControllerKind::inverse_ilc: {
+        if (N > 20000) refuse(s, "controller.kind", "inverse ILC needs O(N) work per tick; N = " + std::to_string(N) + " > 20000 ticks per trial");
+        core::InverseIlcOptions o;
+        o.Psi = c.inverse_ilc.psi;
+        return std::make_unique<core::InverseIlc>(core::LiftedModel(nominal_model(s), N), o);
+      }
+      case core::ControllerKind::noilc:
+        return std::make_unique<core::Noilc>(core::LiftedModel(nominal_model(s), N),
+                                             core::NoilcWeights{c.noilc.rho, c.noilc.lambda});
+    }
+  } catch (const std::invalid_argument& e) {
+    refuse(s, "controller.kind", e.what());
+  }
+  refuse(s, "controller.kind", "unknown law");
+}
+
+std::unique_ptr<core::VelocityEstimator> make_estimator(const config::Scenario& s) {
+  try {
+    return make_estimator_unchecked(s);
+  } catch (const std::invalid_argument& e) {
+    throw config::ConfigError("config error: " + s.source_file + ": estimator.kind = " +
+                              std::string(config::to_string(s.estimator.kind)) + ": " + e.what());
+  }
+}
+
+namespace {
+std::unique_ptr<core::VelocityEstimator> make_estimator_unchecked(const config::Scenario& s) {
+  switch (s.estimator.kind) {
+    case config::EstimatorKind::plant_state: return nullptr;
+    case config::EstimatorKind::finite_difference:
+      return std::make_unique<core::FilteredDifference>(s.controller.dt_s, s.estimator.fd_cutoff_Hz);
+    case config::EstimatorKind::kalman: {
+      core::KalmanNoise n;
+      n.accel_var = s.estimator.kalman_accel_std_mps2 * s.estimator.kalman_accel_std_mps2;
+      n.meas_var = s.estimator.kalman_position_std_m * s.estimator.kalman_position_std_m;
+      return std::make_unique<core::SteadyStateKalman>(nominal_model(s), n);
+    }
+  }
+  return nullptr;
+}
+}  // namespace
+
+sim::SimSettings make_sim_settings(const config::Scenario& s) {
+  sim::SimSettings o;
+  o.tick_s = s.controller.dt_s;
+  o.plant.model = s.plant.model == config::PlantModel::reduced ? sim::PlantModel::reduced : sim::PlantModel::physical;
+  o.plant.params = s.plant.params;
+  o.plant.load_weight_N = s.plant.params.load_weight_N();
+  o.plant.mass_override_kg = s.plant.params.mass_kg;
+  o.plant.nominal_pressure_Pa = s.plant.P0_Pa;
+  o.plant.friction.enabled = s.plant.friction_m_mps2 > 0.0 || s.plant.friction_n_per_s > 0.0;
+  o.plant.friction.coulomb_mps2 = s.plant.friction_m_mps2;
+  o.plant.friction.viscous_per_s = s.plant.friction_n_per_s;
+  o.plant.friction.sign = s.plant.friction_sign < 0 ? sim::FrictionSign::physical : sim::FrictionSign::paper;
+  o.plant.substeps_per_tick = s.plant.substeps;
+  o.plant.initial_x_m = s.plant.initial_x1_m;
+  o.plant.initial_velocity_mps = s.plant.initial_x2_mps;
+  o.valve.min_pressure_Pa = s.valve.min_Pa;
+  o.valve.max_pressure_Pa = s.valve.max_Pa;
+  o.valve.lag_time_constant_s = s.valve.lag_s;
+  o.valve.rate_limit_Pa_per_s = s.valve.rate_limit_Pa_per_s;
+  o.valve.dead_time_ticks = s.valve.dead_time_ticks;
+  o.sensor.quantisation_m = s.sensor.quantisation_m;
+  o.sensor.noise_std_m = s.sensor.noise_std_m;
+  o.sensor.seed = s.sensor.seed;
+  o.sensor.delay_ticks = s.sensor.delay_ticks;
+  o.sensor.pressure_sensor = s.sensor.pressure_sensor;
+  o.sensor.pressure_noise_std_Pa = s.sensor.pressure_noise_std_Pa;
+  o.safe_pressure_Pa = s.plant.P0_Pa;
+  const auto N = static_cast<std::uint64_t>(s.ticks_per_trial());
+  for (const config::FaultSpec& f : s.faults) {
+    sim::FaultEvent e;
+    switch (f.kind) {
+      case config::FaultKind::sensor_stuck: e.kind = sim::FaultKind::sensor_stuck; break;
+      case config::FaultKind::sensor_dropout: e.kind = sim::FaultKind::dropout; break;
+      case config::FaultKind::sensor_nan: e.kind = sim::FaultKind::sensor_nan; break;
+      case config::FaultKind::sensor_spike: e.kind = sim::FaultKind::spike; break;
+      case config::FaultKind::valve_stuck: e.kind = sim::FaultKind::valve_stuck; break;
+      case config::FaultKind::added_delay: e.kind = sim::FaultKind::added_delay; break;
+    }
+    e.start_tick = static_cast<std::uint64_t>(f.trial - 1) * N +
+                   static_cast<std::uint64_t>(std::llround(f.start_s / s.controller.dt_s));
+    const auto len = static_cast<std::uint64_t>(std::max(1LL, std::llround(f.duration_s / s.controller.dt_s)));
+    e.end_tick = e.start_tick + len;
+    e.magnitude = f.magnitude;
+    o.faults.push_back(e);
+  }
+  return o;
+}
+
+}  // namespace pmilc::study

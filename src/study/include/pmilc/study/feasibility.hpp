@@ -1,0 +1,35 @@
+// Can this plant follow this reference at all? Printed before every study run.
+//  - the pressure exact tracking needs along x_r (inverse of (1) with (44), friction
+//    included), against the valve range;
+//  - the static reach of x: equilibrium (2) at the valve's min and max pressure, minus x0;
+//  - condition (15) on kb.
+// Branch choice of the inverse: K's branch is the one consistent with the solved P (sim's
+// exact_tracking_pressure); B's inflation/deflation branch follows the sign of P_k − P_{k−1}
+// along the periodic trace, iterated to a fixed point (two passes after the first guess
+// "inflation"), so the branch used at k is the one the plant would be on.
+#pragma once
+
+#include <iosfwd>
+#include <string>
+
+#include "pmilc/config/scenario.hpp"
+
+namespace pmilc::study {
+
+struct FeasibilityReport {
+  double x0_m = 0.0;                 // (2) at P0
+  double P_needed_min_Pa = 0.0, P_needed_max_Pa = 0.0;
+  double t_at_min_s = 0.0, t_at_max_s = 0.0;
+  double valve_min_Pa = 0.0, valve_max_Pa = 0.0;
+  double reach_lo_m = 0.0, reach_hi_m = 0.0;  // static reach of x = x_s − x0
+  double ref_lo_m = 0.0, ref_hi_m = 0.0;      // range of x_r1
+  config::Condition15 c15{};
+  bool pressure_ok = false;
+  bool reach_ok = false;
+  [[nodiscard]] bool feasible() const noexcept { return pressure_ok && reach_ok && c15.holds(); }
+};
+
+[[nodiscard]] FeasibilityReport assess(const config::Scenario& s);
+void print(std::ostream& os, const config::Scenario& s, const FeasibilityReport& r);
+
+}  // namespace pmilc::study

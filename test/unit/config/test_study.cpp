@@ -1,0 +1,93 @@
+// The study runner: determinism (same seed → byte-identical JSON), the documented JSON
+// fields, and metrics that can be checked by hand on a zero-input run.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "pmilc/config/scenario.hpp"
+#include "pmilc/study/feasibility.hpp"
+#include "pmilc/study/runner.hpp"
+
+namespace {
+
+pmilc::config::Scenario paper_sim() {
+  return pmilc::config::load_scenario(std::string(PMILC_CONFIGS_DIR) + "/paper-sim.toml");
+}
+
+}  // namespace
+
+TEST(Study, SameSeedGivesByteIdenticalJson) {
+  auto s = paper_sim();
+  s.sensor.noise_std_m = 2e-5;  // exercise the seeded noise path
+  s.sensor.seed = 7;
+  s.estimator.kind = pmilc::config::EstimatorKind::finite_difference;
+  pmilc::study::StudyOptions o;
+  o.iterations = 3;
+  const std::string a = pmilc::study::to_json(s, pmilc::study::run_study(s, o).trials, true);
+  const std::string b = pmilc::study::to_json(s, pmilc::study::run_study(s, o).trials, true);
+  EXPECT_EQ(a, b);
+  // A different seed must change the run (otherwise the test above proves nothing about the seed).
+  s.sensor.seed = 8;
+  const std::string c = pmilc::study::to_json(s, pmilc::study::run_study(s, o).trials, true);
+  EXPECT_NE(a, c);
+}
+
+TEST(Study, JsonHasTheDocumentedFields) {
+  auto s = paper_sim();
+  s.controller.kind = pmilc::core::ControllerKind::pd_ilc;
+  pmilc::study::StudyOptions o;
+  o.iterations = 2;
+  const std::string j = pmilc::study::to_json(s, pmilc::study::run_study(s, o).trials, true);
+  for (const char* key : {"\"scenario\"", "\"controller\": \"pd-ilc\"", "\"iterations\"", "\"iteration\": 1",
+                          "\"iteration\": 2", "\"max_abs_z1\"", "\"max_abs_z1dot\"", "\"max_abs_x1\"", "\"max_abs_x2\"",
+                          "\"constraint_violations\"", "\"barrier_breaches\"", "\"max_abs_u\"",
+                          "\"saturated_fraction\"", "\"tv_u\"", "\"max_abs_u_applied\"", "\"E_T\"", "\"dE\""})
+    EXPECT_NE(j.find(key), std::string::npos) << key << " missing in\n" << j;
+  EXPECT_EQ(j.find(": nan"), std::string::npos);  // JSON has no NaN/inf: written as null
+  EXPECT_EQ(j.find(": inf"), std::string::npos);
+  EXPECT_EQ(j.find(": -inf"), std::string::npos);
+}
+
+TEST(Study, FirstPdIlcTrialIsOpenLoopAtP0) {
+  // PD-ILC's first trial plays u = 0 (no previous error), so the plant stays at its
+  // equilibrium x = 0 (2): z1 = −x_r1 exactly, max|z1| = max x_r1 = 0.04 m (sampled at
+  // t = 0.5 s exactly, x_r1 = 0.02 sin(π/2)+0.02), u = 0, nothing saturated, TV(u) = 0.
+  auto s = paper_sim();
+  s.controller.kind = pmilc::core::ControllerKind::pd_ilc;
+  pmilc::study::StudyOptions o;
+  o.iterations = 1;
+  const auto r = pmilc::study::run_study(s, o);
+  ASSERT_EQ(r.trials.size(), 1u);
+  const auto& m = r.trials[0];
+  // The equilibrium is a fixed point of the plant up to RK4 round-off (1e-12 m is ~1e4 ulps of 0.04).
+  EXPECT_NEAR(m.max_abs_x1, 0.0, 1e-12);
+  EXPECT_NEAR(m.max_abs_z1, 0.04, 1e-12);
+  // max|ż1| = max|x_r2| = 0.02·2π m/s, hit at t = 0 (cos peak of the −π/2-shifted sine... at t = 0.25 s).
+  EXPECT_NEAR(m.max_abs_z1dot, 0.02 * 2 * M_PI, 1e-9);
+  EXPECT_EQ(m.max_abs_u, 0.0);
+  EXPECT_EQ(m.tv_u, 0.0);
+  EXPECT_EQ(m.saturated_fraction, 0.0);
+  EXPECT_EQ(m.constraint_violations, 0);
+  // |z1| ≥ kb1 = 0.01 wherever x_r1 ≥ 0.01: 0.02(1 − cos 2πt) ≥ 0.01 ⇔ cos 2πt ≤ 0.5 ⇔ t ∈ [1/6, 5/6]:
+  // 2/3 of the 1000 ticks (±2 ticks at the edges; z2 adds none at the ends where |z1| < kb1 but
+  // |z2| = |x_r2 − κ1 z1 c| can exceed kb2 = 0.024 wherever |x_r2| is large: so only a lower bound).
+  EXPECT_GE(m.barrier_breaches, 665);
+}
+
+TEST(Study, FeasibilityOfPaperSimMatchesTheModel) {
+  // Static reach: (2) at 6e5 Pa with (44) high-K branch: x_s = (0.0024·6e5 − 146.8 − 49)/(0.025·6e5 + 1819.6).
+  const double xs_max = (0.0024 * 6e5 - 146.8 - 49.0) / (0.025 * 6e5 + 1819.6);
+  const double x0 = (0.0024 * 1.8e5 - 146.8 - 49.0) / (0.025 * 1.8e5 + 1819.6);
+  const auto r = pmilc::study::assess(paper_sim());
+  EXPECT_NEAR(r.x0_m, x0, 1e-12);
+  EXPECT_NEAR(r.reach_hi_m, xs_max - x0, 1e-12);
+  EXPECT_FALSE(r.reach_ok);     // x_r1 reaches 0.04 m > 0.0366 m
+  EXPECT_FALSE(r.pressure_ok);  // exact tracking needs more than 6e5 Pa
+  EXPECT_GT(r.P_needed_max_Pa, 6e5);
+  EXPECT_TRUE(r.c15.holds());   // the paper's kb satisfy (15)
+  EXPECT_FALSE(r.feasible());
+}
