@@ -159,7 +159,7 @@ EstimatorSection read_estimator(const TableReader& t) {
            : k == "finite-difference" ? EstimatorKind::finite_difference
                                       : EstimatorKind::plant_state;
   const TableReader fd = t.table("finite_difference");
-  e.fd_cutoff_Hz = fd.number("cutoff_Hz", 0.0, Range::non_negative(), "Hz");
+  e.fd_cutoff_Hz = fd.number("cutoff_Hz", e.fd_cutoff_Hz, Range::positive(), "Hz");
   const TableReader kf = t.table("kalman");
   e.kalman_accel_std_mps2 = kf.number("accel_std_mps2", e.kalman_accel_std_mps2, Range::positive(), "m/s^2");
   e.kalman_position_std_m = kf.number("position_std_m", e.kalman_position_std_m, Range::positive(), "m");

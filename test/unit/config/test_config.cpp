@@ -126,8 +126,8 @@ TEST(ConfigGood, RoundTripsToTheNumbersInTheFile) {
   EXPECT_EQ(s.reference.sine.frequency_Hz, 1.0);
   EXPECT_EQ(s.reference.T_s, 1.0);  // default T = 1/f
   EXPECT_EQ(s.constraints.kc1_m, 0.04);
-  // kc2 defaults to max|x_r2| = A·2πf = 0.02·2π m/s, sampled at 1 ms the sine peak is hit
-  // exactly at t = 0.5 s... (cos peak at t = 0.25 s + k/2); 1e-12 covers the sampling round-off.
+  // kc2 defaults to max|x_r2| = A·2πf = 0.02·2π m/s; the 1 ms grid hits the peak (t = 0.25 s)
+  // exactly, so only sin/cos round-off remains: 1e-12 m/s is ~1e4 ulps of 0.126.
   EXPECT_NEAR(s.constraints.kc2_mps, 0.02 * 2 * M_PI, 1e-12);
   EXPECT_EQ(s.controller.kind, pmilc::core::ControllerKind::rcilc);
   EXPECT_EQ(s.controller.dt_s, 0.001);

@@ -66,7 +66,7 @@ TEST(Study, FirstPdIlcTrialIsOpenLoopAtP0) {
   // The equilibrium is a fixed point of the plant up to RK4 round-off (1e-12 m is ~1e4 ulps of 0.04).
   EXPECT_NEAR(m.max_abs_x1, 0.0, 1e-12);
   EXPECT_NEAR(m.max_abs_z1, 0.04, 1e-12);
-  // max|ż1| = max|x_r2| = 0.02·2π m/s, hit at t = 0 (cos peak of the −π/2-shifted sine... at t = 0.25 s).
+  // max|ż1| = max|x_r2| = 0.02·2π m/s, hit exactly at the tick t = 0.25 s (x = 0, so ż1 = −x_r2).
   EXPECT_NEAR(m.max_abs_z1dot, 0.02 * 2 * M_PI, 1e-9);
   EXPECT_EQ(m.max_abs_u, 0.0);
   EXPECT_EQ(m.tv_u, 0.0);

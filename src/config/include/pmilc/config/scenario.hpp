@@ -108,7 +108,7 @@ enum class EstimatorKind { plant_state, finite_difference, kalman };
 
 struct EstimatorSection {
   EstimatorKind kind = EstimatorKind::plant_state;
-  double fd_cutoff_Hz = 0.0;      // finite-difference: first-order low-pass on ẋ; 0 = none
+  double fd_cutoff_Hz = 100.0;    // finite-difference: first-order low-pass cutoff on ẋ [Hz]
   double kalman_accel_std_mps2 = 1.0;
   double kalman_position_std_m = 1e-5;
 };
