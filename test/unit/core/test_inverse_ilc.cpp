@@ -1,0 +1,177 @@
+// Model-inverse ILC (47): one-trial convergence on the exact model, the Ψ contraction,
+// divergence of the printed sign, the per-tick row against a dense triangular solve.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "pmilc/core/discretize.hpp"
+#include "pmilc/core/inverse_ilc.hpp"
+#include "pmilc/core/lifted_model.hpp"
+#include "pmilc/core/reference.hpp"
+#include "test_support/alloc_counter.hpp"
+
+using namespace pmilc::core;
+
+namespace {
+// Drives a Controller over trials on a discrete SISO plant (ZOH PM model by default).
+// Alignment (Assumption 3): each trial starts where the last ended. Identical initial
+// condition (i.i.c.): the plant is reset to x0 at each trial start; the tick-0 sample
+// handed to the law is still the end of the previous trial, y_{i−1}[N], which is what
+// the laws read as the last lifted error sample (for a feedforward law the tick-0 sample
+// does not move u[0], so the substitution is exact).
+struct Plant {
+  pmilc::core::DiscreteStateSpace<2> m;
+  Eigen::Vector2d x = Eigen::Vector2d::Zero();
+  Eigen::Vector2d x0 = Eigen::Vector2d::Zero();
+  bool iic = false;
+};
+struct Trial {
+  Eigen::VectorXd e;     // lifted error e[r] = x_r1[r+1] − x1[r+1], r = 0..N−1 [m]
+  Eigen::VectorXd edot;  // x_r2[r+1] − x2[r+1] [m/s]
+  Eigen::VectorXd u;     // applied u[0..N−1] [Pa]
+};
+inline Trial run_trial(pmilc::core::Controller& c, Plant& p, const pmilc::core::ReferenceTrajectory& ref) {
+  const std::size_t N = ref.size();
+  Trial t{Eigen::VectorXd(static_cast<Eigen::Index>(N)), Eigen::VectorXd(static_cast<Eigen::Index>(N)),
+          Eigen::VectorXd(static_cast<Eigen::Index>(N))};
+  pmilc::core::TickOutput out;
+  for (std::size_t k = 0; k < N; ++k) {
+    const pmilc::core::TickInput in{k, {p.x(0), p.x(1)}, ref[k]};
+    if (k == 0 && p.iic) p.x = p.x0;
+    c.step(in, out);
+    p.x = p.m.next(p.x, out.u);
+    const auto r = static_cast<Eigen::Index>(k);
+    t.u(r) = out.u;
+    t.e(r) = ref[(k + 1) % N].x1 - p.x(0);
+    t.edot(r) = ref[(k + 1) % N].x2 - p.x(1);
+  }
+  c.end_trial();
+  return t;
+}
+inline pmilc::core::DiscreteStateSpace<2> pm_model(double dt = 1e-3) {
+  return pmilc::core::nominal_discrete_model(pmilc::core::PhysicalParams{}, 1.8e5,
+                                             pmilc::core::DampingBranch::inflation, dt);
+}
+// (45) at frequency f over one period, sampled at 1 ms: starts at rest at x_r1 = 0.
+inline pmilc::core::ReferenceTrajectory paper_reference(double f_Hz) {
+  pmilc::core::SineReference s;
+  s.frequency_Hz = f_Hz;
+  return pmilc::core::sample_sine(s, 1.0 / f_Hz, 1e-3);
+}
+}  // namespace
+
+// Ψ = 1 on the exact model from rest (trial 1 plays u = 0, so trial 2 also starts at
+// x = 0): y_2 = G G⁻¹ e_1 = r, e_2 = 0 up to rounding. Tolerance 1e-9 of max|e_1|:
+// u_2 ≈ G⁻¹r is ~1e8 Pa with |g| up to 1/CB ≈ 7e9 Pa/m, and each output sample sums
+// ~1e3 such products, so the rounding floor is ~1e3·eps·‖G‖‖G⁻¹‖ relative ≪ 1e-9.
+TEST(InverseIlc, ConvergesInOneTrialOnExactModel) {
+  const auto ref = paper_reference(1.0);
+  const LiftedModel L(pm_model(), ref.size());
+  Plant p{pm_model()};
+  InverseIlc c(L);
+  const Trial t1 = run_trial(c, p, ref);
+  const Trial t2 = run_trial(c, p, ref);
+  EXPECT_GT(t1.e.cwiseAbs().maxCoeff(), 0.039);  // e_1 = r: peak 40 mm
+  EXPECT_LE(t2.e.cwiseAbs().maxCoeff(), 1e-9 * t1.e.cwiseAbs().maxCoeff());
+}
+
+// The update row k computed per tick equals a dense triangular solve u_2 − u_1 = Ψ G⁻¹ e_1
+// (independent arithmetic: back substitution on the dense G). 1e-9 relative, as above.
+TEST(InverseIlc, PerTickRowsEqualDenseSolve) {
+  const auto ref = paper_reference(2.0);
+  const LiftedModel L(pm_model(), ref.size());
+  Plant p{pm_model()};
+  p.x << 2e-3, -0.01;
+  InverseIlc c(L, InverseIlcOptions{0.7, LearningSign::error, {}});
+  const Trial t1 = run_trial(c, p, ref);
+  const Trial t2 = run_trial(c, p, ref);
+  const Eigen::VectorXd du = 0.7 * L.dense().triangularView<Eigen::Lower>().solve(t1.e);
+  EXPECT_LE((t2.u - t1.u - du).norm(), 1e-9 * du.norm());
+}
+
+// With i.i.c. the error obeys e_{i+1} = (1 − Ψ) e_i exactly on the exact model.
+TEST(InverseIlc, ErrorShrinksByOneMinusPsi) {
+  const auto ref = paper_reference(2.0);
+  const LiftedModel L(pm_model(), ref.size());
+  Plant p{pm_model()};
+  p.iic = true;
+  p.x0 << 1e-3, 0.0;
+  p.x = p.x0;
+  InverseIlc c(L, InverseIlcOptions{0.5, LearningSign::error, {}});
+  Eigen::VectorXd prev = run_trial(c, p, ref).e;
+  for (int i = 2; i <= 6; ++i) {
+    const Eigen::VectorXd e = run_trial(c, p, ref).e;
+    EXPECT_LE((e - 0.5 * prev).norm(), 1e-8 * prev.norm()) << "trial " << i;  // 1e-8: as above, 5 trials deep
+    prev = e;
+  }
+}
+
+// Printed sign u_i = u_{i−1} + ΨG⁻¹z with z = −e: e_{i+1} = (1 + Ψ) e_i — doubles for Ψ = 1.
+TEST(InverseIlc, PrintedSignDiverges) {
+  const auto ref = paper_reference(2.0);
+  const LiftedModel L(pm_model(), ref.size());
+  Plant p{pm_model()};
+  p.iic = true;
+  InverseIlc c(L, InverseIlcOptions{1.0, LearningSign::paper_printed, {}});
+  const Eigen::VectorXd e1 = run_trial(c, p, ref).e;
+  const Eigen::VectorXd e2 = run_trial(c, p, ref).e;
+  const Eigen::VectorXd e3 = run_trial(c, p, ref).e;
+  EXPECT_LE((e2 - 2.0 * e1).norm(), 1e-9 * e1.norm());
+  EXPECT_LE((e3 - 4.0 * e1).norm(), 1e-9 * e1.norm());
+}
+
+// Relative degree 2 (CB = 0, CAB ≠ 0): the shift is 2, the lifted window y[2..N+1] wraps
+// two samples into the next trial, and one trial from rest still converges exactly.
+TEST(InverseIlc, HandlesRelativeDegreeTwo) {
+  DiscreteStateSpace<2> m;
+  m.A << 0.9, 0.1, 0.0, 0.8;
+  m.B << 0.0, 1.0;
+  m.C << 1.0, 0.0;
+  m.dt_s = 1e-3;
+  const auto ref = paper_reference(2.0);
+  const std::size_t N = ref.size();
+  const LiftedModel L(m, N);
+  ASSERT_EQ(L.relative_degree(), 2u);
+  InverseIlc c(L);
+  EXPECT_EQ(c.shift(), 2u);
+  std::vector<double> y;  // x1 after every tick of three trials (alignment)
+  Eigen::Vector2d x = Eigen::Vector2d::Zero();
+  TickOutput out;
+  for (int trial = 0; trial < 3; ++trial) {
+    for (std::size_t k = 0; k < N; ++k) {
+      c.step(TickInput{k, {x(0), x(1)}, ref[k]}, out);
+      x = m.next(x, out.u);
+      y.push_back(x(0));  // y[t+1]
+    }
+    c.end_trial();
+  }
+  // Lifted error of trial 2: e_2[r] = x_r1[(r+2) mod N] − y_2[r+2]; y at global tick N + r + 2.
+  double e2_max = 0.0;
+  for (std::size_t r = 0; r < N; ++r) e2_max = std::max(e2_max, std::abs(ref[(r + 2) % N].x1 - y[N + r + 1]));
+  EXPECT_LE(e2_max, 1e-9);  // 1e-9 m against a 40 mm reference: rounding, as above
+}
+
+TEST(InverseIlc, RejectsBadPsi) {
+  const LiftedModel L(pm_model(), 100);
+  EXPECT_THROW(InverseIlc(L, InverseIlcOptions{0.0, LearningSign::error, {}}), std::invalid_argument);
+  EXPECT_THROW(InverseIlc(L, InverseIlcOptions{std::nan(""), LearningSign::error, {}}), std::invalid_argument);
+}
+
+TEST(InverseIlc, HundredThousandStepsAllocateNothing) {
+  const auto ref = paper_reference(1.0);
+  const LiftedModel L(pm_model(), ref.size());
+  Plant p{pm_model()};
+  InverseIlc c(L, InverseIlcOptions{0.5, LearningSign::error, {}});
+  Controller& law = c;
+  TickOutput out;
+  pmilc::test::AllocationScope scope;
+  for (std::size_t n = 0; n < 100000; ++n) {
+    const std::size_t k = n % ref.size();
+    law.step(TickInput{k, {p.x(0), p.x(1)}, ref[k]}, out);
+    p.x = p.m.next(p.x, out.u);
+    if (k + 1 == ref.size()) law.end_trial();
+  }
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_TRUE(std::isfinite(out.u));
+}
