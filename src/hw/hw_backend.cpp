@@ -1,0 +1,189 @@
+#include "pmilc/hw/hw_backend.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <ctime>
+#include <exception>
+
+#include "pmilc/hw/calibration.hpp"
+
+namespace pmilc::hw {
+namespace {
+
+std::int64_t mono_now_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+bool set_error(std::string* error, const std::string& what) {
+  if (error) *error = what;
+  return false;
+}
+
+}  // namespace
+
+HwBackend::HwBackend(HwSettings s) : s_(std::move(s)) {}
+HwBackend::HwBackend(HwSettings s, std::unique_ptr<FrameTransport> transport)
+    : s_(std::move(s)), t_(std::move(transport)) {}
+HwBackend::~HwBackend() { close(); }
+
+bool HwBackend::configure(std::string* error) {
+  if (lifecycle_ != hal::Lifecycle::unconfigured) return set_error(error, "hw: configure(): backend is not unconfigured");
+  if (const std::string bad = validate(s_); !bad.empty()) return set_error(error, "hw: " + bad);
+  try {
+    if (!t_) t_ = open_transport(s_.transport);
+  } catch (const std::exception& e) {
+    return set_error(error, e.what());
+  }
+  rx_seq_.reset();
+  last_heartbeat_ns_ = mono_now_ns();  // the heartbeat timeout counts from here
+  send_safe();
+  // Do not report configured before the node has spoken: the first read must have a sample.
+  const std::int64_t deadline = mono_now_ns() + s_.startup_timeout_ns;
+  while (!have_sample_ && mono_now_ns() < deadline && t_->up()) {
+    t_->wait_readable(10'000'000);
+    drain();
+  }
+  if (!have_sample_) {
+    return set_error(error, "hw: no SENSOR frame from the I/O node within " +
+                                std::to_string(static_cast<double>(s_.startup_timeout_ns) * 1e-9) + " s on " +
+                                s_.transport.link);
+  }
+  new_since_read_ = true;
+  lifecycle_ = hal::Lifecycle::configured;
+  return true;
+}
+
+bool HwBackend::activate(std::string* error) {
+  if (lifecycle_ != hal::Lifecycle::configured && lifecycle_ != hal::Lifecycle::inactive)
+    return set_error(error, std::string("hw: activate(): not allowed from ") + std::string(hal::to_string(lifecycle_)));
+  safe_latched_ = false;
+  lifecycle_ = hal::Lifecycle::active;
+  return true;
+}
+
+bool HwBackend::deactivate(std::string* error) {
+  if (lifecycle_ != hal::Lifecycle::active) return set_error(error, "hw: deactivate(): backend is not active");
+  lifecycle_ = hal::Lifecycle::inactive;
+  send_safe();
+  return true;
+}
+
+void HwBackend::close() noexcept {
+  if (lifecycle_ == hal::Lifecycle::closed) return;
+  if (t_) send_safe();
+  t_.reset();
+  lifecycle_ = hal::Lifecycle::closed;
+}
+
+void HwBackend::enter_safe_state() noexcept {
+  safe_latched_ = true;
+  if (t_) send_safe();
+}
+
+void HwBackend::drain() noexcept {
+  Frame f;
+  for (std::size_t i = 0; i < s_.max_frames_per_read && t_->receive(f); ++i) {
+    Decoded d;
+    const Reject r = decode(f, d, rx_seq_);
+    if (r != Reject::none) {
+      ++c_.rejected[static_cast<std::size_t>(r)];
+      pending_ |= r == Reject::sequence_gap ? hal::kSensorSequenceGap : hal::kSensorMalformed;
+      continue;
+    }
+    const std::int64_t now = mono_now_ns();
+    if (d.kind == MessageKind::heartbeat) {
+      ++c_.heartbeats;
+      last_heartbeat_ns_ = now;
+      node_state_fault_ = d.heartbeat.node_state == 3;  // FAULT (latched on the node)
+      continue;
+    }
+    if (d.kind != MessageKind::sensor) continue;  // a VALVE_SETPOINT echoed back: not for us
+    const SensorFrame& sf = d.sensor;
+    const Calibration& cal = s_.calibration;
+    hal::SensorSample smp;
+    smp.sequence = ++c_.samples;
+    smp.stamp_ns = now;
+    smp.position_m = counts_to_position_m(cal.position, sf.position_adc);
+    smp.has_pressure = cal.pressure.fitted && sf.pressure_valid;
+    smp.pressure_Pa = smp.has_pressure ? counts_to_pressure_Pa(cal.pressure, sf.pressure_adc) : 0.0;
+    std::uint32_t st = hal::kSensorOk;
+    if (!position_in_range(cal.position, sf.position_adc)) st |= hal::kSensorOutOfRange;
+    if (sf.adc_fault || sf.valve_fault) st |= hal::kNodeFault;
+    if (sf.setpoint_rejected) st |= hal::kValveRejected;
+    smp.status = st;
+    c_.last_seq_echo = sf.setpoint_seq_echo;
+    newest_ = smp;
+    have_sample_ = true;
+    new_since_read_ = true;
+  }
+  if (t_->link_errors() != link_errors_seen_) {
+    c_.link_errors += t_->link_errors() - link_errors_seen_;
+    link_errors_seen_ = t_->link_errors();
+    pending_ |= hal::kSensorMalformed;
+  }
+}
+
+bool HwBackend::read(std::int64_t now_ns, hal::SensorSample& out) noexcept {
+  if (!t_ || lifecycle_ == hal::Lifecycle::unconfigured || lifecycle_ == hal::Lifecycle::closed) return false;
+  drain();
+  if (s_.sync == SyncPolicy::wait && !new_since_read_) {
+    const std::int64_t deadline = mono_now_ns() + s_.wait_timeout_ns;
+    for (std::int64_t left = s_.wait_timeout_ns; !new_since_read_ && left > 0; left = deadline - mono_now_ns()) {
+      if (!t_->wait_readable(left)) break;
+      drain();
+    }
+    if (!new_since_read_) ++c_.wait_timeouts;
+  }
+  out = newest_;
+  std::uint32_t st = newest_.status | pending_;
+  out.age_ns = std::max<std::int64_t>(0, now_ns - newest_.stamp_ns);
+  if (!new_since_read_) {
+    st |= hal::kSensorStale;
+    ++c_.reads_no_new;
+  }
+  if (out.age_ns > s_.max_sample_age_ns) {
+    st |= hal::kSensorStale;
+    ++c_.reads_too_old;
+  }
+  if (now_ns - last_heartbeat_ns_ > s_.heartbeat_timeout_ns) {
+    st |= hal::kSensorHeartbeatLost;
+    ++c_.reads_heartbeat_lost;
+  }
+  if (node_state_fault_ || !t_->up()) st |= hal::kNodeFault;
+  if (st & hal::kSensorOutOfRange) ++c_.reads_out_of_range;
+  out.status = st;
+  pending_ = hal::kSensorOk;
+  new_since_read_ = false;
+  return true;
+}
+
+bool HwBackend::send_setpoint(double pressure_Pa, bool enable) noexcept {
+  const std::uint16_t mV = pressure_to_setpoint_mV(s_.calibration.valve, pressure_Pa);
+  Frame f;
+  if (!encode(ValveSetpoint{mV, enable, tx_seq_}, f)) return false;  // cannot happen: mV is clamped
+  if (!t_->send(f)) {
+    ++c_.tx_failures;  // the node's watchdog drives its safe setpoint if this persists
+    return false;
+  }
+  c_.last_setpoint_seq = tx_seq_;
+  ++tx_seq_;  // +1 mod 256 per frame sent (the node checks it)
+  ++c_.tx_frames;
+  last_sent_Pa_ = setpoint_mV_to_pressure(s_.calibration.valve, mV);
+  last_sent_enable_ = enable;
+  return true;
+}
+
+bool HwBackend::send_safe() noexcept {
+  return send_setpoint(s_.safe_pressure_Pa, s_.safe_output == SafeOutput::hold);
+}
+
+bool HwBackend::write(std::int64_t /*now_ns*/, const hal::ValveCommand& cmd) noexcept {
+  if (!t_ || lifecycle_ == hal::Lifecycle::unconfigured || lifecycle_ == hal::Lifecycle::closed) return false;
+  if (lifecycle_ != hal::Lifecycle::active || safe_latched_ || !cmd.enable || !std::isfinite(cmd.pressure_Pa))
+    return send_safe();
+  return send_setpoint(std::clamp(cmd.pressure_Pa, s_.valve_min_Pa, s_.valve_max_Pa), true);
+}
+
+}  // namespace pmilc::hw

@@ -1,0 +1,321 @@
+// HwBackend over a real unix seqpacket CanPort, with the node's end played in-process
+// (node_link.hpp): calibration, limits, safe output, every status bit, both sync policies,
+// and zero allocations in read()/write(). Expected values are hand computed from the
+// calibration formulas (calibration.hpp); tolerances are stated where a double is compared.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <thread>
+
+#include "node_link.hpp"
+#include "pmilc/hw/can_port.hpp"
+#include "pmilc/hw/hw_backend.hpp"
+#include "test_support/alloc_counter.hpp"
+
+using namespace pmilc;
+using namespace pmilc::hw;
+
+namespace {
+
+std::int64_t mono_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+Frame sensor(std::uint16_t counts, std::uint8_t seq, bool adc_fault = false, bool rejected = false,
+             std::uint16_t pressure = 0, bool pvalid = false) {
+  SensorFrame s;
+  s.position_adc = counts;
+  s.pressure_adc = pressure;
+  s.pressure_valid = pvalid;
+  s.adc_fault = adc_fault;
+  s.setpoint_rejected = rejected;
+  s.valve_enabled = true;
+  s.seq = seq;
+  Frame f;
+  EXPECT_TRUE(encode(s, f));
+  return f;
+}
+
+Frame heartbeat(std::uint8_t seq, std::uint8_t state = 2) {
+  Frame f;
+  EXPECT_TRUE(encode(Heartbeat{state, 1000u * seq, seq}, f));
+  return f;
+}
+
+class HwBackendTest : public ::testing::Test {
+ protected:
+  void start(HwSettings s = {}) {
+    s.transport.link = "unix:" + node.path();
+    auto port = CanPort::open_unix(node.path(), 1.0);
+    node.accept();
+    ASSERT_TRUE(node.send(sensor(32768, 0)));
+    ASSERT_TRUE(node.send(heartbeat(0)));
+    be = std::make_unique<HwBackend>(s, std::move(port));
+    std::string err;
+    ASSERT_TRUE(be->configure(&err)) << err;
+    ASSERT_TRUE(be->activate(&err)) << err;
+    seq = 1;
+  }
+  // The newest setpoint the host sent (drains the node side).
+  ValveSetpoint last_setpoint() {
+    Frame f;
+    ValveSetpoint last{};
+    bool got = false;
+    while (node.receive(f)) {
+      Decoded d;
+      EXPECT_EQ(decode(f, d), Reject::none);
+      EXPECT_EQ(d.kind, MessageKind::valve_setpoint);
+      last = d.setpoint;
+      got = true;
+    }
+    EXPECT_TRUE(got);
+    return last;
+  }
+  void settle() { std::this_thread::sleep_for(std::chrono::milliseconds(2)); }  // let the datagram land
+
+  hwtest::NodeLink node;
+  std::unique_ptr<HwBackend> be;
+  std::uint8_t seq = 0;
+};
+
+}  // namespace
+
+TEST(HwCalibration, HandComputedValues) {
+  Calibration c;  // defaults: 0–6e5 Pa ↔ 0–10 V, 0.1 m / 65536 counts, zero 32768, 0–10 bar / 65535
+  EXPECT_EQ(pressure_to_setpoint_mV(c.valve, 1.8e5), 3000);  // 1.8e5/6e5 · 10000 mV
+  EXPECT_EQ(pressure_to_setpoint_mV(c.valve, 6.0e5), 10000);
+  EXPECT_EQ(pressure_to_setpoint_mV(c.valve, 7.0e5), 10000);  // clamped to 10 V
+  EXPECT_EQ(pressure_to_setpoint_mV(c.valve, -1.0), 0);
+  EXPECT_EQ(pressure_to_setpoint_mV(c.valve, NAN), 0);
+  EXPECT_EQ(pressure_to_setpoint_mV(c.valve, 30.0), 1);      // 0.5 mV rounds to nearest: 30 Pa = 0.5 mV → 1 (lround)
+  EXPECT_EQ(pressure_to_setpoint_mV(c.valve, 29.0), 0);
+  EXPECT_DOUBLE_EQ(setpoint_mV_to_pressure(c.valve, 3000), 1.8e5);
+  // 655 counts above zero · 0.1/65536 m (an exact binary fraction, so exact equality).
+  EXPECT_EQ(counts_to_position_m(c.position, 33423), 655 * (0.1 / 65536.0));
+  c.position.direction = -1;
+  EXPECT_EQ(counts_to_position_m(c.position, 33423), -655 * (0.1 / 65536.0));
+  EXPECT_DOUBLE_EQ(counts_to_pressure_Pa(c.pressure, 65535), 1.0e6);
+  EXPECT_TRUE(validate(c).empty());
+  c.position.m_per_count = 0.0;
+  EXPECT_NE(validate(c), "");
+}
+
+TEST_F(HwBackendTest, WriteAppliesLimitsCalibrationAndSafeOutput) {
+  start();
+  const auto now = mono_ns();
+  ASSERT_TRUE(be->write(now, {2.4e5, true}));
+  auto sp = last_setpoint();
+  EXPECT_EQ(sp.setpoint_mV, 4000);  // 2.4e5 / 6e5 · 10 V
+  EXPECT_TRUE(sp.enable);
+  const std::uint8_t s0 = sp.seq;
+  ASSERT_TRUE(be->write(now, {7.0e5, true}));  // above valve_max 6e5 → clamped
+  sp = last_setpoint();
+  EXPECT_EQ(sp.setpoint_mV, 10000);
+  EXPECT_EQ(sp.seq, static_cast<std::uint8_t>(s0 + 1));  // +1 per frame
+  ASSERT_TRUE(be->write(now, {NAN, true}));  // non-finite → safe pressure 1.8e5 = 3000 mV
+  EXPECT_EQ(last_setpoint().setpoint_mV, 3000);
+  ASSERT_TRUE(be->write(now, {2.4e5, false}));  // cmd.enable = false → safe
+  EXPECT_EQ(last_setpoint().setpoint_mV, 3000);
+  be->enter_safe_state();  // sends at once …
+  sp = last_setpoint();
+  EXPECT_EQ(sp.setpoint_mV, 3000);
+  EXPECT_TRUE(sp.enable);  // safe_output = hold
+  ASSERT_TRUE(be->write(now, {2.4e5, true}));  // … and stays safe until activate()
+  EXPECT_EQ(last_setpoint().setpoint_mV, 3000);
+  std::string err;
+  ASSERT_TRUE(be->deactivate(&err));
+  ASSERT_TRUE(be->activate(&err));
+  ASSERT_TRUE(be->write(now, {2.4e5, true}));
+  EXPECT_EQ(last_setpoint().setpoint_mV, 4000);
+  ASSERT_TRUE(be->deactivate(&err));
+  EXPECT_EQ(last_setpoint().setpoint_mV, 3000);
+  ASSERT_TRUE(be->write(now, {2.4e5, true}));  // inactive → safe
+  EXPECT_EQ(last_setpoint().setpoint_mV, 3000);
+}
+
+TEST_F(HwBackendTest, SafeOutputDisableSendsEnableZero) {
+  HwSettings s;
+  s.safe_output = SafeOutput::disable;
+  start(s);
+  be->enter_safe_state();
+  EXPECT_FALSE(last_setpoint().enable);
+}
+
+TEST_F(HwBackendTest, ReadCalibratesAndReportsAgeAndStaleness) {
+  HwSettings s;
+  s.calibration.pressure.fitted = true;
+  start(s);
+  hal::SensorSample out;
+  ASSERT_TRUE(be->read(mono_ns(), out));  // the sample that configure() waited for
+  EXPECT_EQ(out.position_m, 0.0);         // 32768 counts = zero
+  node.send(heartbeat(1));
+  ASSERT_TRUE(node.send(sensor(33423, seq++, false, false, 6553, true)));
+  settle();
+  const auto t = mono_ns();
+  ASSERT_TRUE(be->read(t, out));
+  EXPECT_EQ(out.position_m, 655 * (0.1 / 65536.0));
+  EXPECT_TRUE(out.has_pressure);
+  EXPECT_NEAR(out.pressure_Pa, 6553 * (1.0e6 / 65535.0), 1e-6);  // 1 µPa: double rounding only
+  EXPECT_EQ(out.status, hal::kSensorOk);
+  EXPECT_GE(out.age_ns, 0);
+  EXPECT_LT(out.age_ns, 2'000'000);  // received within the 2 ms settle
+  const std::uint64_t seq_before = out.sequence;
+  ASSERT_TRUE(be->read(t + 1'000'000, out));  // nothing new
+  EXPECT_TRUE(out.status & hal::kSensorStale);
+  EXPECT_EQ(out.sequence, seq_before);
+  ASSERT_TRUE(be->read(t + 10'000'000, out));  // 10 ms > max_sample_age 3 ms
+  EXPECT_TRUE(out.status & hal::kSensorStale);
+  EXPECT_GE(out.age_ns, 10'000'000 - 2'000'000);
+  EXPECT_GE(be->counters().reads_too_old, 1u);
+}
+
+TEST_F(HwBackendTest, MalformedAndGapAreFlaggedOnceAndNeverReachTheSample) {
+  start();
+  hal::SensorSample out;
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  Frame bad = sensor(40000, seq++);
+  bad.data[0] ^= 0x01;  // one flipped bit: bad_checksum
+  ASSERT_TRUE(node.send(bad));
+  const std::uint8_t wire[3] = {1, 2, 3};  // a datagram that is not a struct can_frame
+  ASSERT_TRUE(node.send_bytes(wire, sizeof wire));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_TRUE(out.status & hal::kSensorMalformed);
+  EXPECT_TRUE(out.status & hal::kSensorStale);  // the bad frame is no new sample
+  EXPECT_EQ(out.position_m, 0.0);               // still the last good one
+  EXPECT_EQ(be->counters().rejected[static_cast<std::size_t>(Reject::bad_checksum)], 1u);
+  EXPECT_EQ(be->counters().link_errors, 1u);
+  // seq was consumed by the corrupt frame: the next good frame skips it → gap (rejected, resync).
+  ASSERT_TRUE(node.send(sensor(33000, seq++)));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_TRUE(out.status & hal::kSensorSequenceGap);
+  EXPECT_FALSE(out.status & hal::kSensorMalformed);  // cleared after one report
+  ASSERT_TRUE(node.send(sensor(33000, static_cast<std::uint8_t>(seq - 1))));  // repeats the SEQ just resynced to
+  ASSERT_TRUE(node.send(sensor(33001, seq++)));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_EQ(out.status, hal::kSensorMalformed);  // the repeat; the next frame is accepted
+  EXPECT_EQ(out.position_m, 233 * (0.1 / 65536.0));
+}
+
+TEST_F(HwBackendTest, NodeFlagsMapToStatusBits) {
+  start();
+  hal::SensorSample out;
+  ASSERT_TRUE(node.send(sensor(32768, seq++, /*adc_fault=*/true)));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_EQ(out.status, hal::kNodeFault);
+  ASSERT_TRUE(node.send(sensor(32768, seq++, false, /*rejected=*/true)));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_EQ(out.status, hal::kValveRejected);
+  ASSERT_TRUE(node.send(sensor(0, seq++)));  // below a calibrated adc_min? default adc_min = 0: in range
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_EQ(out.status, hal::kSensorOk);
+  ASSERT_TRUE(node.send(heartbeat(1, 3)));  // NODE_STATE = FAULT
+  ASSERT_TRUE(node.send(sensor(0, seq++)));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_EQ(out.status, hal::kNodeFault);
+  node.hang_up();  // the link going down is a node fault too
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_TRUE(out.status & hal::kNodeFault);
+}
+
+TEST_F(HwBackendTest, OutOfRangeCounts) {
+  HwSettings s;
+  s.calibration.position.adc_min = 1000;
+  s.calibration.position.adc_max = 64000;
+  start(s);
+  hal::SensorSample out;
+  ASSERT_TRUE(node.send(sensor(999, seq++)));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_EQ(out.status, hal::kSensorOutOfRange);
+  ASSERT_TRUE(node.send(sensor(1000, seq++)));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_EQ(out.status, hal::kSensorOk);
+}
+
+TEST_F(HwBackendTest, HeartbeatLostAfterTimeout) {
+  HwSettings s;
+  s.heartbeat_timeout_ns = 50'000'000;  // 50 ms
+  s.max_sample_age_ns = 1'000'000'000;
+  start(s);
+  hal::SensorSample out;
+  const auto t0 = mono_ns();  // the last heartbeat arrived before this
+  ASSERT_TRUE(node.send(sensor(32768, seq++)));
+  settle();
+  ASSERT_TRUE(be->read(t0 + 10'000'000, out));
+  EXPECT_FALSE(out.status & hal::kSensorHeartbeatLost);
+  ASSERT_TRUE(be->read(t0 + 60'000'000, out));  // > 50 ms after the last heartbeat
+  EXPECT_TRUE(out.status & hal::kSensorHeartbeatLost);
+  ASSERT_TRUE(node.send(heartbeat(1)));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_FALSE(out.status & hal::kSensorHeartbeatLost);
+}
+
+TEST_F(HwBackendTest, WaitPolicyBlocksUntilAFreshSampleOrTheTimeout) {
+  HwSettings s;
+  s.sync = SyncPolicy::wait;
+  s.wait_timeout_ns = 20'000'000;  // 20 ms
+  start(s);
+  hal::SensorSample out;
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  // No sample comes: read returns after ≈ the timeout, stale-flagged.
+  auto t = mono_ns();
+  ASSERT_TRUE(be->read(t, out));
+  const auto waited = mono_ns() - t;
+  EXPECT_TRUE(out.status & hal::kSensorStale);
+  EXPECT_GE(waited, 19'000'000);  // ppoll may return up to its timer slack early? no: never early by > 1 ms
+  EXPECT_LT(waited, 200'000'000); // generous upper bound for a loaded 2-core CI machine
+  EXPECT_EQ(be->counters().wait_timeouts, 1u);
+  // A sample sent 5 ms into the wait ends it.
+  std::thread sender([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    node.send(sensor(33423, seq));
+  });
+  t = mono_ns();
+  ASSERT_TRUE(be->read(t, out));
+  const auto waited2 = mono_ns() - t;
+  sender.join();
+  EXPECT_FALSE(out.status & hal::kSensorStale);
+  EXPECT_EQ(out.position_m, 655 * (0.1 / 65536.0));
+  EXPECT_GE(waited2, 4'000'000);
+  EXPECT_LT(waited2, 19'000'000);
+}
+
+TEST_F(HwBackendTest, ReadWriteAllocateNothingOver100kTicks) {
+  HwSettings s;
+  s.max_sample_age_ns = 1'000'000'000;
+  start(s);
+  hal::SensorSample out;
+  Frame f;
+  std::uint64_t sent = 0, received = 0, bad_status = 0;
+  while (node.receive(f)) {
+  }  // the safe setpoint configure() sent
+  const pmilc::test::AllocationScope scope;
+  for (int k = 0; k < 100'000; ++k) {
+    if (node.send(sensor(static_cast<std::uint16_t>(32768 + (k % 1000)), seq++))) ++sent;
+    if (k % 100 == 0) node.send(heartbeat(static_cast<std::uint8_t>(k / 100 + 1)));
+    const auto now = mono_ns();
+    if (!be->read(now, out)) ++bad_status;
+    if (out.status & (hal::kSensorMalformed | hal::kSensorSequenceGap)) ++bad_status;
+    be->write(now, {1.8e5 + 1e3 * (k % 7), true});
+    while (node.receive(f)) ++received;
+  }
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_EQ(sent, 100'000u);
+  EXPECT_EQ(received, 100'000u);
+  EXPECT_EQ(bad_status, 0u);
+  EXPECT_EQ(be->counters().samples, 100'001u);  // + the one configure() waited for
+}
