@@ -1,0 +1,180 @@
+// Sampled-loop gain limit: the largest feedback gain the 1 kHz loop tolerates.
+//
+// The paper's barrier feedback (16a)/(16b) is a continuous-time law whose effective
+// gain p·cos⁻²(π z2²/(2kb2²)) grows without bound near the barrier. A sampled loop
+// cannot follow it there: past some gain the closed discrete loop has an eigenvalue
+// outside the unit circle and the barrier is left within a few ticks. This header
+// computes that gain from a LOCAL linear model of (1) (worst branch chosen by the
+// caller), the tick, the valve lag, the sensor delay and the velocity estimator.
+//
+// Loop, one tick k (what the study runner and the daemon do, in this order):
+//   y[k]  = x1(t_{k−d})                            sensor, d ticks of delay
+//   x̂[k]  = estimator(y[k], u[k−1])                plant-state | filtered FD | Kalman
+//   u[k]  = −kv·(x̂2[k] + r·x̂1[k])                 the feedback under test (r = kp/kv [1/s])
+//   over [t_k, t_{k+1}]: u held (ZOH) → valve lag τ Ṗa = u − Pa → plant
+//   plant:  ẋ1 = x2,  ẋ2 = −K̄ x1 − B̄ x2 + c·Pa    (3) linearised on one branch of (44)
+// The loop is linear in the stacked state ξ = [x1, x2, (Pa), y-delay line (d),
+// estimator state (0 or 2), u[k−1]], ξ[k+1] = Φ(kv)·ξ[k]. It is stable iff the
+// spectral radius ρ(Φ) < 1. The limit kv* is the first kv on a geometric scan at
+// which ρ ≥ 1, refined by bisection (ρ need not be monotone in kv: taking the FIRST
+// crossing keeps [0, kv*) stable at every scanned point).
+// Configure-time only (allocates, uses Eigen's eigen-solver): never per tick.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "pmilc/core/discretize.hpp"
+
+namespace pmilc::core {
+
+// Local linear model of (1) on one branch of (44): ẍ = −K̄ x − B̄ ẋ + c·Pa.
+struct LoopPlant {
+  double Kbar = 0.0;  // K(P)/M [1/s²]
+  double Bbar = 0.0;  // B(P)/M [1/s]
+  double c = 0.0;     // ∂ẍ/∂P = (F1 − K1 x_s − B1 ẋ_s)/M [(m/s²)/Pa]
+};
+
+// Local model of the physical plant (1) at an operating point (x_s, ẋ_s, P) on the given
+// damping branch: the spring branch is the one P lies on.
+[[nodiscard]] inline LoopPlant local_plant(const PhysicalParams& p, double x_s_m, double xdot_s_mps, double P_Pa,
+                                           DampingBranch branch) noexcept {
+  const AffineInPressure& K = p.spring_coeffs(p.spring_branch(P_Pa));
+  const AffineInPressure& B = p.damping_coeffs(branch);
+  return {K.at(P_Pa) / p.mass_kg, B.at(P_Pa) / p.mass_kg,
+          (p.force.slope - K.slope * x_s_m - B.slope * xdot_s_mps) / p.mass_kg};
+}
+
+enum class LoopEstimatorKind { plant_state, filtered_difference, kalman };
+
+// The velocity estimator in the loop, as a linear map (matches core/estimator.hpp).
+struct LoopEstimator {
+  LoopEstimatorKind kind = LoopEstimatorKind::plant_state;
+  double fd_alpha = 1.0;                                  // FilteredDifference::alpha()
+  Eigen::Matrix2d A = Eigen::Matrix2d::Identity();        // Kalman model (ZOH at dt), may differ from the plant
+  Eigen::Vector2d B = Eigen::Vector2d::Zero();
+  Eigen::Vector2d K = Eigen::Vector2d::Zero();            // SteadyStateKalman::gain()
+};
+
+struct LoopTiming {
+  double dt_s = 1e-3;          // tick [s]
+  double valve_lag_s = 0.0;    // first-order valve lag τ [s]; 0 = none
+  int sensor_delay_ticks = 0;  // d
+};
+
+namespace detail {
+// ZOH of the plant with the valve lag as a third state (or without it when τ = 0).
+inline void plant_zoh(const LoopPlant& pl, const LoopTiming& t, Eigen::MatrixXd& Ad, Eigen::VectorXd& Bd) {
+  if (t.valve_lag_s > 0.0) {
+    ContinuousLti<3> c;
+    c.A << 0.0, 1.0, 0.0, -pl.Kbar, -pl.Bbar, pl.c, 0.0, 0.0, -1.0 / t.valve_lag_s;
+    c.B << 0.0, 0.0, 1.0 / t.valve_lag_s;
+    const DiscreteStateSpace<3> d = discretize_zoh(c, t.dt_s);
+    Ad = d.A;
+    Bd = d.B;
+  } else {
+    ContinuousLti<2> c;
+    c.A << 0.0, 1.0, -pl.Kbar, -pl.Bbar;
+    c.B << 0.0, pl.c;
+    const DiscreteStateSpace<2> d = discretize_zoh(c, t.dt_s);
+    Ad = d.A;
+    Bd = d.B;
+  }
+}
+}  // namespace detail
+
+// Φ(kv) of the loop above for u = −kv·(x̂2 + r·x̂1).
+[[nodiscard]] inline Eigen::MatrixXd closed_loop_matrix(const LoopPlant& pl, const LoopTiming& t,
+                                                        const LoopEstimator& est, double kv, double r) {
+  if (t.sensor_delay_ticks < 0) throw std::invalid_argument("gain limit: sensor delay must be >= 0 ticks");
+  Eigen::MatrixXd Ad;
+  Eigen::VectorXd Bd;
+  detail::plant_zoh(pl, t, Ad, Bd);
+  const Eigen::Index np = Ad.rows();
+  const Eigen::Index nd = t.sensor_delay_ticks;
+  const Eigen::Index ne = est.kind == LoopEstimatorKind::plant_state ? 0 : 2;
+  const Eigen::Index iy = np, ie = np + nd, iu = np + nd + ne, n = iu + 1;
+  Eigen::MatrixXd Phi = Eigen::MatrixXd::Zero(n, n);
+  // Columns of Φ: advance each unit vector through one tick (the map is linear).
+  for (Eigen::Index j = 0; j < n; ++j) {
+    Eigen::VectorXd xi = Eigen::VectorXd::Zero(n);
+    xi(j) = 1.0;
+    const double y = nd == 0 ? xi(0) : xi(iy + nd - 1);  // x1(t_{k−d})
+    const double u_prev = xi(iu);
+    Eigen::Vector2d xhat = Eigen::Vector2d::Zero(), est_next = Eigen::Vector2d::Zero();
+    switch (est.kind) {
+      case LoopEstimatorKind::plant_state: xhat << xi(0), xi(1); break;
+      case LoopEstimatorKind::filtered_difference: {  // estimator state [y[k−1], v[k−1]]
+        const double v = xi(ie + 1) + est.fd_alpha * ((y - xi(ie)) / t.dt_s - xi(ie + 1));
+        xhat << y, v;
+        est_next << y, v;
+        break;
+      }
+      case LoopEstimatorKind::kalman: {  // estimator state x̂[k−1]
+        const Eigen::Vector2d prior = est.A * xi.segment<2>(ie) + est.B * u_prev;
+        xhat = prior + est.K * (y - prior(0));
+        est_next = xhat;
+        break;
+      }
+    }
+    const double u = -kv * (xhat(1) + r * xhat(0));
+    Eigen::VectorXd next = Eigen::VectorXd::Zero(n);
+    next.head(np) = Ad * xi.head(np) + Bd * u;
+    if (nd > 0) {
+      next(iy) = xi(0);
+      for (Eigen::Index m = 1; m < nd; ++m) next(iy + m) = xi(iy + m - 1);
+    }
+    if (ne > 0) next.segment<2>(ie) = est_next;
+    next(iu) = u;
+    Phi.col(j) = next;
+  }
+  return Phi;
+}
+
+[[nodiscard]] inline double spectral_radius(const Eigen::MatrixXd& Phi) {
+  Eigen::EigenSolver<Eigen::MatrixXd> es(Phi, false);
+  if (es.info() != Eigen::Success) throw std::invalid_argument("gain limit: eigenvalue computation failed");
+  return es.eigenvalues().cwiseAbs().maxCoeff();
+}
+
+struct GainLimit {
+  double kv_max = 0.0;        // largest stable kv [Pa/(m/s)] (first crossing of ρ = 1)
+  double rho_at_zero = 0.0;   // ρ(Φ(0)): the open loop (must be < 1)
+  bool bounded = true;        // false: still stable at kv_search_max (kv_max = that value)
+};
+
+// kv* for the direction u = −kv·(x̂2 + r·x̂1). Throws if the open loop is not stable.
+// rel_tol: relative width of the final bisection bracket.
+[[nodiscard]] inline GainLimit velocity_gain_limit(const LoopPlant& pl, const LoopTiming& t, const LoopEstimator& est,
+                                                   double r, double kv_search_max = 1e12, double rel_tol = 1e-6) {
+  if (!(t.dt_s > 0.0) || !(pl.c > 0.0) || !std::isfinite(pl.Kbar) || !std::isfinite(pl.Bbar) || !(r >= 0.0))
+    throw std::invalid_argument("gain limit: need dt > 0, input gain c > 0, finite K̄, B̄ and r >= 0");
+  GainLimit g;
+  g.rho_at_zero = spectral_radius(closed_loop_matrix(pl, t, est, 0.0, r));
+  if (!(g.rho_at_zero < 1.0))
+    throw std::invalid_argument("gain limit: the open loop is not stable (rho = " + std::to_string(g.rho_at_zero) + ")");
+  auto stable = [&](double kv) { return spectral_radius(closed_loop_matrix(pl, t, est, kv, r)) < 1.0; };
+  // Geometric scan from a gain far below any PM loop's limit (loop gain c·kv ≈ 1e-6·dt⁻¹).
+  double lo = 1e-6 / (pl.c * t.dt_s), hi = lo;
+  while (hi < kv_search_max) {
+    hi = std::min(hi * 1.25, kv_search_max);
+    if (!stable(hi)) break;
+    lo = hi;
+  }
+  if (lo >= kv_search_max) {
+    g.kv_max = kv_search_max;
+    g.bounded = false;
+    return g;
+  }
+  while (hi - lo > rel_tol * hi) {
+    const double mid = 0.5 * (lo + hi);
+    (stable(mid) ? lo : hi) = mid;
+  }
+  g.kv_max = lo;
+  return g;
+}
+
+}  // namespace pmilc::core

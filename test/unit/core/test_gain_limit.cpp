@@ -1,0 +1,154 @@
+// Sampled-loop gain limit (gain_limit.hpp): against a closed-form Jury test and against an
+// independent simulation of the continuous plant with valve lag, delay and estimator.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "pmilc/core/estimator.hpp"
+#include "pmilc/core/gain_limit.hpp"
+
+namespace pc = pmilc::core;
+
+namespace {
+
+pc::LoopPlant high_branch() {  // (3) at P0 = 1.8e5 Pa, inflation, 49 N: c = 2.93e-4, K̄ = 1265, B̄ = 561
+  const pc::PhysicalParams p;
+  return pc::local_plant(p, p.equilibrium_contraction(1.8e5), 0.0, 1.8e5, pc::DampingBranch::inflation);
+}
+pc::LoopPlant low_branch() {  // low-K branch of (44), the descending half of the 0–30 mm reference
+  const pc::PhysicalParams p;
+  return pc::local_plant(p, 0.067, 0.0, 1.6e5, pc::DampingBranch::deflation);
+}
+
+// Independent check: the continuous plant integrated by RK4 (50 substeps per tick, lag as a
+// state), the sensor delay line, the estimator and u = −kv(x̂2 + r x̂1), from a 1 mm offset.
+// Returns max |x1| over the last 500 of 6000 ticks [m].
+double simulate(const pc::LoopPlant& pl, const pc::LoopTiming& t, const pc::LoopEstimator& est, double kv, double r) {
+  double x1 = 1e-3, x2 = 0.0, Pa = 0.0, u_prev = 0.0;
+  double ydel[8] = {x1, x1, x1, x1, x1, x1, x1, x1};
+  double fd_prev = x1, fd_v = 0.0;
+  Eigen::Vector2d xk(x1, 0.0);
+  double tail = 0.0;
+  const int S = 50;
+  const double h = t.dt_s / S;
+  for (int k = 0; k < 6000; ++k) {
+    const double y = t.sensor_delay_ticks == 0 ? x1 : ydel[t.sensor_delay_ticks - 1];
+    double xh1 = x1, xh2 = x2;
+    if (est.kind == pc::LoopEstimatorKind::filtered_difference) {
+      fd_v += est.fd_alpha * ((y - fd_prev) / t.dt_s - fd_v);
+      fd_prev = y;
+      xh1 = y;
+      xh2 = fd_v;
+    } else if (est.kind == pc::LoopEstimatorKind::kalman) {
+      const Eigen::Vector2d prior = est.A * xk + est.B * u_prev;
+      xk = prior + est.K * (y - prior(0));
+      xh1 = xk(0);
+      xh2 = xk(1);
+    }
+    const double u = -kv * (xh2 + r * xh1);
+    for (int m = 7; m > 0; --m) ydel[m] = ydel[m - 1];
+    ydel[0] = x1;
+    auto f = [&](double a, double b, double P, double& da, double& db, double& dP) {
+      da = b;
+      db = -pl.Kbar * a - pl.Bbar * b + pl.c * (t.valve_lag_s > 0 ? P : u);
+      dP = t.valve_lag_s > 0 ? (u - P) / t.valve_lag_s : 0.0;
+    };
+    for (int s = 0; s < S; ++s) {
+      double a1, b1, p1, a2, b2, p2, a3, b3, p3, a4, b4, p4;
+      f(x1, x2, Pa, a1, b1, p1);
+      f(x1 + h / 2 * a1, x2 + h / 2 * b1, Pa + h / 2 * p1, a2, b2, p2);
+      f(x1 + h / 2 * a2, x2 + h / 2 * b2, Pa + h / 2 * p2, a3, b3, p3);
+      f(x1 + h * a3, x2 + h * b3, Pa + h * p3, a4, b4, p4);
+      x1 += h / 6 * (a1 + 2 * a2 + 2 * a3 + a4);
+      x2 += h / 6 * (b1 + 2 * b2 + 2 * b3 + b4);
+      Pa += h / 6 * (p1 + 2 * p2 + 2 * p3 + p4);
+    }
+    u_prev = u;
+    if (!std::isfinite(x1)) return INFINITY;
+    if (k >= 5500) tail = std::max(tail, std::abs(x1));
+  }
+  return tail;
+}
+
+}  // namespace
+
+// Plant-state feedback, no lag, no delay: Φ = Ad − Bd·[r, 1]·kv is 2×2, its characteristic
+// polynomial z² + a1 z + a0 has a1 = −tr Φ, a0 = det Φ, both affine in kv. Jury: stable iff
+// |a0| < 1, 1 + a1 + a0 > 0, 1 − a1 + a0 > 0; the limit is the smallest kv > 0 where one of
+// them becomes an equality — solved here in closed form.
+TEST(GainLimit, MatchesJuryClosedFormForTheSecondOrderLoop) {
+  for (const pc::LoopPlant pl : {high_branch(), low_branch()}) {
+    for (const double r : {0.0, 3.0, 100.0}) {
+      pc::ContinuousLti<2> c;
+      c.A << 0.0, 1.0, -pl.Kbar, -pl.Bbar;
+      c.B << 0.0, pl.c;
+      const auto d = pc::discretize_zoh(c, 1e-3);
+      const Eigen::RowVector2d F(r, 1.0);
+      auto coeffs = [&](double kv, double& a1, double& a0) {
+        const Eigen::Matrix2d P = d.A - d.B * F * kv;
+        a1 = -P.trace();
+        a0 = P.determinant();
+      };
+      double a1_0, a0_0, a1_1, a0_1;
+      coeffs(0.0, a1_0, a0_0);
+      coeffs(1.0, a1_1, a0_1);
+      const double s1 = a1_1 - a1_0, s0 = a0_1 - a0_0;  // slopes in kv
+      double lim = INFINITY;
+      auto cand = [&](double num, double den) { if (den != 0.0 && num / den > 0.0) lim = std::min(lim, num / den); };
+      cand(1.0 - a0_0, s0);             // a0 = 1
+      cand(-1.0 - a0_0, s0);            // a0 = −1
+      cand(-(1.0 + a1_0 + a0_0), s1 + s0);  // 1 + a1 + a0 = 0
+      cand(-(1.0 - a1_0 + a0_0), s0 - s1);  // 1 − a1 + a0 = 0
+      const pc::GainLimit g = pc::velocity_gain_limit(pl, {1e-3, 0.0, 0}, pc::LoopEstimator{}, r);
+      // Bisection to 1e-6 relative; the eigen-solver's radius is exact to ~1e-12 near 1.
+      EXPECT_NEAR(g.kv_max, lim, 2e-6 * lim) << "c = " << pl.c << ", r = " << r;
+    }
+  }
+}
+
+// Issue 3's fact: at a 1 ms tick, plant-state velocity feedback on (3) at P0 goes unstable at
+// about 7e6 Pa/(m/s); the Jury value above makes that precise, here only the order is checked.
+TEST(GainLimit, ReproducesTheIssueFactsOrderOfMagnitude) {
+  const double hi = pc::velocity_gain_limit(high_branch(), {1e-3, 0.0, 0}, pc::LoopEstimator{}, 0.0).kv_max;
+  EXPECT_GT(hi, 6e6);
+  EXPECT_LT(hi, 8e6);
+  // The low-K branch has a ~9–11× larger input gain: its limit is that much lower.
+  const double lo = pc::velocity_gain_limit(low_branch(), {1e-3, 0.0, 0}, pc::LoopEstimator{}, 0.0).kv_max;
+  EXPECT_GT(hi / lo, 8.0);
+  EXPECT_LT(hi / lo, 13.0);
+}
+
+// Just below the limit the independent simulation decays; just above it grows. At ±10 % the
+// spectral radius is ~1e-4…1e-2 away from 1; over 6000 ticks that means decay below the 1 mm
+// start vs growth past twice it (the Kalman/low-branch case crosses with a slow real mode, so
+// its growth is the slowest: ≈ 2.6× in 6000 ticks).
+TEST(GainLimit, BelowStableAboveUnstableInAnIndependentSimulation) {
+  const pc::PhysicalParams p;
+  const auto nominal = pc::nominal_discrete_model(p, 1.8e5, pc::DampingBranch::inflation, 1e-3);
+  const pc::SteadyStateKalman kf(nominal, pc::KalmanNoise{4.0, 2.1e-5 * 2.1e-5});
+  pc::LoopEstimator kal;
+  kal.kind = pc::LoopEstimatorKind::kalman;
+  kal.A = nominal.A;
+  kal.B = nominal.B;
+  kal.K = kf.gain();
+  pc::LoopEstimator fd;
+  fd.kind = pc::LoopEstimatorKind::filtered_difference;
+  fd.fd_alpha = pc::FilteredDifference(1e-3, 20.0).alpha();
+  struct Case { pc::LoopPlant pl; pc::LoopTiming t; pc::LoopEstimator e; double r; };
+  const Case cases[] = {{high_branch(), {1e-3, 0.01, 1}, fd, 3.0},
+                        {low_branch(), {1e-3, 0.01, 1}, fd, 3.0},
+                        {low_branch(), {1e-3, 0.01, 1}, kal, 0.0},
+                        {high_branch(), {1e-3, 0.0, 0}, pc::LoopEstimator{}, 0.0}};
+  for (const Case& c : cases) {
+    const pc::GainLimit g = pc::velocity_gain_limit(c.pl, c.t, c.e, c.r);
+    ASSERT_TRUE(g.bounded);
+    EXPECT_LT(simulate(c.pl, c.t, c.e, 0.9 * g.kv_max, c.r), 1e-3) << "kv* = " << g.kv_max;
+    EXPECT_GT(simulate(c.pl, c.t, c.e, 1.1 * g.kv_max, c.r), 2e-3) << "kv* = " << g.kv_max;
+  }
+}
+
+TEST(GainLimit, RefusesBadInputWithOneLine) {
+  EXPECT_THROW((void)pc::velocity_gain_limit({1265, 561, 0.0}, {1e-3, 0.0, 0}, {}, 0.0), std::invalid_argument);
+  EXPECT_THROW((void)pc::velocity_gain_limit({1265, 561, 2.9e-4}, {0.0, 0.0, 0}, {}, 0.0), std::invalid_argument);
+  EXPECT_THROW((void)pc::velocity_gain_limit({1265, 561, 2.9e-4}, {1e-3, 0.0, -1}, {}, 0.0), std::invalid_argument);
+}
