@@ -26,6 +26,25 @@ namespace {
 // Software filter (the same IDs as the kernel filter of SocketCAN): what the host accepts.
 bool node_id(canid_t id) noexcept { return id == kSensorId || id == kHeartbeatId; }
 
+// The kernel's receive timestamp (SO_TIMESTAMPNS, CLOCK_REALTIME) as CLOCK_MONOTONIC [ns]; 0 if absent.
+std::int64_t kernel_stamp_to_mono(msghdr& msg) noexcept {
+  for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c; c = CMSG_NXTHDR(&msg, c)) {
+    if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_TIMESTAMPNS) continue;
+    timespec k{}, rt{}, mo{};
+    std::memcpy(&k, CMSG_DATA(c), sizeof k);
+    clock_gettime(CLOCK_REALTIME, &rt);
+    clock_gettime(CLOCK_MONOTONIC, &mo);
+    const std::int64_t age = (static_cast<std::int64_t>(rt.tv_sec) - k.tv_sec) * 1'000'000'000 + (rt.tv_nsec - k.tv_nsec);
+    return static_cast<std::int64_t>(mo.tv_sec) * 1'000'000'000 + mo.tv_nsec - age;
+  }
+  return 0;
+}
+
+void enable_timestamps(int fd) noexcept {
+  const int on = 1;
+  (void)::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);  // best effort: else the backend stamps
+}
+
 }  // namespace
 
 std::unique_ptr<CanPort> CanPort::open_socketcan(const std::string& ifname) {
@@ -47,6 +66,7 @@ std::unique_ptr<CanPort> CanPort::open_socketcan(const std::string& ifname) {
   addr.can_family = AF_CAN;
   addr.can_ifindex = ifr.ifr_ifindex;
   if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) < 0) fail("socketcan:" + ifname + ": bind", errno);
+  enable_timestamps(fd);
   return port;
 }
 
@@ -64,6 +84,7 @@ std::unique_ptr<CanPort> CanPort::open_unix(const std::string& path, double conn
       std::unique_ptr<CanPort> port(new CanPort(fd, Kind::unix_seqpacket));
       const int flags = ::fcntl(fd, F_GETFL);
       if (flags < 0 || ::fcntl(fd, F_SETFL, flags | O_NONBLOCK) < 0) fail("unix:" + path + ": O_NONBLOCK", errno);
+      enable_timestamps(fd);
       return port;
     }
     const int err = errno;
@@ -81,11 +102,18 @@ void CanPort::close_fd() noexcept {
   fd_ = -1;
 }
 
-bool CanPort::receive(Frame& out) noexcept {
+bool CanPort::receive(Frame& out, std::int64_t* rx_mono_ns) noexcept {
   while (fd_ >= 0) {
     // Larger than struct can_frame, so an oversize datagram (e.g. canfd_frame) is seen as such.
     alignas(can_frame) unsigned char buf[CANFD_MTU + 8];
-    const ssize_t n = ::recv(fd_, buf, sizeof buf, MSG_DONTWAIT);
+    alignas(cmsghdr) unsigned char ctrl[CMSG_SPACE(sizeof(timespec))];
+    iovec iov{buf, sizeof buf};
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = ctrl;
+    msg.msg_controllen = sizeof ctrl;
+    const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
     if (n < 0) {
       if (errno == EINTR) continue;
       if (errno == EAGAIN || errno == EWOULDBLOCK) return false;
@@ -106,6 +134,7 @@ bool CanPort::receive(Frame& out) noexcept {
     out.dlc = cf.len;
     std::memcpy(out.data.data(), cf.data, 8);
     for (std::size_t i = cf.len; i < 8; ++i) out.data[i] = 0;
+    if (rx_mono_ns) *rx_mono_ns = kernel_stamp_to_mono(msg);
     return true;
   }
   return false;

@@ -84,7 +84,8 @@ void HwBackend::enter_safe_state() noexcept {
 
 void HwBackend::drain() noexcept {
   Frame f;
-  for (std::size_t i = 0; i < s_.max_frames_per_read && t_->receive(f); ++i) {
+  std::int64_t rx_ns = 0;
+  for (std::size_t i = 0; i < s_.max_frames_per_read && t_->receive(f, &rx_ns); ++i) {
     Decoded d;
     const Reject r = decode(f, d, rx_seq_);
     if (r != Reject::none) {
@@ -92,7 +93,7 @@ void HwBackend::drain() noexcept {
       pending_ |= r == Reject::sequence_gap ? hal::kSensorSequenceGap : hal::kSensorMalformed;
       continue;
     }
-    const std::int64_t now = mono_now_ns();
+    const std::int64_t now = rx_ns > 0 ? rx_ns : mono_now_ns();  // receive time of this frame
     if (d.kind == MessageKind::heartbeat) {
       ++c_.heartbeats;
       last_heartbeat_ns_ = now;

@@ -21,12 +21,24 @@ LcmTransport::LcmTransport(const LcmChannels& ch) : ch_(ch), lcm_(std::make_uniq
 
 LcmTransport::~LcmTransport() = default;
 
-void LcmTransport::push(const Frame& f) noexcept {
+namespace {
+// lcm's recv_utime is CLOCK_REALTIME [µs]; the backend works in CLOCK_MONOTONIC [ns].
+std::int64_t realtime_us_to_mono_ns(std::int64_t utime) noexcept {
+  timespec rt{}, mo{};
+  clock_gettime(CLOCK_REALTIME, &rt);
+  clock_gettime(CLOCK_MONOTONIC, &mo);
+  const std::int64_t off = (static_cast<std::int64_t>(rt.tv_sec) - mo.tv_sec) * 1'000'000'000 + (rt.tv_nsec - mo.tv_nsec);
+  return utime * 1000 - off;
+}
+}  // namespace
+
+void LcmTransport::push(const Frame& f, std::int64_t recv_utime) noexcept {
   if (size_ == kRing) {  // the backend did not drain: drop the oldest (it shows as a sequence gap)
     head_ = (head_ + 1) % kRing;
     --size_;
   }
   ring_[(head_ + size_) % kRing] = f;
+  ring_rx_ns_[(head_ + size_) % kRing] = recv_utime > 0 ? realtime_us_to_mono_ns(recv_utime) : 0;
   ++size_;
 }
 
@@ -34,7 +46,7 @@ namespace {
 bool fits(std::int64_t v, std::int64_t hi) { return v >= 0 && v <= hi; }
 }  // namespace
 
-void LcmTransport::on_sensor(const lcm::ReceiveBuffer*, const std::string&, const pmilc_io::pmilc_io_sensor_t* m) {
+void LcmTransport::on_sensor(const lcm::ReceiveBuffer* rb, const std::string&, const pmilc_io::pmilc_io_sensor_t* m) {
   if (!fits(m->position_adc, 65535) || !fits(m->pressure_adc, 65535) || !fits(m->setpoint_seq_echo, 255) ||
       !fits(m->seq, 255)) {
     ++link_errors_;
@@ -51,10 +63,10 @@ void LcmTransport::on_sensor(const lcm::ReceiveBuffer*, const std::string&, cons
   s.setpoint_seq_echo = static_cast<std::uint8_t>(m->setpoint_seq_echo);
   s.seq = static_cast<std::uint8_t>(m->seq);
   Frame f;
-  if (encode(s, f)) push(f);
+  if (encode(s, f)) push(f, rb->recv_utime);
 }
 
-void LcmTransport::on_heartbeat(const lcm::ReceiveBuffer*, const std::string&,
+void LcmTransport::on_heartbeat(const lcm::ReceiveBuffer* rb, const std::string&,
                                 const pmilc_io::pmilc_io_heartbeat_t* m) {
   Heartbeat h;
   if (!fits(m->node_state, kNodeStateMax) || !fits(m->uptime_ms, 4294967295LL) || !fits(m->seq, 255)) {
@@ -65,10 +77,10 @@ void LcmTransport::on_heartbeat(const lcm::ReceiveBuffer*, const std::string&,
   h.uptime_ms = static_cast<std::uint32_t>(m->uptime_ms);
   h.seq = static_cast<std::uint8_t>(m->seq);
   Frame f;
-  if (encode(h, f)) push(f);
+  if (encode(h, f)) push(f, rb->recv_utime);
 }
 
-bool LcmTransport::receive(Frame& out) noexcept {
+bool LcmTransport::receive(Frame& out, std::int64_t* rx_mono_ns) noexcept {
   if (size_ == 0) {
     // Dispatch whatever is waiting, without blocking.
     while (size_ < kRing && lcm_->handleTimeout(0) > 0) {
@@ -76,6 +88,7 @@ bool LcmTransport::receive(Frame& out) noexcept {
   }
   if (size_ == 0) return false;
   out = ring_[head_];
+  if (rx_mono_ns) *rx_mono_ns = ring_rx_ns_[head_];
   head_ = (head_ + 1) % kRing;
   --size_;
   return true;

@@ -23,12 +23,12 @@ int main() {
   if (!encode(ValveSetpoint{3000, true, 1}, setpoint) || !encode(SensorFrame{1234, 0, false, false, false, false, true, 1, 7}, sample))
     return 1;
   if (!a->send(setpoint) || !a->send(sample)) { std::printf("FAIL: send on vcan0\n"); return 1; }
-  if (!b->wait_readable(500'000'000) || !b->receive(got)) { std::printf("FAIL: nothing received\n"); return 1; }
+  if (!b->wait_readable(500'000'000) || !b->receive(got, nullptr)) { std::printf("FAIL: nothing received\n"); return 1; }
   if (got.id != kSensorId || got.data != sample.data) {
     std::printf("FAIL: received id 0x%X, expected the SENSOR frame (the filter must drop 0x100)\n", got.id);
     return 1;
   }
-  if (b->receive(got)) { std::printf("FAIL: a second frame arrived (id 0x%X)\n", got.id); return 1; }
+  if (b->receive(got, nullptr)) { std::printf("FAIL: a second frame arrived (id 0x%X)\n", got.id); return 1; }
   std::printf("PASS: vcan0 round trip, kernel filter drops 0x100\n");
   return 0;
 }

@@ -161,8 +161,10 @@ TEST_F(HwBackendTest, ReadCalibratesAndReportsAgeAndStaleness) {
   EXPECT_TRUE(out.has_pressure);
   EXPECT_NEAR(out.pressure_Pa, 6553 * (1.0e6 / 65535.0), 1e-6);  // 1 µPa: double rounding only
   EXPECT_EQ(out.status, hal::kSensorOk);
-  EXPECT_GE(out.age_ns, 0);
-  EXPECT_LT(out.age_ns, 2'000'000);  // received within the 2 ms settle
+  // The age counts from the kernel receive timestamp: the frame waited the ≥ 2 ms settle in
+  // the socket (0.1 ms margin for the realtime→monotonic conversion of the stamp).
+  EXPECT_GE(out.age_ns, 1'900'000);
+  EXPECT_LT(out.age_ns, 100'000'000);  // generous: a loaded CI machine
   const std::uint64_t seq_before = out.sequence;
   ASSERT_TRUE(be->read(t + 1'000'000, out));  // nothing new
   EXPECT_TRUE(out.status & hal::kSensorStale);

@@ -24,7 +24,7 @@ class CanPort final : public FrameTransport {
   [[nodiscard]] std::string_view kind() const noexcept override {
     return kind_ == Kind::socketcan ? "socketcan" : "unix";
   }
-  bool receive(Frame& out) noexcept override;
+  bool receive(Frame& out, std::int64_t* rx_mono_ns) noexcept override;
   bool send(const Frame& f) noexcept override;
   bool wait_readable(std::int64_t timeout_ns) noexcept override;
   [[nodiscard]] std::uint64_t link_errors() const noexcept override { return link_errors_; }

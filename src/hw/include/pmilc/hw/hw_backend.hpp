@@ -3,7 +3,8 @@
 //
 // read(now): drains at most max_frames_per_read frames, decodes each (io_codec.hpp; a
 // rejected frame never reaches the sample), keeps the newest sensor sample, stamped with
-// CLOCK_MONOTONIC at its receipt; reports (hal::SensorStatus):
+// CLOCK_MONOTONIC at its receipt (the kernel receive timestamp, SO_TIMESTAMPNS, where
+// the link has one, so the age includes the time the frame waited in the socket); reports (hal::SensorStatus):
 //   kSensorStale          no new sample since the last read, or age > max_sample_age
 //   kSensorSequenceGap    a SENSOR/heartbeat sequence gap since the last read
 //   kSensorMalformed      a frame rejected for wrong DLC, CRC, reserved bits, range, repeat,

@@ -32,7 +32,7 @@ class LcmTransport final : public FrameTransport {
   LcmTransport& operator=(const LcmTransport&) = delete;
 
   [[nodiscard]] std::string_view kind() const noexcept override { return "lcm"; }
-  bool receive(Frame& out) noexcept override;
+  bool receive(Frame& out, std::int64_t* rx_mono_ns) noexcept override;
   bool send(const Frame& f) noexcept override;
   bool wait_readable(std::int64_t timeout_ns) noexcept override;
   [[nodiscard]] std::uint64_t link_errors() const noexcept override { return link_errors_; }
@@ -43,11 +43,12 @@ class LcmTransport final : public FrameTransport {
   void on_heartbeat(const lcm::ReceiveBuffer* rb, const std::string& ch, const pmilc_io::pmilc_io_heartbeat_t* m);
 
  private:
-  void push(const Frame& f) noexcept;
+  void push(const Frame& f, std::int64_t recv_utime) noexcept;
   LcmChannels ch_;
   std::unique_ptr<lcm::LCM> lcm_;
   static constexpr std::size_t kRing = 64;
   std::array<Frame, kRing> ring_{};
+  std::array<std::int64_t, kRing> ring_rx_ns_{};  // CLOCK_MONOTONIC receive times
   std::size_t head_ = 0, size_ = 0;
   std::uint64_t link_errors_ = 0;
 };

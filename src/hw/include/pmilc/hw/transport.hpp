@@ -19,7 +19,9 @@ class FrameTransport {
   virtual ~FrameTransport() = default;
   [[nodiscard]] virtual std::string_view kind() const noexcept = 0;
   // One waiting frame (true), or nothing waiting / link down (false). Never blocks.
-  virtual bool receive(Frame& out) noexcept = 0;
+  // *rx_mono_ns: CLOCK_MONOTONIC time the frame was received (kernel timestamp where the
+  // link has one), or 0 if unknown (the caller then stamps it itself).
+  virtual bool receive(Frame& out, std::int64_t* rx_mono_ns) noexcept = 0;
   // Queue one frame for sending; false if it could not be queued (counted by the caller).
   virtual bool send(const Frame& f) noexcept = 0;
   // Block up to timeout_ns [ns] until a frame may be received; true if one may be.
