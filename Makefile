@@ -1,6 +1,6 @@
 # pmilc — the two commands a newcomer needs are `make run` and `make test`.
 # Everything else here is for developers.
-.PHONY: setup configure build run test bench asan clean help
+.PHONY: setup configure build run test bench asan clean help results
 
 BUILD      ?= build
 BUILD_TYPE ?= Release
@@ -15,6 +15,7 @@ help:
 	@echo "make test   - set up if needed, build, run every test through ctest"
 	@echo "make bench  - build and run the benchmarks (JSON in $(BUILD)/bench/)"
 	@echo "make asan   - Debug + AddressSanitizer/UBSan build and tests in build-asan/"
+	@echo "make results - build pmilc-sim, regenerate docs/results/ and the tables of docs/results.md"
 
 setup:
 	@scripts/setup.sh
@@ -39,6 +40,10 @@ bench: build
 
 asan:
 	$(MAKE) test BUILD=build-asan BUILD_TYPE=Debug CMAKE_ARGS=-DPMILC_SANITIZE=address,undefined
+
+results: configure
+	cmake --build $(BUILD) -j $(JOBS) --target pmilc-sim
+	scripts/study-all.sh $(BUILD)
 
 clean:
 	rm -rf $(BUILD) build-asan

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import struct
 import subprocess
 import sys
@@ -195,3 +196,63 @@ def test_null_metrics_plot_with_warning(tmp_path: Path, capsys):
     rc, _, err = run_main(["--json", str(src), "--out", str(tmp_path / "o")], capsys)
     assert rc == 0 and (tmp_path / "o" / "max_error_convergence.png").is_file()
     assert "warning" in err and "max_abs_z1" in err and len(err.strip().splitlines()) == 1
+
+
+def _capture_figures(monkeypatch) -> list:
+    """Keep every figure the module closes, to inspect its axes after main() returns."""
+    figs: list = []
+    monkeypatch.setattr(plot_study.plt, "close", lambda fig: figs.append(fig))
+    return figs
+
+
+def _diverging_csv(path: Path) -> Path:
+    """A trial whose commanded u explodes to 1e16 Pa (as rcilc-paper at 1 kHz) while the valve clamps
+    the applied pressure to [0, 6e5] Pa: P_applied = clip(P0 + u)."""
+    write_trial_csv(path)
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    iu, icmd, iapp = header.index("u"), header.index("P_cmd"), header.index("P_applied")
+    out = [lines[0]]
+    for k, line in enumerate(lines[1:]):
+        f = line.split(",")
+        if 600 <= k < 610:  # ten ticks of divergence, alternating sign
+            u = 1e16 * (-1) ** k
+            f[iu], f[icmd], f[iapp] = f"{u:.9g}", f"{1.8e5 + u:.9g}", f"{min(max(1.8e5 + u, 0.0), 6e5):.9g}"
+        out.append(",".join(f))
+    path.write_text("\n".join(out) + "\n")
+    return path
+
+
+def test_u_symlog_and_applied_line(tmp_path: Path, capsys, monkeypatch):
+    src = write_study_json(tmp_path / "s.json", "rcilc-paper")
+    csv = _diverging_csv(tmp_path / "paper-sim-rcilc-paper-trial1.csv")
+    figs = _capture_figures(monkeypatch)
+    rc, _, _ = run_main(["--json", str(src), "--csv", str(csv), "--out", str(tmp_path / "lin")], capsys)
+    assert rc == 0
+    lin = [f for f in figs if "control signal" in f.axes[0].get_title()][0].axes[0]
+    assert lin.get_yscale() == "linear" and len(lin.get_lines()) == 3  # default unchanged: u, u_ilc, u_r
+    figs.clear()
+    rc, _, _ = run_main(["--json", str(src), "--csv", str(csv), "--out", str(tmp_path / "sym"), "--u-scale", "symlog",
+                         "--u-linthresh", "500", "--show-applied", "--title", "paper-sim"], capsys)
+    assert rc == 0
+    ax = [f for f in figs if "control signal" in f.axes[0].get_title()][0].axes[0]
+    assert ax.get_yscale() == "symlog" and ax.get_title().startswith("paper-sim: ")
+    assert ax.get_ylim()[1] >= 1e13  # the 1e16 Pa = 1e13 kPa spike stays inside the axes
+    applied = [ln for ln in ax.get_lines() if "applied" in ln.get_label()][0].get_ydata()
+    # Independent value: the valve clamp of the diverging ticks gives 6e5 - 1.8e5 = 420 kPa up and
+    # 0 - 1.8e5 = -180 kPa down; elsewhere P_applied = P_cmd, so applied = u (|u| <= 120 kPa here).
+    # Tolerance 1e-6 kPa: the CSV carries 9 significant digits of values ~1e5 Pa.
+    assert abs(applied.max() - 420.0) < 1e-6 and abs(applied.min() + 180.0) < 1e-6
+
+
+def test_error_scale_log(study_dir: Path, capsys, monkeypatch):
+    figs = _capture_figures(monkeypatch)
+    rc, _, _ = run_main(["--json", str(study_dir / "rcilc.json"), "--out", str(study_dir / "a")], capsys)
+    assert rc == 0 and all(a.get_yscale() == "linear" and a.get_ylim()[0] == 0.0 for a in figs[0].axes)
+    figs.clear()
+    rc, _, _ = run_main(["--json", str(study_dir / "rcilc.json"), "--out", str(study_dir / "b"),
+                         "--error-scale", "log"], capsys)
+    assert rc == 0 and [a.get_yscale() for a in figs[0].axes] == ["log", "log"]
+    # Errors 0.01·e^{-0.3(i-1)}, i = 1..20: the log axes must span min..max (3.3e-5 … 0.01 m).
+    lo, hi = figs[0].axes[0].get_ylim()
+    assert lo <= 0.01 * math.exp(-0.3 * 19) and hi >= 0.01
