@@ -9,6 +9,7 @@
 #include "pmilc/core/noilc.hpp"
 #include "pmilc/core/pd_ilc.hpp"
 #include "pmilc/core/rcilc.hpp"
+#include "pmilc/core/rcilc_sampled.hpp"
 
 namespace pmilc::study {
 
@@ -27,6 +28,48 @@ core::DiscreteStateSpace<2> nominal_model(const config::Scenario& s) {
 
 std::unique_ptr<core::VelocityEstimator> make_estimator_unchecked(const config::Scenario& s);
 
+// The product's "rcilc" (core/rcilc_sampled.hpp): its gain limit is computed for the loop this
+// scenario runs — tick, valve lag, sensor delay and the configured velocity estimator.
+std::unique_ptr<core::Controller> make_sampled_rcilc(const config::Scenario& s) {
+  const auto& c = s.controller;
+  const auto& g = c.sampled;
+  const bool measured = s.estimator.kind != config::EstimatorKind::plant_state;
+  core::SampledRcilcSettings o;
+  o.kb1 = c.rcilc.kb1_m;
+  o.kb2 = c.rcilc.kb2_mps;
+  o.kappa1 = c.rcilc.kappa1;
+  o.kappa2 = g.kappa2;
+  o.position_ratio = g.position_ratio;
+  o.beta = g.beta;
+  o.boundary_layer_mps = g.boundary_layer_mps;
+  o.gain_margin = g.gain_margin;
+  o.learning_gain = g.learning_gain;
+  o.q_sigma_s = g.q_sigma_s;
+  o.lead_ticks = g.lead_ticks;
+  o.measurement_delay_ticks = measured ? s.sensor.delay_ticks : 0;
+  o.model_valve_lag_s = g.model_valve_lag_s >= 0.0 ? g.model_valve_lag_s : s.valve.lag_s;
+  o.warm_start = g.warm_start;
+  o.P0_Pa = s.plant.P0_Pa;
+  o.valve_min_Pa = s.valve.min_Pa;
+  o.valve_max_Pa = s.valve.max_Pa;
+  const core::LoopTiming timing{c.dt_s, o.model_valve_lag_s, o.measurement_delay_ticks};
+  core::LoopEstimator le;
+  if (s.estimator.kind == config::EstimatorKind::finite_difference) {
+    le.kind = core::LoopEstimatorKind::filtered_difference;
+    le.fd_alpha = core::FilteredDifference(c.dt_s, s.estimator.fd_cutoff_Hz).alpha();
+  } else if (s.estimator.kind == config::EstimatorKind::kalman) {
+    const core::DiscreteStateSpace<2> m = nominal_model(s);
+    core::KalmanNoise n;
+    n.accel_var = s.estimator.kalman_accel_std_mps2 * s.estimator.kalman_accel_std_mps2;
+    n.meas_var = s.estimator.kalman_position_std_m * s.estimator.kalman_position_std_m;
+    le.kind = core::LoopEstimatorKind::kalman;
+    le.A = m.A;
+    le.B = m.B;
+    le.K = core::SteadyStateKalman(m, n).gain();
+  }
+  return std::make_unique<core::SampledRcilc>(o, s.plant.params, s.sampled_reference(), timing, le);
+}
+
 }  // namespace
 
 std::unique_ptr<core::Controller> make_controller(const config::Scenario& s) {
@@ -34,7 +77,7 @@ std::unique_ptr<core::Controller> make_controller(const config::Scenario& s) {
   const auto& c = s.controller;
   try {
     switch (c.kind) {
-      case core::ControllerKind::rcilc:
+      case core::ControllerKind::rcilc: return make_sampled_rcilc(s);
       case core::ControllerKind::rcilc_paper: {
         core::RcilcGains g;
         g.kb1 = c.rcilc.kb1_m;
@@ -48,11 +91,7 @@ std::unique_ptr<core::Controller> make_controller(const config::Scenario& s) {
         g.beta = c.rcilc.beta;
         g.u_ilc_bound = c.rcilc.u_ilc_bar_Pa;
         g.theta_bound = {c.rcilc.theta_bar1, c.rcilc.theta_bar2};
-        core::RcilcOptions o;  // defaults: the paper's (16)–(19)
-        if (c.kind == core::ControllerKind::rcilc) {
-          o.cap_gains = true;
-          o.sign = core::SignFunction::boundary_layer;
-        }
+        const core::RcilcOptions o;  // defaults: the paper's (16)–(19) as printed
         return std::make_unique<core::RcilcController>(g, o, N);
       }
       case core::ControllerKind::pd_ilc:
@@ -104,6 +143,16 @@ sim::SimSettings make_sim_settings(const config::Scenario& s) {
   o.tick_s = s.controller.dt_s;
   o.plant.model = s.plant.model == config::PlantModel::reduced ? sim::PlantModel::reduced : sim::PlantModel::physical;
   o.plant.params = s.plant.params;
+  // [plant.model_error]: only the simulated plant is off; laws and estimators keep the model.
+  for (core::AffineInPressure* a : {&o.plant.params.force}) { a->slope *= s.plant.force_scale; a->offset *= s.plant.force_scale; }
+  for (core::AffineInPressure* a : {&o.plant.params.spring_low, &o.plant.params.spring_high}) {
+    a->slope *= s.plant.spring_scale;
+    a->offset *= s.plant.spring_scale;
+  }
+  for (core::AffineInPressure* a : {&o.plant.params.damping_inflation, &o.plant.params.damping_deflation}) {
+    a->slope *= s.plant.damping_scale;
+    a->offset *= s.plant.damping_scale;
+  }
   o.plant.load_weight_N = s.plant.params.load_weight_N();
   o.plant.mass_override_kg = s.plant.params.mass_kg;
   o.plant.nominal_pressure_Pa = s.plant.P0_Pa;

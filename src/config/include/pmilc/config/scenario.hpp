@@ -27,6 +27,11 @@ struct PlantSection {
   double friction_n_per_s = 2.0;
   double friction_sign = -1.0;
   int substeps = 0;               // RK4 substeps per controller tick; 0 = automatic (sim picks a converged count)
+  // [plant.model_error]: the SIMULATED plant's F, K, B of (44) scaled (slope and offset) against
+  // the model every law and estimator uses (issue 9's robustness case). 1 = no error.
+  double force_scale = 1.0;
+  double spring_scale = 1.0;
+  double damping_scale = 1.0;
   double initial_x1_m = 0.0;      // x(0) = x_s(0) − x0 of the first trial
   double initial_x2_mps = 0.0;
 };
@@ -95,10 +100,24 @@ struct NoilcGains {               // norm-optimal ILC: min ‖e‖² + ρ‖u‖
   double lambda = 1e-12;          // input-change weight [m²/Pa²]
 };
 
+struct SampledRcilcGains {        // [controller.sampled]: the product's "rcilc" (core/rcilc_sampled.hpp)
+  double kappa2 = 10.0;           // nominal velocity loop gain c_k·kv [1/s]
+  double position_ratio = 0.0;    // extra position feedback r [1/s]
+  double beta = 0.0;              // β‖z̄‖·sat(z2/w) term [1/s²]
+  double boundary_layer_mps = 5e-3;  // w [m/s]
+  double gain_margin = 0.5;       // η: kv ≤ η·(sampled-loop limit) every tick
+  double learning_gain = 0.3;     // γ
+  double q_sigma_s = 0.05;        // Gaussian Q-filter σ [s]
+  int lead_ticks = 0;
+  bool warm_start = true;         // start from the model inverse
+  double model_valve_lag_s = -1.0;  // τ̂ the law compensates [s]; < 0 = valve.lag_s
+};
+
 struct ControllerSection {
   core::ControllerKind kind = core::ControllerKind::rcilc;
   double dt_s = 1e-3;             // controller tick period
   RcilcGains rcilc{};
+  SampledRcilcGains sampled{};
   PdIlcGains pd_ilc{};
   InverseIlcGains inverse_ilc{};
   NoilcGains noilc{};

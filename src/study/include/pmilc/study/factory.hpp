@@ -10,8 +10,8 @@
 
 namespace pmilc::study {
 
-// The law of scenario.controller.kind. "rcilc" is the practical variant (gain caps and a
-// boundary-layer sign, RcilcOptions defaults); "rcilc-paper" is (16)–(19) as printed.
+// The law of scenario.controller.kind. "rcilc" is the product's sampled variant
+// (core/rcilc_sampled.hpp, [controller.sampled], docs/control.md); "rcilc-paper" is (16)–(19) as printed.
 // Throws config::ConfigError (one line) if the law refuses the settings.
 [[nodiscard]] std::unique_ptr<core::Controller> make_controller(const config::Scenario& s);
 

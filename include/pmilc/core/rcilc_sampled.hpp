@@ -1,0 +1,271 @@
+// "rcilc": the product's constrained learning, made safe for the 1 kHz sampled loop.
+// Same structure as the paper's (16): u = u_ilc + u_r, a learned feed-forward plus a
+// robust barrier feedback, with the BLF errors of II.B. What differs, and why
+// (derivations and measurements in docs/control.md):
+//  - u_r's effective gain is barrier-shaped but never above η·kv*_k, the sampled-loop
+//    limit of gain_limit.hpp on the local branch of (44) at phase k (η < 1 is the gain
+//    margin): near the barrier the paper's p·cos⁻² outgrows kv* and the loop diverges.
+//  - gains are scheduled with the local input gain c_k along the reference (the low-K
+//    branch has c ≈ 9× larger), not with the global g_min of Property 1 (which fails).
+//  - the sign functions of (16a) are a boundary layer sat(z2/w) whose slope counts in the cap.
+//  - learning uses the previous trial's POSITION error only (a velocity estimate is
+//    biased where the plant leaves the estimator's model, which would leave a repeating
+//    error), through the local model inverse (1) with the valve lag and a zero-phase
+//    Gaussian Q-filter, computed row by row (O(filter length) per tick), plus a lead.
+//  - proj (18) is the valve range; the learned input starts from the model inverse.
+//  - the measurement delay is compensated by comparing y[k] with x_r[k − d].
+// Dropped: θ̂ adaptation (16c) and the α|u_ilc|, |θ̂ᵀz̄|, |ẋr2 − σ̇| sign terms (they
+// reached ~1e5 Pa, switching every tick, at 1 kHz); β‖z̄‖·sat(z2/w) is kept (β ≥ 0).
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pmilc/core/barrier.hpp"
+#include "pmilc/core/controller.hpp"
+#include "pmilc/core/gain_limit.hpp"
+#include "pmilc/core/model_inverse.hpp"
+#include "pmilc/core/rcilc.hpp"
+
+namespace pmilc::core {
+
+struct SampledRcilcSettings {
+  // Barrier errors of II.B (shared with the paper's law).
+  double kb1 = 0.005;          // [m]
+  double kb2 = 0.03;           // [m/s]
+  double kappa1 = 3.0;         // σ gain [1/s]
+  // Robust feedback (16a), in acceleration units so one value fits both branches:
+  double kappa2 = 20.0;        // nominal velocity loop gain c_k·kv [1/s] (kv_nom,k = κ2/c_k [Pa/(m/s)])
+  double position_ratio = 0.0; // extra position feedback r [1/s]: u_r ∝ −(z2 + r·z1)
+  double beta = 0.0;           // β‖z̄‖·sat(z2/w) robust term [1/s²]
+  double boundary_layer_mps = 5e-3;  // w [m/s]
+  double gain_margin = 0.5;    // η: kv_eff ≤ η·kv*_k in every tick
+  // Learning (row by row from the previous trial's buffers).
+  double learning_gain = 0.5;  // γ: u_ilc,i = u_ilc,i−1 − γ·(Q·Ĝ_k⁻¹ e_{i−1})[k + lead]
+  double q_sigma_s = 0.01;     // Gaussian zero-phase Q-filter σ [s] (support ±4σ)
+  int lead_ticks = 0;          // extra learning lead [ticks]
+  int measurement_delay_ticks = 0;  // d: x[k] describes the plant at k − d
+  double model_valve_lag_s = 0.0;   // τ̂ the inverse and the warm start compensate [s]
+  bool warm_start = true;      // u_ilc,0 = exact model inverse (+ τ̂ dP/dt) instead of 0
+  double P0_Pa = 1.8e5;
+  double valve_min_Pa = 0.0;   // proj bound (18) = what the valve can deliver
+  double valve_max_Pa = 6e5;
+  int gain_limit_stride_ticks = 10;  // kv* computed every stride ticks, min of the two neighbours used
+  // Learning inverse uses c_k (true) or max_k c_k (false: one conservative gain for the whole trial;
+  // the branch switch makes the local gain a poor guide to the step the plant needs there).
+  bool schedule_learning = false;
+};
+
+struct SampledRcilcOutput {
+  double u = 0.0, u_ilc = 0.0, u_r = 0.0;  // [Pa]
+  double z1 = 0.0, z2 = 0.0, z1dot = 0.0, sigma = 0.0;
+  double margin1 = 1.0, margin2 = 1.0;
+  double kv_eff = 0.0;      // effective velocity gain of u_r this tick [Pa/(m/s)]
+  double kv_limit = 0.0;    // kv*_k, the sampled-loop stability limit at this phase [Pa/(m/s)]
+  double gain_ratio = 0.0;  // kv_eff / kv*_k (≤ η by construction)
+  bool capped = false;      // the barrier gain hit η·kv*_k
+  bool breached1 = false, breached2 = false;
+  bool input_nonfinite = false;
+};
+
+// Zero-phase Gaussian Q-filter and its first three derivatives, sampled at the tick (support ±6σ):
+// (Q⋆e)^{(n)}[k] = Σ_j h_n[j]·e[k−j], j = −W…W. Normalised so Σ h0 = 1 (unit DC gain).
+struct GaussianKernels {
+  int half_width = 0;
+  std::vector<double> h0, h1, h2, h3;  // [1], [1/s], [1/s²], [1/s³]
+  GaussianKernels() = default;
+  GaussianKernels(double sigma_s, double dt_s) {
+    if (!(sigma_s > 0.0) || !(dt_s > 0.0)) throw std::invalid_argument("Q-filter: sigma and dt must be > 0");
+    const double s = sigma_s / dt_s;  // [ticks]
+    half_width = static_cast<int>(std::ceil(6.0 * s));  // ±6σ: the t³·g tail of h3 is ~1e-6 there (±4σ cut h3 by 60 %)
+    const auto n = static_cast<std::size_t>(2 * half_width + 1);
+    h0.resize(n); h1.resize(n); h2.resize(n); h3.resize(n);
+    double sum = 0.0;
+    for (int j = -half_width; j <= half_width; ++j) sum += std::exp(-0.5 * j * j / (s * s));
+    for (int j = -half_width; j <= half_width; ++j) {
+      const double t = j * dt_s, g = std::exp(-0.5 * j * j / (s * s)) / sum, v = sigma_s * sigma_s;
+      const auto i = static_cast<std::size_t>(j + half_width);
+      h0[i] = g;                                              // analytic derivatives of the Gaussian in t
+      h1[i] = -t / v * g;
+      h2[i] = (t * t / (v * v) - 1.0 / v) * g;
+      h3[i] = (-t * t * t / (v * v * v) + 3.0 * t / (v * v)) * g;
+    }
+  }
+};
+
+class SampledRcilc final : public Controller {
+ public:
+  static constexpr std::size_t kChannelUilc = 0;
+  static constexpr std::size_t kChannelZ1 = 1;  // position error at true-time index (k − d)
+  static constexpr std::array<std::string_view, 2> kChannelNames{"u_ilc", "z1_position"};
+
+  // model: the controller's physical model (1)/(44); ref: one trial at dt; timing/estimator:
+  // the loop the gain limit is computed for. Throws std::invalid_argument (one line) on bad settings.
+  SampledRcilc(const SampledRcilcSettings& s, const PhysicalParams& model, const ReferenceTrajectory& ref,
+               const LoopTiming& timing, const LoopEstimator& estimator)
+      : s_(s), ref_(ref), q_(checked(s, timing).q_sigma_s, timing.dt_s), memory_(ref.size(), kChannelNames.size()) {
+    const std::size_t N = ref.size();
+    if (q_.half_width * 2 + 1 > static_cast<int>(N)) throw std::invalid_argument("rcilc: Q-filter longer than the trial");
+    const InverseTrace tr = invert_along_reference(model, s.P0_Pa, ref);
+    c_.resize(N); Kbar_.resize(N); Bbar_.resize(N); kv_limit_.resize(N);
+    for (std::size_t k = 0; k < N; ++k) {
+      c_[k] = tr.local[k].c;
+      Kbar_[k] = tr.local[k].Kbar;
+      Bbar_[k] = tr.local[k].Bbar;
+      c_max_ = std::max(c_max_, c_[k]);
+      if (!(c_[k] > 0.0)) throw std::invalid_argument("rcilc: the model's input gain along the reference is not > 0 (Property 1)");
+    }
+    // kv*_k on a stride, each phase takes the smaller of its two neighbouring samples.
+    const auto S = static_cast<std::size_t>(s.gain_limit_stride_ticks);
+    const std::size_t nS = (N + S - 1) / S;
+    std::vector<double> kvs(nS + 1);
+    for (std::size_t j = 0; j < nS; ++j)
+      kvs[j] = velocity_gain_limit(tr.local[j * S], timing, estimator, s.kappa1 + s.position_ratio).kv_max;
+    kvs[nS] = kvs[0];  // periodic
+    for (std::size_t k = 0; k < N; ++k) kv_limit_[k] = std::min(kvs[k / S], kvs[k / S + 1]);
+    // Warm start: u_ilc,0 = P_k + τ̂·dP/dt − P0 (central difference, periodic), in the valve range.
+    u_lo_ = s.valve_min_Pa - s.P0_Pa;
+    u_hi_ = s.valve_max_Pa - s.P0_Pa;
+    if (s.warm_start) {
+      Eigen::MatrixXd& prev = memory_.previous_trial_mutable();
+      for (std::size_t k = 0; k < N; ++k) {
+        const double dP = (tr.P_Pa[(k + 1) % N] - tr.P_Pa[(k + N - 1) % N]) / (2.0 * timing.dt_s);
+        prev(static_cast<Eigen::Index>(k), kChannelUilc) =
+            std::clamp(tr.P_Pa[k] + s.model_valve_lag_s * dP - s.P0_Pa, u_lo_, u_hi_);
+      }
+    }
+  }
+
+  [[nodiscard]] ControllerKind kind() const noexcept override { return ControllerKind::rcilc; }
+
+  void step(const TickInput& in, TickOutput& out) noexcept override {
+    const std::size_t N = ref_.size();
+    const std::size_t k = in.k < N ? in.k : N - 1;
+    const auto d = static_cast<std::size_t>(s_.measurement_delay_ticks) % N;
+    const std::size_t kd = (k + N - d) % N;  // the phase the measurement describes
+    SampledRcilcOutput o;
+    const double u_prev = memory_.previous(k, kChannelUilc);
+    // Learned part: row k of u_ilc,i = proj(u_ilc,i−1 − γ·Q·Ĝ⁻¹ e_{i−1}), evaluated at k + lead.
+    o.u_ilc = std::clamp(u_prev - s_.learning_gain * inverse_of_error(k), u_lo_, u_hi_);
+    o.kv_limit = kv_limit_[k];
+    const RefSample& r = ref_[kd];
+    if (!std::isfinite(in.x.x1) || !std::isfinite(in.x.x2) || !std::isfinite(u_prev)) {
+      o.u_ilc = std::isfinite(u_prev) ? std::clamp(u_prev, u_lo_, u_hi_) : 0.0;  // feed-forward only, no learning
+      o.u = o.u_ilc;
+      o.margin1 = o.margin2 = -1.0;
+      o.breached1 = o.breached2 = o.input_nonfinite = true;
+      memory_.current(kd, kChannelZ1) = 0.0;
+    } else {
+      o.z1 = in.x.x1 - r.x1;
+      o.z1dot = in.x.x2 - r.x2;
+      const SigmaFactor sf = sigma_factor(o.z1, s_.kb1, SigmaForm::squared);
+      o.sigma = r.x2 - s_.kappa1 * o.z1 * sf.c;  // II.B
+      o.z2 = in.x.x2 - o.sigma;
+      const BarrierValue b1 = barrier_sec2(o.z1, s_.kb1), b2 = barrier_sec2(o.z2, s_.kb2);
+      o.breached1 = b1.breached || sf.breached;
+      o.breached2 = b2.breached;
+      o.margin1 = barrier_margin(o.z1, s_.kb1);
+      o.margin2 = barrier_margin(o.z2, s_.kb2);
+      // (16a) sampled: barrier-shaped gain κ2·cos⁻²(z1)·cos⁻²(z2)/c_k, plus the boundary-layer term's
+      // slope β‖z̄‖/(c_k·w); the sum is capped at η·kv*_k (both scaled alike).
+      const double ck = c_[kd];
+      const double kv_lin = s_.kappa2 / ck * b1.value * b2.value;
+      const double rho = s_.beta * std::hypot(o.z1, o.z1dot) / ck;  // [Pa]
+      const double kv_sat = rho / s_.boundary_layer_mps;
+      const double kv_cap = s_.gain_margin * o.kv_limit;
+      const double total = kv_lin + kv_sat;
+      const double scale = total > kv_cap ? kv_cap / total : 1.0;
+      o.capped = total > kv_cap;
+      o.kv_eff = scale * total;
+      o.gain_ratio = o.kv_eff / o.kv_limit;
+      const double sat = std::clamp(o.z2 / s_.boundary_layer_mps, -1.0, 1.0);
+      o.u_r = -scale * (kv_lin * (o.z2 + s_.position_ratio * o.z1) + rho * sat);
+      o.u = std::clamp(o.u_ilc + o.u_r, u_lo_, u_hi_);
+      memory_.current(kd, kChannelZ1) = o.z1;
+    }
+    memory_.current(k, kChannelUilc) = o.u_ilc;
+    last_ = o;
+    out = TickOutput{};
+    out.u = o.u;
+    out.u_ilc = o.u_ilc;
+    out.u_robust = o.u - o.u_ilc;
+    out.z1 = o.z1;
+    out.z2 = o.z2;
+    out.z1dot = o.z1dot;
+    out.sigma = o.sigma;
+    out.barrier_margin1 = o.margin1;
+    out.barrier_margin2 = o.margin2;
+    out.barrier_breached = o.breached1 || o.breached2;
+  }
+
+  void end_trial() noexcept override { memory_.swap_trials(); }
+  [[nodiscard]] LearningMemory& memory() noexcept override { return memory_; }
+  [[nodiscard]] const LearningMemory& memory() const noexcept override { return memory_; }
+  [[nodiscard]] std::size_t channel_count() const noexcept override { return kChannelNames.size(); }
+  [[nodiscard]] std::string_view channel_name(std::size_t ch) const noexcept override {
+    return ch < kChannelNames.size() ? kChannelNames[ch] : std::string_view{};
+  }
+
+  [[nodiscard]] const SampledRcilcOutput& last_output() const noexcept { return last_; }
+  [[nodiscard]] const SampledRcilcSettings& settings() const noexcept { return s_; }
+  [[nodiscard]] double gain_limit(std::size_t k) const noexcept { return kv_limit_[k % kv_limit_.size()]; }
+  [[nodiscard]] double input_gain(std::size_t k) const noexcept { return c_[k % c_.size()]; }
+  [[nodiscard]] const GaussianKernels& q_filter() const noexcept { return q_; }
+
+  // (Q·Ĝ_k⁻¹ e_{i−1})[k + lead] [Pa]: the local inverse of (1) with the valve lag,
+  // (1 + τ̂ d/dt)(ë + B̄ ė + K̄ e)/c, on the Q-filtered previous-trial error (periodic wrap).
+  [[nodiscard]] double inverse_of_error(std::size_t k) const noexcept {
+    const auto N = static_cast<std::ptrdiff_t>(ref_.size());
+    const std::ptrdiff_t kc = static_cast<std::ptrdiff_t>(k) + s_.lead_ticks;
+    const std::size_t km = static_cast<std::size_t>(((kc % N) + N) % N);
+    const Eigen::MatrixXd& prev = memory_.previous_trial();
+    double e0 = 0.0, e1 = 0.0, e2 = 0.0, e3 = 0.0;
+    for (int j = -q_.half_width; j <= q_.half_width; ++j) {
+      const auto idx = static_cast<Eigen::Index>((((kc - j) % N) + N) % N);
+      const double e = prev(idx, static_cast<Eigen::Index>(kChannelZ1));
+      const auto i = static_cast<std::size_t>(j + q_.half_width);
+      e0 += q_.h0[i] * e;
+      e1 += q_.h1[i] * e;
+      e2 += q_.h2[i] * e;
+      e3 += q_.h3[i] * e;
+    }
+    const double K = Kbar_[km], B = Bbar_[km], tau = s_.model_valve_lag_s;
+    return ((K * e0 + B * e1 + e2) + tau * (K * e1 + B * e2 + e3)) / (s_.schedule_learning ? c_[km] : c_max_);
+  }
+
+ private:
+  static const SampledRcilcSettings& checked(const SampledRcilcSettings& s, const LoopTiming& t) {
+    auto bad = [](const std::string& what) { throw std::invalid_argument("rcilc: " + what); };
+    if (!(s.kb1 > 0.0) || !(s.kb2 > 0.0)) bad("kb1 and kb2 must be > 0");
+    if (!(s.kappa1 > 0.0) || !(s.kappa2 >= 0.0) || !(s.position_ratio >= 0.0) || !(s.beta >= 0.0))
+      bad("kappa1 must be > 0; kappa2, position_ratio, beta >= 0");
+    if (!(s.boundary_layer_mps > 0.0)) bad("boundary_layer must be > 0 m/s");
+    if (!(s.gain_margin > 0.0 && s.gain_margin < 1.0)) bad("gain_margin must be in (0, 1) (a fraction of the limit)");
+    if (!(s.learning_gain >= 0.0 && s.learning_gain < 2.0)) bad("learning_gain must be in [0, 2)");
+    if (!(s.q_sigma_s > 0.0)) bad("q_sigma must be > 0 s");
+    if (s.measurement_delay_ticks < 0 || s.gain_limit_stride_ticks < 1) bad("delay >= 0 and stride >= 1 tick");
+    if (!(s.model_valve_lag_s >= 0.0)) bad("model valve lag must be >= 0 s");
+    if (!(s.valve_max_Pa > s.valve_min_Pa) || !(s.P0_Pa >= s.valve_min_Pa && s.P0_Pa <= s.valve_max_Pa))
+      bad("need valve_min < valve_max and P0 inside the valve range");
+    if (!(t.dt_s > 0.0)) bad("dt must be > 0");
+    return s;
+  }
+
+  SampledRcilcSettings s_;
+  ReferenceTrajectory ref_;
+  GaussianKernels q_;
+  LearningMemory memory_;
+  std::vector<double> c_, Kbar_, Bbar_, kv_limit_;
+  double u_lo_ = 0.0, u_hi_ = 0.0;
+  double c_max_ = 0.0;  // largest local input gain along the reference [(m/s²)/Pa]
+  SampledRcilcOutput last_;
+};
+
+}  // namespace pmilc::core
