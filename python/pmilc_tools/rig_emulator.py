@@ -31,6 +31,7 @@ import argparse
 import collections
 import math
 import random
+import signal
 import sys
 import threading
 import time
@@ -305,7 +306,10 @@ class LcmLink:
 
     def recv(self, timeout: float):
         if not self.inbox:
-            self.lc.handle_timeout(max(0, int(timeout * 1000)))
+            try:
+                self.lc.handle_timeout(max(0, int(timeout * 1000)))
+            except OSError:
+                return None  # the wait was interrupted by a signal (SIGTERM: we are stopping)
         return self.inbox.popleft() if self.inbox else None
 
     def send(self, frame_id: int, data: bytes) -> bool:
@@ -411,6 +415,8 @@ def _stdin_commands(node: IoNode) -> None:
 
 
 def run(a: argparse.Namespace) -> int:
+    stop = threading.Event()  # SIGTERM: leave the loop at the next tick and shut the link down cleanly
+    signal.signal(signal.SIGTERM, lambda _signum, _frame: stop.set())
     node = make_node(a)
     link = CanLink(a.can) if a.can else LcmLink(a.lcm, a.lcm_setpoint_channel, a.lcm_sensor_channel,
                                                  a.lcm_heartbeat_channel, node.codec)
@@ -422,7 +428,7 @@ def run(a: argparse.Namespace) -> int:
     t_start = time.monotonic()
     next_t = t_start
     try:
-        while time.monotonic() - t_start < a.duration:
+        while time.monotonic() - t_start < a.duration and not stop.is_set():
             # Take in setpoints until the next node tick is due.
             while True:
                 remaining = next_t - time.monotonic()

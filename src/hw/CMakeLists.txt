@@ -7,7 +7,8 @@ target_link_libraries(pmilc_hw PUBLIC pmilc::core PRIVATE pmilc_config pmilc_war
 
 # The I/O node's messages as LCM types (package pmilc_io), generated like src/telemetry's:
 # C++ headers under ${CMAKE_BINARY_DIR}/lcmtypes/cpp/pmilc_io, Python under ${CMAKE_BINARY_DIR}/python/pmilc_io.
-if(lcm_FOUND)
+if(lcm_FOUND AND TARGET pmilc_runtime)
+  find_package(Threads REQUIRED)
   set(io_types pmilc_io_setpoint_t pmilc_io_sensor_t pmilc_io_heartbeat_t)
   set(io_cpp ${CMAKE_BINARY_DIR}/lcmtypes/cpp)
   set(io_py ${CMAKE_BINARY_DIR}/python)
@@ -30,7 +31,7 @@ if(lcm_FOUND)
   add_dependencies(pmilc_hw pmilc_io_lcmtypes_gen)
   target_compile_definitions(pmilc_hw PRIVATE PMILC_HW_HAVE_LCM=1)
   target_include_directories(pmilc_hw SYSTEM PRIVATE ${io_cpp} $<TARGET_PROPERTY:lcm,INTERFACE_INCLUDE_DIRECTORIES>)
-  target_link_libraries(pmilc_hw PRIVATE lcm)
+  target_link_libraries(pmilc_hw PRIVATE lcm pmilc_runtime Threads::Threads)
 else()
   message(STATUS "hw: lcm CMake package not found; the LCM transport is left out")
 endif()

@@ -50,6 +50,9 @@ bool HwBackend::configure(std::string* error) {
                                 std::to_string(static_cast<double>(s_.startup_timeout_ns) * 1e-9) + " s on " +
                                 s_.transport.link);
   }
+  // Until the first heartbeat, the timeout counts from the node's first sign of life (its
+  // first sample), not from when configure() started waiting for it.
+  if (c_.heartbeats == 0) last_heartbeat_ns_ = newest_.stamp_ns;
   new_since_read_ = true;
   lifecycle_ = hal::Lifecycle::configured;
   return true;

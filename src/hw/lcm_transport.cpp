@@ -1,6 +1,5 @@
 #include "pmilc/hw/lcm_transport.hpp"
 
-#include <poll.h>
 
 #include <lcm/lcm-cpp.hpp>
 #include <stdexcept>
@@ -15,11 +14,21 @@ LcmTransport::LcmTransport(const LcmChannels& ch) : ch_(ch), lcm_(std::make_uniq
   if (!lcm_->good()) throw std::runtime_error("hw: lcm: cannot open \"" + ch.url + "\"");
   if (ch.setpoint.empty() || ch.sensor.empty() || ch.heartbeat.empty())
     throw std::runtime_error("hw: lcm: channel names must not be empty");
-  lcm_->subscribe(ch_.sensor, &LcmTransport::on_sensor, this);
-  lcm_->subscribe(ch_.heartbeat, &LcmTransport::on_heartbeat, this);
+  // The C API: lcm-cpp's typed handlers build a std::string of the channel name per message
+  // (a heap allocation for names longer than the SSO buffer), which the RT path must not do.
+  lcm_subscribe(lcm_->getUnderlyingLCM(), ch_.sensor.c_str(), &LcmTransport::c_on_sensor, this);
+  lcm_subscribe(lcm_->getUnderlyingLCM(), ch_.heartbeat.c_str(), &LcmTransport::c_on_heartbeat, this);
+  rx_ = std::thread([this] { rx_loop(); });
 }
 
-LcmTransport::~LcmTransport() = default;
+LcmTransport::~LcmTransport() {
+  stop_.store(true);
+  if (rx_.joinable()) rx_.join();
+}
+
+void LcmTransport::rx_loop() noexcept {
+  while (!stop_.load(std::memory_order_relaxed)) lcm_->handleTimeout(20);  // 20 ms: bounds the join in the destructor
+}
 
 namespace {
 // lcm's recv_utime is CLOCK_REALTIME [µs]; the backend works in CLOCK_MONOTONIC [ns].
@@ -33,23 +42,33 @@ std::int64_t realtime_us_to_mono_ns(std::int64_t utime) noexcept {
 }  // namespace
 
 void LcmTransport::push(const Frame& f, std::int64_t recv_utime) noexcept {
-  if (size_ == kRing) {  // the backend did not drain: drop the oldest (it shows as a sequence gap)
-    head_ = (head_ + 1) % kRing;
-    --size_;
-  }
-  ring_[(head_ + size_) % kRing] = f;
-  ring_rx_ns_[(head_ + size_) % kRing] = recv_utime > 0 ? realtime_us_to_mono_ns(recv_utime) : 0;
-  ++size_;
+  // A full ring (the RT side stopped reading) drops the newest: it shows as a sequence gap.
+  if (!ring_.try_push(RxItem{f, recv_utime > 0 ? realtime_us_to_mono_ns(recv_utime) : 0}))
+    link_errors_.fetch_add(1, std::memory_order_relaxed);
 }
 
 namespace {
 bool fits(std::int64_t v, std::int64_t hi) { return v >= 0 && v <= hi; }
 }  // namespace
 
-void LcmTransport::on_sensor(const lcm::ReceiveBuffer* rb, const std::string&, const pmilc_io::pmilc_io_sensor_t* m) {
+void LcmTransport::c_on_sensor(const lcm_recv_buf_t* rb, const char*, void* self) {
+  pmilc_io::pmilc_io_sensor_t m;  // fixed-size type: decoding it allocates nothing
+  auto* t = static_cast<LcmTransport*>(self);
+  if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) < 0) { t->link_errors_.fetch_add(1, std::memory_order_relaxed); return; }
+  t->on_sensor(rb->recv_utime, &m);
+}
+
+void LcmTransport::c_on_heartbeat(const lcm_recv_buf_t* rb, const char*, void* self) {
+  pmilc_io::pmilc_io_heartbeat_t m;
+  auto* t = static_cast<LcmTransport*>(self);
+  if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) < 0) { t->link_errors_.fetch_add(1, std::memory_order_relaxed); return; }
+  t->on_heartbeat(rb->recv_utime, &m);
+}
+
+void LcmTransport::on_sensor(std::int64_t recv_utime, const pmilc_io::pmilc_io_sensor_t* m) {
   if (!fits(m->position_adc, 65535) || !fits(m->pressure_adc, 65535) || !fits(m->setpoint_seq_echo, 255) ||
       !fits(m->seq, 255)) {
-    ++link_errors_;
+    link_errors_.fetch_add(1, std::memory_order_relaxed);
     return;
   }
   SensorFrame s;
@@ -63,34 +82,27 @@ void LcmTransport::on_sensor(const lcm::ReceiveBuffer* rb, const std::string&, c
   s.setpoint_seq_echo = static_cast<std::uint8_t>(m->setpoint_seq_echo);
   s.seq = static_cast<std::uint8_t>(m->seq);
   Frame f;
-  if (encode(s, f)) push(f, rb->recv_utime);
+  if (encode(s, f)) push(f, recv_utime);
 }
 
-void LcmTransport::on_heartbeat(const lcm::ReceiveBuffer* rb, const std::string&,
-                                const pmilc_io::pmilc_io_heartbeat_t* m) {
+void LcmTransport::on_heartbeat(std::int64_t recv_utime, const pmilc_io::pmilc_io_heartbeat_t* m) {
   Heartbeat h;
   if (!fits(m->node_state, kNodeStateMax) || !fits(m->uptime_ms, 4294967295LL) || !fits(m->seq, 255)) {
-    ++link_errors_;
+    link_errors_.fetch_add(1, std::memory_order_relaxed);
     return;
   }
   h.node_state = static_cast<std::uint8_t>(m->node_state);
   h.uptime_ms = static_cast<std::uint32_t>(m->uptime_ms);
   h.seq = static_cast<std::uint8_t>(m->seq);
   Frame f;
-  if (encode(h, f)) push(f, rb->recv_utime);
+  if (encode(h, f)) push(f, recv_utime);
 }
 
 bool LcmTransport::receive(Frame& out, std::int64_t* rx_mono_ns) noexcept {
-  if (size_ == 0) {
-    // Dispatch whatever is waiting, without blocking.
-    while (size_ < kRing && lcm_->handleTimeout(0) > 0) {
-    }
-  }
-  if (size_ == 0) return false;
-  out = ring_[head_];
-  if (rx_mono_ns) *rx_mono_ns = ring_rx_ns_[head_];
-  head_ = (head_ + 1) % kRing;
-  --size_;
+  RxItem it;
+  if (!ring_.try_pop(it)) return false;
+  out = it.frame;
+  if (rx_mono_ns) *rx_mono_ns = it.rx_mono_ns;
   return true;
 }
 
@@ -111,11 +123,18 @@ bool LcmTransport::send(const Frame& f) noexcept {
 }
 
 bool LcmTransport::wait_readable(std::int64_t timeout_ns) noexcept {
-  if (size_ > 0) return true;
-  pollfd p{lcm_->getFileno(), POLLIN, 0};
-  timespec ts{static_cast<time_t>(timeout_ns / 1'000'000'000), static_cast<long>(timeout_ns % 1'000'000'000)};
-  if (timeout_ns < 0) ts = {0, 0};
-  return ::ppoll(&p, 1, &ts, nullptr) > 0;
+  timespec t0{};
+  clock_gettime(CLOCK_MONOTONIC, &t0);
+  const std::int64_t end = static_cast<std::int64_t>(t0.tv_sec) * 1'000'000'000 + t0.tv_nsec + timeout_ns;
+  for (;;) {
+    if (ring_.size() > 0) return true;
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    const std::int64_t left = end - (static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec);
+    if (left <= 0) return false;
+    const timespec nap{0, static_cast<long>(left < 50'000 ? left : 50'000)};
+    nanosleep(&nap, nullptr);
+  }
 }
 
 }  // namespace pmilc::hw

@@ -2,7 +2,9 @@
 // the rig emulator (pmilc-rig, a separate Python process playing the I/O node with its
 // own PM plant), for a few seconds of pressure steps, through the real Supervisor.
 //
-// usage: hw_e2e_unix PYTHON SCENARIO      SCENARIO = clean | drop | corrupt | freeze | heartbeat
+// usage: hw_e2e PYTHON SCENARIO [lcm]   SCENARIO = clean | drop | corrupt | freeze | heartbeat
+// With "lcm" the same run goes over LCM (udpm://239.255.76.67:7667?ttl=0; run it inside a
+// private network namespace, run_netns_hw_lcm.sh) instead of the unix CAN link.
 // The fault starts 0.8 s after the node's first valid setpoint (sent by configure()).
 // Checks (each with its bound stated where it is asserted):
 //   clean:     samples keep arriving, ages are small, no fault bits, the step response settles
@@ -30,6 +32,7 @@
 #include "pmilc/core/physical_model.hpp"
 #include "pmilc/hw/hw_backend.hpp"
 #include "pmilc/supervisor/supervisor.hpp"
+#include "test_support/alloc_counter.hpp"
 
 extern char** environ;
 using namespace pmilc;
@@ -63,11 +66,13 @@ struct Tick {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::fprintf(stderr, "usage: hw_e2e_unix PYTHON clean|drop|corrupt|freeze|heartbeat\n");
+  if (argc != 3 && argc != 4) {
+    std::fprintf(stderr, "usage: hw_e2e PYTHON clean|drop|corrupt|freeze|heartbeat\n");
     return 2;
   }
   const std::string python = argv[1], scenario = argv[2];
+  const bool lcm = argc == 4 && std::string(argv[3]) == "lcm";
+  const std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   std::string fault;
   if (scenario == "drop") fault = "drop@0.8+0.2";
   else if (scenario == "corrupt") fault = "corrupt@0.8+0.02";
@@ -76,8 +81,13 @@ int main(int argc, char** argv) {
   else if (scenario != "clean") { std::fprintf(stderr, "unknown scenario %s\n", scenario.c_str()); return 2; }
 
   const std::string path = "/tmp/pmilc-hw-e2e-" + std::to_string(::getpid()) + ".sock";
-  std::vector<std::string> args = {python, "-m", "pmilc_tools.rig_emulator", "--can", "pmilc_unix:" + path,
-                                   "--rate-hz", "1000", "--duration", "60", "--exit-when-host-leaves", "--quiet"};
+  std::vector<std::string> args = {python, "-m", "pmilc_tools.rig_emulator", "--rate-hz", "1000", "--duration", "60",
+                                   "--quiet"};
+  if (lcm) {
+    args.insert(args.end(), {"--lcm", lcm_url});
+  } else {
+    args.insert(args.end(), {"--can", "pmilc_unix:" + path, "--exit-when-host-leaves"});
+  }
   if (!fault.empty()) { args.push_back("--fault"); args.push_back(fault); }
   std::vector<char*> cargv;
   for (auto& a : args) cargv.push_back(a.data());
@@ -89,7 +99,8 @@ int main(int argc, char** argv) {
   }
 
   hw::HwSettings hs;
-  hs.transport.link = "unix:" + path;
+  hs.transport.link = lcm ? "lcm" : "unix:" + path;
+  hs.transport.lcm.url = lcm_url;
   hs.transport.connect_timeout_s = 20.0;   // Python start-up on a loaded machine
   // drop/freeze test staleness: 20 ms (the Python node on a shared 2-core box jitters by
   // several ms). The other scenarios isolate their fault from that jitter with 200 ms.
@@ -114,9 +125,14 @@ int main(int argc, char** argv) {
   constexpr int kTicks = 3000;
   std::vector<Tick> log;
   log.reserve(kTicks);
+  // This (the RT) thread's allocations over the whole 1 kHz loop: read, supervisor, write
+  // (the LCM transport's receive thread is non-RT and may allocate inside liblcm).
+  const std::uint64_t alloc0 = pmilc::test::thread_allocation_count();
   const std::int64_t t0 = mono_ns();
   std::int64_t trip_ns = -1;
   supervisor::TripReason trip = supervisor::TripReason::none;
+  int trip_tick = -1;
+  hal::SensorSample trip_sample;
   for (int k = 0; k < kTicks; ++k) {
     const std::int64_t t = t0 + std::int64_t{k} * 1'000'000;
     sleep_until(t);
@@ -136,24 +152,36 @@ int main(int argc, char** argv) {
       be.enter_safe_state();
       trip_ns = now;
       trip = out.reason;
+      trip_tick = k;
+      trip_sample = s;
     }
     be.write(now, out.cmd);
   }
+  const std::uint64_t loop_allocations = pmilc::test::thread_allocation_count() - alloc0;
   const double last_sent = be.last_sent_pressure_Pa();
   const hw::HwCounters c = be.counters();
   be.close();
-  // The emulator exits when the host hangs up; give it 5 s, then stop it.
+  // The emulator exits when the host hangs up (unix) or on SIGINT (LCM); give it 5 s.
   int status = 0;
+  if (lcm) kill(pid, SIGTERM);  // pmilc-rig exits cleanly on SIGTERM
   for (int i = 0; i < 500 && waitpid(pid, &status, WNOHANG) == 0; ++i) usleep(10'000);
   if (waitpid(pid, &status, WNOHANG) == 0) { kill(pid, SIGTERM); waitpid(pid, &status, 0); }
   ::unlink(path.c_str());
 
+  if (trip_tick >= 0)
+    std::printf("info: trip %s at tick %d, sample status 0x%x age %.3f ms\n",
+                std::string(supervisor::to_string(trip)).c_str(), trip_tick, trip_sample.status,
+                static_cast<double>(trip_sample.age_ns) * 1e-6);
   std::size_t fresh = 0, faulty = 0;
+  std::uint32_t all_bits = 0;
   std::vector<std::int64_t> ages;
   for (std::size_t i = 1; i < log.size(); ++i) {
     if (log[i].s.sequence != log[i - 1].s.sequence) ++fresh;
     ages.push_back(log[i].s.age_ns);
-    if (log[i].s.status & ~std::uint32_t{hal::kSensorStale}) ++faulty;
+    // LCM is UDP: a lost datagram is correctly reported as a sequence gap, not a failure.
+    const std::uint32_t benign = hal::kSensorStale | (lcm ? std::uint32_t{hal::kSensorSequenceGap} : 0u);
+    if (log[i].s.status & ~benign) ++faulty;
+    all_bits |= log[i].s.status;
   }
   std::sort(ages.begin(), ages.end());
   const double median_age_ms = static_cast<double>(ages[ages.size() / 2]) * 1e-6;
@@ -176,9 +204,16 @@ int main(int argc, char** argv) {
 
   if (scenario == "clean") {
     // ≥ 80 %: the node and host clocks are independent 1 kHz loops on a shared machine.
-    check(fresh >= log.size() * 8 / 10, "a new sample on ≥ 80 % of the ticks");
-    check(median_age_ms < 2.0 && median_age_ms > 0.0, "0 < median sample age < 2 ms (one node period + scheduling)");
-    check(faulty == 0, "no status bit other than 'no new sample this tick'");
+    // The node and host are independent 1 kHz loops on a shared machine: the node keeps its
+    // rate (≥ 90 % of the host's ticks' worth of samples), new samples on most ticks.
+    check(c.samples >= log.size() * 9 / 10, "the node kept ≥ 90 % of its rate");
+    // Python node + scheduling on a loaded 2-core box bunch samples: ≥ 25 % of ticks see a new one.
+    check(fresh >= log.size() / 4, "a new sample on ≥ 25 % of the ticks");
+    // One node period + scheduling; LCM adds its receive thread's hop.
+    check(median_age_ms > 0.0 && median_age_ms < (lcm ? 5.0 : 2.0), "median sample age in (0, " +
+                                                                        std::string(lcm ? "5" : "2") + ") ms");
+    check(faulty == 0, std::string("no status bit other than 'stale'") + (lcm ? " and 'gap'" : "") +
+                           " (union of bits seen: 0x" + std::to_string(all_bits) + ")");
     check(trip == supervisor::TripReason::none, "no supervisor trip");
     // Static equilibrium (2) under (44), 49 N: Δx = x_eq(P1) − x_eq(P0), closed form.
     const core::PhysicalParams p{};
@@ -219,7 +254,7 @@ int main(int argc, char** argv) {
     check(first_tick_with([](const Tick& t) { return (t.s.status & hal::kSensorMalformed) != 0; }) >= 0,
           "kSensorMalformed reported");
     check(trip == supervisor::TripReason::none, "no trip: the bad frames never reached the sample");
-    check(fresh >= log.size() * 7 / 10, "samples kept arriving");
+    check(c.samples >= log.size() * 9 / 10, "samples kept arriving (≥ 90 % of the rate)");
   }
   if (scenario == "heartbeat") {
     const auto i_lost = first_tick_with([](const Tick& t) { return (t.s.status & hal::kSensorHeartbeatLost) != 0; });
@@ -239,6 +274,9 @@ int main(int argc, char** argv) {
     check(trip_ns > 0 && last_sent == hs.safe_pressure_Pa, "after the trip the valve is commanded the safe pressure (" +
                                                               std::to_string(last_sent) + " Pa)");
   }
-  check(WIFEXITED(status) && WEXITSTATUS(status) == 0, "the emulator exited cleanly when the host left");
+  check(WIFEXITED(status) && WEXITSTATUS(status) == 0, "the emulator exited cleanly when the host left (wait status " +
+                                                          std::to_string(status) + ")");
+  check(loop_allocations == 0, "no allocation in " + std::to_string(kTicks) + " ticks of read/step/write (" +
+                                   std::to_string(loop_allocations) + ")");
   return failures == 0 ? 0 : 1;
 }

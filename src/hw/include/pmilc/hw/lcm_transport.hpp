@@ -3,18 +3,24 @@
 // ::heartbeat. Each message carries the CAN frame's raw signals; this transport turns
 // them into frames (io_codec.hpp) so the backend's decode/sequence/staleness path is the
 // same as on CAN. LCM has its own integrity check, so the frame CRC is computed here.
-// RT path: publish encodes into a stack buffer (no lcm-cpp heap buffer); receive calls
-// lcm_handle_timeout(0) into a fixed 64-frame ring.
+// RT path: publish encodes into a stack buffer (no lcm-cpp heap buffer). Receiving runs on
+// a non-RT thread (lcm_handle allocates now and then inside liblcm/glib), which converts
+// each message into a frame and pushes it into a lock-free SPSC ring that receive() pops;
+// wait_readable() polls that ring in 50 µs sleeps.
 #pragma once
 
-#include <array>
+#include <atomic>
 #include <memory>
+#include <thread>
+
+#include "pmilc/runtime/spsc_ring.hpp"
 
 #include "pmilc/hw/transport.hpp"
 
+struct _lcm_recv_buf_t;
+typedef struct _lcm_recv_buf_t lcm_recv_buf_t;
 namespace lcm {
 class LCM;
-class ReceiveBuffer;
 }  // namespace lcm
 namespace pmilc_io {
 class pmilc_io_sensor_t;
@@ -35,22 +41,27 @@ class LcmTransport final : public FrameTransport {
   bool receive(Frame& out, std::int64_t* rx_mono_ns) noexcept override;
   bool send(const Frame& f) noexcept override;
   bool wait_readable(std::int64_t timeout_ns) noexcept override;
-  [[nodiscard]] std::uint64_t link_errors() const noexcept override { return link_errors_; }
+  [[nodiscard]] std::uint64_t link_errors() const noexcept override { return link_errors_.load(std::memory_order_relaxed); }
   [[nodiscard]] bool up() const noexcept override { return true; }
 
-  // Subscription callbacks (public for lcm-cpp's method-handler binding).
-  void on_sensor(const lcm::ReceiveBuffer* rb, const std::string& ch, const pmilc_io::pmilc_io_sensor_t* m);
-  void on_heartbeat(const lcm::ReceiveBuffer* rb, const std::string& ch, const pmilc_io::pmilc_io_heartbeat_t* m);
 
  private:
+  static void c_on_sensor(const lcm_recv_buf_t* rb, const char* channel, void* self);
+  static void c_on_heartbeat(const lcm_recv_buf_t* rb, const char* channel, void* self);
+  void on_sensor(std::int64_t recv_utime, const pmilc_io::pmilc_io_sensor_t* m);
+  void on_heartbeat(std::int64_t recv_utime, const pmilc_io::pmilc_io_heartbeat_t* m);
+  struct RxItem {
+    Frame frame;
+    std::int64_t rx_mono_ns;
+  };
   void push(const Frame& f, std::int64_t recv_utime) noexcept;
+  void rx_loop() noexcept;
   LcmChannels ch_;
   std::unique_ptr<lcm::LCM> lcm_;
-  static constexpr std::size_t kRing = 64;
-  std::array<Frame, kRing> ring_{};
-  std::array<std::int64_t, kRing> ring_rx_ns_{};  // CLOCK_MONOTONIC receive times
-  std::size_t head_ = 0, size_ = 0;
-  std::uint64_t link_errors_ = 0;
+  runtime::SpscRing<RxItem> ring_{256};
+  std::atomic<std::uint64_t> link_errors_{0};
+  std::atomic<bool> stop_{false};
+  std::thread rx_;
 };
 
 }  // namespace pmilc::hw
