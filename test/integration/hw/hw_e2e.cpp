@@ -103,9 +103,11 @@ int main(int argc, char** argv) {
   hs.transport.lcm.url = lcm_url;
   hs.transport.connect_timeout_s = 20.0;   // Python start-up on a loaded machine
   // drop/freeze test staleness: 20 ms (the Python node on a shared 2-core box jitters by
-  // several ms). The other scenarios isolate their fault from that jitter with 200 ms.
-  hs.max_sample_age_ns = (scenario == "drop" || scenario == "freeze") ? 20'000'000 : 200'000'000;
-  hs.heartbeat_timeout_ns = 350'000'000;   // 3.5 heartbeat periods
+  // several ms, and stalls ~200 ms under load). The other scenarios isolate their fault from
+  // that with 1 s; the heartbeat scenario uses the real 3.5 heartbeat periods, the others 1 s.
+  const bool stale_test = scenario == "drop" || scenario == "freeze";
+  hs.max_sample_age_ns = stale_test ? 20'000'000 : 1'000'000'000;
+  hs.heartbeat_timeout_ns = scenario == "heartbeat" ? 350'000'000 : 1'000'000'000;
   hs.startup_timeout_ns = 10'000'000'000;
   hw::HwBackend be(hs);
   std::string err;

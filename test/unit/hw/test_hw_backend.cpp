@@ -46,9 +46,17 @@ Frame heartbeat(std::uint8_t seq, std::uint8_t state = 2) {
   return f;
 }
 
+// Sample-age limit far above any scheduling delay of a loaded CI machine, for the tests that
+// are not about staleness.
+HwSettings relaxed() {
+  HwSettings s;
+  s.max_sample_age_ns = 1'000'000'000;
+  return s;
+}
+
 class HwBackendTest : public ::testing::Test {
  protected:
-  void start(HwSettings s = {}) {
+  void start(HwSettings s = relaxed()) {
     s.transport.link = "unix:" + node.path();
     auto port = CanPort::open_unix(node.path(), 1.0);
     node.accept();
@@ -138,7 +146,7 @@ TEST_F(HwBackendTest, WriteAppliesLimitsCalibrationAndSafeOutput) {
 }
 
 TEST_F(HwBackendTest, SafeOutputDisableSendsEnableZero) {
-  HwSettings s;
+  HwSettings s = relaxed();
   s.safe_output = SafeOutput::disable;
   start(s);
   be->enter_safe_state();
@@ -146,7 +154,8 @@ TEST_F(HwBackendTest, SafeOutputDisableSendsEnableZero) {
 }
 
 TEST_F(HwBackendTest, ReadCalibratesAndReportsAgeAndStaleness) {
-  HwSettings s;
+  HwSettings s = relaxed();
+  s.max_sample_age_ns = 50'000'000;  // 50 ms: above the 2 ms settle even on a loaded machine
   s.calibration.pressure.fitted = true;
   start(s);
   hal::SensorSample out;
@@ -169,9 +178,9 @@ TEST_F(HwBackendTest, ReadCalibratesAndReportsAgeAndStaleness) {
   ASSERT_TRUE(be->read(t + 1'000'000, out));  // nothing new
   EXPECT_TRUE(out.status & hal::kSensorStale);
   EXPECT_EQ(out.sequence, seq_before);
-  ASSERT_TRUE(be->read(t + 10'000'000, out));  // 10 ms > max_sample_age 3 ms
+  ASSERT_TRUE(be->read(t + 100'000'000, out));  // 100 ms > max_sample_age 50 ms
   EXPECT_TRUE(out.status & hal::kSensorStale);
-  EXPECT_GE(out.age_ns, 10'000'000 - 2'000'000);
+  EXPECT_GE(out.age_ns, 100'000'000);
   EXPECT_GE(be->counters().reads_too_old, 1u);
 }
 
@@ -232,7 +241,7 @@ TEST_F(HwBackendTest, NodeFlagsMapToStatusBits) {
 }
 
 TEST_F(HwBackendTest, OutOfRangeCounts) {
-  HwSettings s;
+  HwSettings s = relaxed();
   s.calibration.position.adc_min = 1000;
   s.calibration.position.adc_max = 64000;
   start(s);
@@ -248,7 +257,7 @@ TEST_F(HwBackendTest, OutOfRangeCounts) {
 }
 
 TEST_F(HwBackendTest, HeartbeatLostAfterTimeout) {
-  HwSettings s;
+  HwSettings s = relaxed();
   s.heartbeat_timeout_ns = 50'000'000;  // 50 ms
   s.max_sample_age_ns = 1'000'000'000;
   start(s);
@@ -267,7 +276,7 @@ TEST_F(HwBackendTest, HeartbeatLostAfterTimeout) {
 }
 
 TEST_F(HwBackendTest, WaitPolicyBlocksUntilAFreshSampleOrTheTimeout) {
-  HwSettings s;
+  HwSettings s = relaxed();
   s.sync = SyncPolicy::wait;
   s.wait_timeout_ns = 20'000'000;  // 20 ms
   start(s);
@@ -297,7 +306,7 @@ TEST_F(HwBackendTest, WaitPolicyBlocksUntilAFreshSampleOrTheTimeout) {
 }
 
 TEST_F(HwBackendTest, ReadWriteAllocateNothingOver100kTicks) {
-  HwSettings s;
+  HwSettings s = relaxed();
   s.max_sample_age_ns = 1'000'000'000;
   start(s);
   hal::SensorSample out;
