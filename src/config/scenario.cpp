@@ -315,7 +315,7 @@ Scenario read_scenario(const Document& doc) {
 Scenario load_scenario(const std::string& path) {
   const Document doc = Document::load_file(path);
   Scenario s = read_scenario(doc);
-  doc.ignore_sections({"supervisor", "telemetry", "persistence", "realtime", "backend", "daemon"});
+  doc.ignore_sections({"supervisor", "telemetry", "persistence", "realtime", "backend", "daemon", "commands"});
   doc.finish();
   return s;
 }

@@ -6,10 +6,17 @@
 
 namespace {
 std::atomic<std::uint64_t> g_allocations{0};
+// Constant-initialised, so reading it inside malloc never allocates itself.
+thread_local std::uint64_t t_allocations = 0;
+inline void count_one() noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  ++t_allocations;
+}
 }
 
 namespace pmilc::test {
 std::uint64_t allocation_count() noexcept { return g_allocations.load(std::memory_order_relaxed); }
+std::uint64_t thread_allocation_count() noexcept { return t_allocations; }
 bool counts_malloc() noexcept {
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
   return false;
@@ -27,26 +34,26 @@ void* __libc_calloc(std::size_t, std::size_t);
 void* __libc_realloc(void*, std::size_t);
 void* __libc_memalign(std::size_t, std::size_t);
 void* malloc(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_one();
   return __libc_malloc(n);
 }
 void* calloc(std::size_t n, std::size_t s) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_one();
   return __libc_calloc(n, s);
 }
 void* realloc(void* p, std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_one();
   return __libc_realloc(p, n);
 }
 int posix_memalign(void** out, std::size_t align, std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_one();
   void* p = __libc_memalign(align, n);
   if (!p) return 12;  // ENOMEM
   *out = p;
   return 0;
 }
 void* aligned_alloc(std::size_t align, std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_one();
   return __libc_memalign(align, n);
 }
 }
@@ -54,7 +61,7 @@ void* aligned_alloc(std::size_t align, std::size_t n) {
 
 // operator new: counted in every build (sanitizers included).
 void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_one();
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
@@ -64,7 +71,7 @@ void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
 }
 void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return ::operator new(n, std::nothrow); }
 void* operator new(std::size_t n, std::align_val_t a) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_one();
   if (void* p = std::aligned_alloc(static_cast<std::size_t>(a), ((n + static_cast<std::size_t>(a) - 1) / static_cast<std::size_t>(a)) * static_cast<std::size_t>(a))) return p;
   throw std::bad_alloc();
 }

@@ -7,6 +7,9 @@
 namespace pmilc::test {
 // Allocations since process start (all threads).
 std::uint64_t allocation_count() noexcept;
+// Allocations made by the calling thread since it started (e.g. an RT thread reading
+// it at two points of its own loop, unaffected by other threads' allocations).
+std::uint64_t thread_allocation_count() noexcept;
 // True when malloc itself is counted (not under AddressSanitizer, which owns malloc).
 bool counts_malloc() noexcept;
 

@@ -1,0 +1,18 @@
+# pmilc_daemon: the real-time daemon as a library (config sections, control loop,
+# persistence/telemetry workers, command handling); apps/pmilcd is its thin main.
+if(NOT TARGET pmilc_telemetry OR NOT TARGET pmilc::study)
+  message(STATUS "pmilc_daemon: skipped (needs pmilc_telemetry and pmilc::study)")
+  return()
+endif()
+add_library(pmilc_daemon STATIC
+  daemon_config.cpp
+  control_loop.cpp
+  state_store.cpp
+  command_auth.cpp
+  persistence_worker.cpp
+  telemetry_worker.cpp
+  daemon.cpp)
+add_library(pmilc::daemon ALIAS pmilc_daemon)
+target_include_directories(pmilc_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pmilc_daemon PUBLIC pmilc::config pmilc::study pmilc::sim pmilc_runtime pmilc_supervisor
+                      pmilc_persistence pmilc_telemetry PRIVATE pmilc_warnings)

@@ -1,0 +1,215 @@
+#include "pmilc/daemon/daemon.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <memory>
+#include <thread>
+
+#include "pmilc/daemon/command_auth.hpp"
+#include "pmilc/daemon/daemon_config.hpp"
+#include "pmilc/daemon/persistence_worker.hpp"
+#include "pmilc/daemon/state_store.hpp"
+#include "pmilc/daemon/telemetry_worker.hpp"
+#include "pmilc/sim/sim_backend.hpp"
+#include "pmilc/study/factory.hpp"
+#include "pmilc/telemetry/publisher.hpp"
+
+namespace pmilc::daemon {
+
+namespace {
+
+struct Built {
+  DaemonConfig cfg;
+  std::unique_ptr<core::Controller> law;
+  std::unique_ptr<core::VelocityEstimator> estimator;
+  std::unique_ptr<sim::SimBackend> sim;
+  std::unique_ptr<supervisor::Supervisor> sup;
+  std::unique_ptr<telemetry::Publisher> pub;
+  std::string token;
+  std::filesystem::path state_dir;
+};
+
+// Everything that can be refused, before anything runs or touches the disk.
+Built build(const RunOptions& o) {
+  Built b;
+  b.cfg = load_daemon_config(o.config_path);
+  DaemonConfig& c = b.cfg;
+  if (o.backend) c.backend = *o.backend == "hw" ? BackendKind::hw : BackendKind::sim;
+  if (o.trials) c.daemon.trials = *o.trials;
+  if (o.state_dir) c.persistence.dir = *o.state_dir;
+  if (o.lcm_url) c.telemetry.url = *o.lcm_url;
+  if (o.realtime) c.realtime.enabled = true;
+  if (o.cpu) c.realtime.cpu = *o.cpu;
+  if (o.priority) c.realtime.priority = *o.priority;
+  if (c.backend == BackendKind::hw)
+    throw StartupError("pmilcd: --backend hw: hw backend not built yet (the rig driver is a later issue); use --backend sim");
+  if (c.commands.enabled) b.token = read_token_file(c.commands.token_file);
+
+  b.law = study::make_controller(c.scenario);
+  b.estimator = study::make_estimator(c.scenario);  // nullptr: "plant-state" (sim only)
+  b.sim = std::make_unique<sim::SimBackend>(study::make_sim_settings(c.scenario));
+  try {
+    b.sup = std::make_unique<supervisor::Supervisor>(c.supervisor);
+  } catch (const std::invalid_argument& e) {
+    throw StartupError(std::string("pmilcd: [supervisor]: ") + e.what());
+  }
+  try {
+    telemetry::PublisherConfig pc;
+    pc.url = c.telemetry.url;
+    pc.channel_prefix = c.telemetry.channel_prefix;
+    pc.decimation = c.telemetry.decimation;
+    pc.ring_capacity = c.telemetry.ring_capacity;
+    b.pub = std::make_unique<telemetry::Publisher>(pc);
+  } catch (const std::exception& e) {
+    throw StartupError("pmilcd: telemetry.url = " + c.telemetry.url + ": " + e.what());
+  }
+  b.state_dir = c.persistence.dir;
+  return b;
+}
+
+std::string us(std::int64_t ns) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", static_cast<double>(ns) * 1e-3);
+  return buf;
+}
+
+}  // namespace
+
+int run(const RunOptions& o) {
+  Built b;
+  try {
+    b = build(o);
+  } catch (const config::ConfigError& e) {
+    std::fprintf(o.err, "%s\n", e.what());
+    return 2;
+  } catch (const StartupError& e) {
+    std::fprintf(o.err, "%s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(o.err, "pmilcd: %s\n", e.what());
+    return 2;
+  }
+  DaemonConfig& c = b.cfg;
+  const config::Scenario& s = c.scenario;
+
+  MemoryStart mem;
+  try {
+    mem = prepare_memory(c, b.state_dir, o.fresh, *b.law);
+  } catch (const StartupError& e) {
+    std::fprintf(o.err, "%s\n", e.what());
+    return 2;
+  }
+  for (const std::string& n : mem.notes) std::fprintf(o.err, "%s\n", n.c_str());
+
+  std::string err;
+  if (!b.sim->configure(&err) || !b.sim->activate(&err)) {
+    std::fprintf(o.err, "pmilcd: sim backend: %s\n", err.c_str());
+    return 2;
+  }
+
+  LoopSetup ls;
+  ls.backend = b.sim.get();
+  ls.law = b.law.get();
+  ls.estimator = b.estimator.get();
+  ls.truth = b.estimator ? nullptr : b.sim.get();
+  ls.supervisor = b.sup.get();
+  ls.publisher = b.pub.get();
+  ls.reference = s.sampled_reference();
+  ls.p0_Pa = s.plant.P0_Pa;
+  ls.period_ns = static_cast<std::int64_t>(std::llround(s.controller.dt_s * 1e9));
+  ls.learned_trial = mem.learned_trial;
+  ls.first_trial = mem.learned_trial + 1;
+  ls.max_trials = c.daemon.trials;
+  ls.ks1_m = s.constraints.ks1_m;
+  ls.ks2_mps = s.constraints.ks2_mps;
+  ls.kb1_m = s.controller.rcilc.kb1_m;
+  ls.kb2_mps = s.controller.rcilc.kb2_mps;
+  ls.kappa1 = s.controller.rcilc.kappa1;
+  ls.p = s.controller.rcilc.p > 0 ? s.controller.rcilc.p : 1.0;
+  ls.q = s.controller.rcilc.q > 0 ? s.controller.rcilc.q : 1.0;
+  ls.realtime_requested = c.realtime.enabled;
+  ls.realtime.lock_memory = c.realtime.lock_memory;
+  ls.realtime.priority = c.realtime.priority;
+  ls.realtime.cpu = c.realtime.cpu;
+  ls.realtime.policy = c.realtime.policy;
+  ls.probe = o.probe;
+  ls.probe_ctx = o.probe_ctx;
+  std::unique_ptr<ControlLoop> loop;
+  try {
+    loop = std::make_unique<ControlLoop>(std::move(ls));
+  } catch (const std::exception& e) {
+    std::fprintf(o.err, "pmilcd: %s\n", e.what());
+    return 2;
+  }
+
+  std::FILE* errf = o.err;
+  PersistenceWorker persist(*loop, *b.law, expectation(s, *b.law), b.state_dir, c.persistence.file, b.pub.get(),
+                            [errf](const std::string& m) {
+                              std::fprintf(errf, "pmilcd: warning: state not saved (learning continues in memory): %s\n",
+                                           m.c_str());
+                            });
+  TelemetryWorkerOptions to;
+  to.table = c.daemon.table && !o.quiet;
+  to.out = o.out;
+  to.commands_enabled = c.commands.enabled;
+  to.token = b.token;
+  to.channel_prefix = c.telemetry.channel_prefix;
+  TelemetryWorker tele(*loop, b.pub.get(), persist, to);
+
+  b.pub->start();
+  persist.start();  // publishes the buffers the first trial reads
+  tele.info_event(pmilc_lcm::pmilc_event_t::REASON_STARTED, pmilc_lcm::pmilc_event_t::SEVERITY_INFO,
+                  "pmilcd started: " + std::string(core::to_string(b.law->kind())) + ", N = " +
+                      std::to_string(loop->setup().reference.size()) + ", first trial " +
+                      std::to_string(mem.learned_trial + 1));
+  if (mem.loaded)
+    tele.info_event(pmilc_lcm::pmilc_event_t::REASON_STATE_LOADED, pmilc_lcm::pmilc_event_t::SEVERITY_INFO,
+                    mem.notes.empty() ? "state loaded" : mem.notes.front());
+  tele.start();
+
+  const runtime::RealtimeReport rt = loop->start();
+  for (const std::string& g : rt.granted) std::fprintf(o.err, "pmilcd: realtime: %s\n", g.c_str());
+  for (const std::string& r : rt.refusals) std::fprintf(o.err, "pmilcd: realtime refused: %s\n", r.c_str());
+  int code = 0;
+  if (!rt.ok) {
+    std::fprintf(o.err, "pmilcd: realtime.policy = \"enforce\": stopping (nothing was driven)\n");
+    code = 3;
+  } else if (!o.quiet) {
+    std::fprintf(o.err, "pmilcd: running %s on the sim backend, trial %lld onward, %s; LCM %s\n",
+                 std::string(core::to_string(b.law->kind())).c_str(), static_cast<long long>(mem.learned_trial + 1),
+                 c.daemon.trials > 0 ? (std::to_string(c.daemon.trials) + " trials").c_str() : "until SIGINT/SIGTERM",
+                 c.telemetry.url.c_str());
+  }
+  while (code == 0 && !loop->finished() && !(o.stop && o.stop->load(std::memory_order_relaxed)))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  loop->request_stop();
+  loop->join();
+  // Safe state first, then the bookkeeping.
+  b.sim->enter_safe_state();
+  (void)b.sim->deactivate(nullptr);
+  tele.stop_and_flush();
+  persist.stop_and_flush();
+  tele.info_event(pmilc_lcm::pmilc_event_t::REASON_STOPPED, pmilc_lcm::pmilc_event_t::SEVERITY_INFO, "pmilcd stopped");
+  b.pub->stop();
+  b.sim->close();
+  if (code != 0) return code;
+
+  const runtime::LatencyHistogram& h = loop->run_lateness();
+  std::fprintf(o.out,
+               "pmilcd: stopped after %lld trials (last %lld), %llu ticks, overruns %llu, lateness p50 %s us p99 %s us "
+               "max %s us, trips %llu, telemetry drops %llu, state %s (trial %lld)\n",
+               static_cast<long long>(loop->trials_done()),
+               static_cast<long long>(mem.learned_trial + loop->trials_done()),
+               static_cast<unsigned long long>(loop->ticks()), static_cast<unsigned long long>(loop->overruns()),
+               us(h.p50()).c_str(), us(h.p99()).c_str(), us(h.max()).c_str(),
+               static_cast<unsigned long long>(loop->trip_count()), static_cast<unsigned long long>(b.pub->drops()),
+               persist.file().c_str(), static_cast<long long>(persist.last_saved_trial()));
+  std::fflush(o.out);
+  if (persist.save_failures() > 0) {
+    std::fprintf(o.err, "pmilcd: %llu state saves failed\n", static_cast<unsigned long long>(persist.save_failures()));
+  }
+  return 0;
+}
+
+}  // namespace pmilc::daemon

@@ -1,0 +1,129 @@
+#include "pmilc/daemon/daemon_config.hpp"
+
+#include <bit>
+#include <cstring>
+
+#include "pmilc/persistence/state_file.hpp"
+
+namespace pmilc::daemon {
+
+namespace {
+
+using config::Range;
+using config::TableReader;
+
+supervisor::SupervisorConfig read_supervisor(const TableReader& t, const config::Scenario& s) {
+  supervisor::SupervisorConfig c;
+  // The constraints (9) come from [constraints]; the valve range from [valve]; P0 from [plant].
+  c.ks1_m = s.constraints.ks1_m;
+  c.ks2_mps = s.constraints.ks2_mps;
+  c.valve_min_Pa = s.valve.min_Pa;
+  c.valve_max_Pa = s.valve.max_Pa;
+  c.margin1_m = t.number("margin1_m", c.margin1_m, Range::closed(0.0, s.constraints.ks1_m), "m");
+  c.margin2_mps = t.number("margin2_mps", c.margin2_mps, Range::closed(0.0, s.constraints.ks2_mps), "m/s");
+  c.barrier_policy = t.choice("barrier_policy", "count", {"count", "trip"}) == "trip" ? supervisor::BreachPolicy::trip
+                                                                                      : supervisor::BreachPolicy::count;
+  c.position_min_m = t.number("position_min_m", c.position_min_m, Range::any(), "m");
+  c.position_max_m = t.number("position_max_m", c.position_max_m, Range::any(), "m");
+  if (!(c.position_min_m < c.position_max_m))
+    t.fail("position_max_m", "a position > position_min_m = " + config::format_number(c.position_min_m) + " m");
+  const double stale_s = t.number("stale_after_s", 0.005, Range::open_closed(0.0, 10.0), "s");
+  c.stale_after_ns = static_cast<std::int64_t>(stale_s * 1e9);
+  c.command_policy = t.choice("command_policy", "clamp", {"clamp", "trip"}) == "trip" ? supervisor::RangePolicy::trip
+                                                                                      : supervisor::RangePolicy::clamp;
+  c.overrun_run_limit = static_cast<std::uint32_t>(t.integer("overrun_run_limit", 5, 1, 1000000));
+  c.safe_pressure_Pa = t.number("safe_pressure_Pa", s.plant.P0_Pa, Range::closed(s.valve.min_Pa, s.valve.max_Pa), "Pa");
+  c.history_capacity = static_cast<std::size_t>(t.integer("history_ticks", 512, 1, 100000));
+  return c;
+}
+
+TelemetrySection read_telemetry(const TableReader& t) {
+  TelemetrySection c;
+  c.url = t.string("url", c.url);
+  if (c.url.empty()) t.fail("url", "an LCM URL, e.g. udpm://239.255.76.67:7667?ttl=0 or memq://");
+  c.channel_prefix = t.string("channel_prefix", c.channel_prefix);
+  c.decimation = static_cast<std::uint32_t>(t.integer("decimation", 1, 1, 1000000));
+  const auto cap = t.integer("ring_capacity", 8192, 2, 1 << 22);
+  if ((cap & (cap - 1)) != 0) t.fail("ring_capacity", "a power of two in [2, 4194304] ticks");
+  c.ring_capacity = static_cast<std::size_t>(cap);
+  return c;
+}
+
+PersistenceSection read_persistence(const TableReader& t) {
+  PersistenceSection c;
+  c.dir = t.string("dir", c.dir);
+  if (c.dir.empty()) t.fail("dir", "a directory path");
+  c.file = t.string("file", c.file);
+  if (c.file.empty() || c.file.find('/') != std::string::npos || c.file == "." || c.file == "..")
+    t.fail("file", "a plain file name (no '/')");
+  c.on_mismatch = t.choice("on_mismatch", "refuse", {"refuse", "ignore"}) == "ignore" ? MismatchPolicy::ignore
+                                                                                      : MismatchPolicy::refuse;
+  c.warm_start = t.choice("warm_start", "none", {"none", "model-inverse"}) == "model-inverse" ? WarmStart::model_inverse
+                                                                                               : WarmStart::none;
+  return c;
+}
+
+RealtimeSection read_realtime(const TableReader& t) {
+  RealtimeSection c;
+  c.enabled = t.boolean("enabled", false);
+  c.priority = static_cast<int>(t.integer("priority", 80, 1, runtime::kMaxRealtimePriority));
+  c.cpu = static_cast<int>(t.integer("cpu", -1, -1, 1023));
+  c.lock_memory = t.boolean("lock_memory", true);
+  c.policy = t.choice("policy", "enforce", {"enforce", "ignore"}) == "ignore" ? runtime::RealtimePolicy::ignore
+                                                                               : runtime::RealtimePolicy::enforce;
+  return c;
+}
+
+}  // namespace
+
+DaemonConfig read_daemon_config(const config::Document& doc) {
+  DaemonConfig c;
+  c.source_file = doc.source_name();
+  c.scenario = config::read_scenario(doc);
+  const TableReader root = doc.root();
+  const std::string backend = root.table("backend").choice("kind", "sim", {"sim", "hw"});
+  c.backend = backend == "hw" ? BackendKind::hw : BackendKind::sim;
+  c.supervisor = read_supervisor(root.table("supervisor"), c.scenario);
+  c.telemetry = read_telemetry(root.table("telemetry"));
+  c.persistence = read_persistence(root.table("persistence"));
+  c.realtime = read_realtime(root.table("realtime"));
+  const TableReader d = root.table("daemon");
+  c.daemon.trials = d.integer("trials", 0, 0, 1'000'000'000);
+  c.daemon.table = d.boolean("table", true);
+  const TableReader cmd = root.table("commands");
+  c.commands.enabled = cmd.boolean("enabled", false);
+  c.commands.token_file = cmd.string("token_file", "");
+  if (c.commands.enabled && c.commands.token_file.empty())
+    cmd.fail("token_file", "a file holding the command token (required when commands.enabled = true)");
+  if (!c.commands.token_file.empty() && c.commands.token_file.front() != '/' && !doc.base_dir().empty())
+    c.commands.token_file = doc.base_dir() + "/" + c.commands.token_file;
+  doc.finish();
+  return c;
+}
+
+DaemonConfig load_daemon_config(const std::string& path) { return read_daemon_config(config::Document::load_file(path)); }
+
+std::uint64_t settings_hash(const config::Scenario& s) {
+  // Hashes what the buffers are indexed by and learned against; not the gains, so an
+  // operator may retune p, q, κ and keep the learned memory.
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  auto mix = [&h](const void* p, std::size_t n) {
+    h = persistence::fnv1a64(static_cast<const unsigned char*>(p), n, h);
+  };
+  auto mix_d = [&mix](double v) { const auto b = std::bit_cast<std::uint64_t>(v); mix(&b, sizeof b); };
+  const std::uint64_t n = s.ticks_per_trial();
+  mix(&n, sizeof n);
+  const std::uint32_t kind = persistence::kind_code(s.controller.kind);
+  mix(&kind, sizeof kind);
+  mix_d(s.controller.dt_s);
+  mix_d(s.plant.P0_Pa);
+  mix_d(s.plant.params.mass_kg);
+  const core::ReferenceTrajectory ref = s.sampled_reference();
+  for (const core::RefSample& r : ref.samples()) {
+    mix_d(r.x1);
+    mix_d(r.x2);
+  }
+  return h;
+}
+
+}  // namespace pmilc::daemon

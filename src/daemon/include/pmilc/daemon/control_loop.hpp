@@ -1,0 +1,154 @@
+// The real-time control loop: one thread at the configured period,
+//   read → estimate → reference → law → supervisor → write → record,
+// trials back to back (Assumption 3: k wraps at N, no reset between trials).
+// After start-up the thread allocates nothing, takes no lock and makes no syscall
+// but the backend's I/O and the clock: everything it hands out goes through
+// preallocated SPSC rings (ticks, trial summaries, trip events) or atomics
+// (the trial-boundary seqlock the persistence thread reads).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "pmilc/core/controller.hpp"
+#include "pmilc/core/estimator.hpp"
+#include "pmilc/core/reference.hpp"
+#include "pmilc/daemon/trial_stats.hpp"
+#include "pmilc/hal/backend.hpp"
+#include "pmilc/runtime/latency_histogram.hpp"
+#include "pmilc/runtime/periodic_clock.hpp"
+#include "pmilc/runtime/realtime.hpp"
+#include "pmilc/runtime/spsc_ring.hpp"
+#include "pmilc/runtime/tick_record.hpp"
+#include "pmilc/supervisor/supervisor.hpp"
+
+namespace pmilc::sim { class SimBackend; }
+namespace pmilc::telemetry { class Publisher; }
+
+namespace pmilc::daemon {
+
+// Operator commands the RT thread executes (codes of pmilc_command_t).
+enum class LoopCommand : std::int8_t { reset_trip = 1, pause_learning = 2, resume_learning = 3 };
+
+// A trip event: header plus a copy of the supervisor's history, made in the RT thread
+// into this preallocated slot (so no other thread ever reads the supervisor).
+struct EventSlot {
+  std::int64_t utime_us = 0;
+  std::int64_t trial = 0;
+  std::int32_t k = 0;
+  std::int16_t reason = 0;
+  std::size_t size = 0;                    // valid records in states
+  std::vector<runtime::TickRecord> states; // sized at construction (history capacity)
+};
+
+// Called by the RT thread once per tick (after the tick's work) when set: test hook,
+// must itself be RT-safe. tick counts from 0 at the first tick of this run.
+using TickProbe = void (*)(std::uint64_t tick, void* ctx) noexcept;
+
+struct LoopSetup {
+  hal::Backend* backend = nullptr;             // configured and active
+  core::Controller* law = nullptr;
+  core::VelocityEstimator* estimator = nullptr;  // nullptr: use truth (estimator "plant-state")
+  const sim::SimBackend* truth = nullptr;        // the sim, for "plant-state"
+  supervisor::Supervisor* supervisor = nullptr;
+  telemetry::Publisher* publisher = nullptr;     // nullptr: no per-tick telemetry
+  core::ReferenceTrajectory reference;
+  double p0_Pa = 1.8e5;                          // u = P − P0 (3)
+  std::int64_t period_ns = 1'000'000;
+  std::int64_t first_trial = 1;                  // trial index of the first trial of this run
+  std::int64_t learned_trial = 0;                // trial whose buffers are in memory().previous (0: none)
+  std::int64_t max_trials = 0;                   // stop after this many trials of this run (0: never)
+  // Metrics (TrialAccumulator): constraints (9), barriers (14), κ1, CEF gains.
+  double ks1_m = 0.05, ks2_mps = 0.18, kb1_m = 0.01, kb2_mps = 0.024, kappa1 = 3.0, p = 1.0, q = 1.0;
+  runtime::RealtimeRequest realtime;             // applied in the RT thread before the first tick
+  bool realtime_requested = false;
+  std::size_t event_slots = 4;
+  TickProbe probe = nullptr;
+  void* probe_ctx = nullptr;
+};
+
+// What the persistence thread reads at a trial boundary (seqlock on seq).
+struct BoundarySnapshot {
+  std::uint64_t seq = 0;            // number of trial boundaries passed in this run
+  const double* data = nullptr;     // memory().previous_trial().data() after the boundary (N×C, column-major)
+  std::int64_t learned_trial = 0;   // whose buffers those are
+  std::int64_t next_trial = 0;      // the trial that reads them
+};
+
+class ControlLoop {
+ public:
+  explicit ControlLoop(LoopSetup setup);  // allocates everything the thread will use
+  ~ControlLoop();
+  ControlLoop(const ControlLoop&) = delete;
+  ControlLoop& operator=(const ControlLoop&) = delete;
+
+  // Spawns the RT thread, which applies the realtime request and reports before ticking.
+  // Returns the report; if !report.ok the thread has already stopped (nothing was written).
+  runtime::RealtimeReport start();
+  void request_stop() noexcept { stop_.store(true, std::memory_order_relaxed); }
+  [[nodiscard]] bool finished() const noexcept { return finished_.load(std::memory_order_acquire); }
+  void join();
+
+  // --- non-RT consumers (one thread each) --------------------------------------
+  bool pop_trial(TrialStats& out) noexcept { return trials_.try_pop(out); }
+  bool pop_event(EventSlot*& out) noexcept { return events_.try_pop(out); }
+  void release_event(EventSlot* s) noexcept { (void)free_events_.try_push(s); }
+  bool push_command(LoopCommand c) noexcept { return commands_.try_push(static_cast<std::int8_t>(c)); }
+  // Seqlock read side: call boundary_seq() again after copying; equal ⇒ the copy is good.
+  [[nodiscard]] BoundarySnapshot boundary() const noexcept;
+  [[nodiscard]] std::uint64_t boundary_seq() const noexcept {
+    std::atomic_thread_fence(std::memory_order_acquire);
+    return seq_.load(std::memory_order_acquire);
+  }
+
+  // --- after join() (or approximate while running) -----------------------------
+  [[nodiscard]] std::uint64_t ticks() const noexcept { return ticks_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::uint64_t overruns() const noexcept { return overruns_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::uint64_t trip_count() const noexcept { return trips_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::uint64_t dropped_events() const noexcept { return dropped_events_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::uint64_t dropped_trials() const noexcept { return dropped_trials_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::int64_t trials_done() const noexcept { return trials_done_.load(std::memory_order_relaxed); }
+  [[nodiscard]] bool learning_paused() const noexcept { return paused_.load(std::memory_order_relaxed); }
+  // Whole-run lateness histogram: read only after join().
+  [[nodiscard]] const runtime::LatencyHistogram& run_lateness() const noexcept { return run_lateness_; }
+  [[nodiscard]] const LoopSetup& setup() const noexcept { return s_; }
+
+ private:
+  void thread_main() noexcept;
+  void run_ticks() noexcept;
+  void handle_commands() noexcept;
+  void on_trip(const runtime::TickRecord& r) noexcept;
+
+  LoopSetup s_;
+  std::size_t N_;
+  runtime::PeriodicClock clock_;
+  TrialAccumulator acc_;
+  runtime::LatencyHistogram trial_lateness_;
+  runtime::LatencyHistogram run_lateness_;
+  runtime::SpscRing<TrialStats> trials_;
+  runtime::SpscRing<EventSlot*> events_;
+  runtime::SpscRing<EventSlot*> free_events_;
+  runtime::SpscRing<std::int8_t> commands_;
+  std::vector<EventSlot> slots_;
+
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> finished_{false};
+  std::atomic<bool> paused_{false};
+  std::atomic<std::uint64_t> seq_{0};
+  std::atomic<const double*> data_{nullptr};
+  std::atomic<std::int64_t> learned_{0};
+  std::atomic<std::int64_t> next_{0};
+  std::atomic<std::uint64_t> ticks_{0}, overruns_{0}, trips_{0}, dropped_events_{0}, dropped_trials_{0};
+  std::atomic<std::int64_t> trials_done_{0};
+
+  // RT-setup handshake (before the first tick; the only place the thread may block).
+  std::atomic<int> rt_state_{0};  // 0 pending, 1 ok (ticking), 2 refused (stopped)
+  runtime::RealtimeReport rt_report_;
+  std::thread thread_;
+};
+
+}  // namespace pmilc::daemon

@@ -1,0 +1,40 @@
+// pmilcd as a library call: configuration → backend, law, supervisor, telemetry,
+// learning memory → RT loop + workers → clean stop. The main only parses the CLI.
+//
+// Exit codes: 0 clean stop (trial limit or SIGINT/SIGTERM: safe state, buffers
+// persisted, summary line); 1 internal failure; 2 bad command line, config, token file
+// or state file (one line on stderr, nothing started, nothing on disk changed);
+// 3 --realtime with policy enforce and something was refused.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <optional>
+#include <string>
+
+#include "pmilc/daemon/control_loop.hpp"
+
+namespace pmilc::daemon {
+
+struct RunOptions {
+  std::string config_path;
+  std::optional<std::string> backend;   // "sim" | "hw"
+  std::optional<std::int64_t> trials;   // 0 = until a signal
+  std::optional<std::string> state_dir;
+  std::optional<std::string> lcm_url;
+  bool fresh = false;
+  bool realtime = false;
+  std::optional<int> cpu;
+  std::optional<int> priority;
+  bool quiet = false;
+  std::FILE* out = stdout;              // the live table and the summary line
+  std::FILE* err = stderr;              // one-line diagnostics
+  const std::atomic<bool>* stop = nullptr;  // set by the signal handler (or a test)
+  TickProbe probe = nullptr;            // test hook, called by the RT thread every tick
+  void* probe_ctx = nullptr;
+};
+
+[[nodiscard]] int run(const RunOptions& o);
+
+}  // namespace pmilc::daemon

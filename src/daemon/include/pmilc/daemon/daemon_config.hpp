@@ -1,0 +1,72 @@
+// The daemon's configuration: the study's scenario sections plus the daemon's own
+// ([backend] [supervisor] [telemetry] [persistence] [realtime] [daemon] [commands]),
+// read with the same strict TableReader (unknown keys are errors, one line each).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "pmilc/config/reader.hpp"
+#include "pmilc/config/scenario.hpp"
+#include "pmilc/runtime/realtime.hpp"
+#include "pmilc/supervisor/supervisor.hpp"
+
+namespace pmilc::daemon {
+
+enum class BackendKind { sim, hw };
+enum class MismatchPolicy { refuse, ignore };  // an intact state file written for other settings
+enum class WarmStart { none, model_inverse };  // u_ilc of the first trial when no state is loaded
+
+struct TelemetrySection {
+  std::string url = "udpm://239.255.76.67:7667?ttl=0";  // host-local by default (issue 7)
+  std::string channel_prefix = "PMILC_";
+  std::uint32_t decimation = 1;        // publish every n-th tick's state
+  std::size_t ring_capacity = 8192;    // power of two [ticks]
+};
+
+struct PersistenceSection {
+  std::string dir = "state";           // state directory (0700); relative paths: to the working directory
+  std::string file = "learning.state"; // file name inside dir (0600)
+  MismatchPolicy on_mismatch = MismatchPolicy::refuse;
+  WarmStart warm_start = WarmStart::none;
+};
+
+struct RealtimeSection {
+  bool enabled = false;                // also switched on by --realtime
+  int priority = 80;                   // SCHED_FIFO 1..90
+  int cpu = -1;                        // −1: no pinning
+  bool lock_memory = true;             // mlockall
+  runtime::RealtimePolicy policy = runtime::RealtimePolicy::enforce;  // when enabled
+};
+
+struct DaemonSection {
+  std::int64_t trials = 0;             // 0: run until SIGINT/SIGTERM
+  bool table = true;                   // live per-trial table on stdout
+};
+
+struct CommandsSection {
+  bool enabled = false;                // PMILC_COMMAND ignored unless true
+  std::string token_file;              // required when enabled; must be 0600/0400 and ours
+};
+
+struct DaemonConfig {
+  config::Scenario scenario;
+  BackendKind backend = BackendKind::sim;
+  supervisor::SupervisorConfig supervisor;
+  TelemetrySection telemetry;
+  PersistenceSection persistence;
+  RealtimeSection realtime;
+  DaemonSection daemon;
+  CommandsSection commands;
+  std::string source_file;
+};
+
+// Reads every section, then doc.finish(). Throws config::ConfigError (one line).
+[[nodiscard]] DaemonConfig read_daemon_config(const config::Document& doc);
+[[nodiscard]] DaemonConfig load_daemon_config(const std::string& path);
+
+// FNV-1a hash of the settings that give learned buffers their meaning (N, dt, kind,
+// reference samples, gains, P0): a state file with another hash is a mismatch.
+[[nodiscard]] std::uint64_t settings_hash(const config::Scenario& s);
+
+}  // namespace pmilc::daemon

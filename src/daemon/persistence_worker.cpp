@@ -1,0 +1,103 @@
+#include "pmilc/daemon/persistence_worker.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include "pmilc/telemetry/publisher.hpp"
+
+namespace pmilc::daemon {
+
+PersistenceWorker::PersistenceWorker(ControlLoop& loop, const core::Controller& law,
+                                     persistence::StateExpectation meta, std::filesystem::path dir, std::string file,
+                                     telemetry::Publisher* pub, std::function<void(const std::string&)> warn)
+    : loop_(loop), law_(law), dir_(std::move(dir)), file_(std::move(file)), pub_(pub), warn_(std::move(warn)) {
+  copy_.meta = meta;
+  copy_.data.assign(meta.trial_length * meta.channels, 0.0);
+  scratch_.assign(copy_.data.size(), 0.0);
+}
+
+PersistenceWorker::~PersistenceWorker() {
+  running_.store(false);
+  if (thread_.joinable()) thread_.join();
+}
+
+void PersistenceWorker::start() {
+  (void)pass(true);  // before the loop starts: the buffers the first trial reads (nothing races yet)
+  running_.store(true);
+  thread_ = std::thread([this] { run(); });
+}
+
+void PersistenceWorker::stop_and_flush() {
+  running_.store(false);
+  if (thread_.joinable()) thread_.join();
+  (void)pass(true);
+  // Always leave a state file on stop: also when no trial was learned in this run (all
+  // tripped or paused), the buffers it started from (trial index 0 when from zero/warm).
+  if (save_requested_.exchange(false) || saves_.load() == 0) save(std::max<std::int64_t>(copy_trial_, 0));
+}
+
+void PersistenceWorker::run() {
+  while (running_.load(std::memory_order_relaxed)) {
+    (void)pass(false);
+    if (save_requested_.exchange(false) && copy_trial_ > 0) save(copy_trial_);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
+bool PersistenceWorker::pass(bool final_pass) {
+  const BoundarySnapshot b = loop_.boundary();
+  if (b.seq == handled_seq_ && !final_pass) return false;
+  if (b.seq == handled_seq_ && final_pass && b.learned_trial == copy_trial_) return false;
+  if (b.data == nullptr) return false;
+  std::copy(b.data, b.data + scratch_.size(), scratch_.begin());
+  // Seqlock read side: the copy is good only if no boundary passed while copying
+  // (a boundary swaps the buffers; the one copied is written again one trial later).
+  if (!final_pass && loop_.boundary_seq() != b.seq) {
+    ++discarded_;
+    return false;
+  }
+  handled_seq_ = b.seq;
+  copy_.data.swap(scratch_);
+  const bool changed = b.learned_trial != copy_trial_;
+  copy_trial_ = b.learned_trial;
+  publish(b.next_trial);
+  if (changed && b.learned_trial > 0) save(b.learned_trial);
+  return true;
+}
+
+void PersistenceWorker::save(std::int64_t trial) {
+  copy_.trial_index = static_cast<std::uint64_t>(trial);
+  const persistence::SaveResult r = persistence::save_state(dir_, file_, copy_);
+  if (r.ok) {
+    ++saves_;
+    last_saved_.store(trial);
+  } else {
+    ++failures_;
+    if (warn_) warn_(r.message);
+  }
+}
+
+void PersistenceWorker::publish(std::int64_t next_trial) {
+  if (!pub_) return;
+  pmilc_lcm::pmilc_buffers_t m;
+  m.utime = runtime::monotonic_now_ns() / 1000;
+  m.trial = next_trial;
+  m.format_version = static_cast<std::int32_t>(persistence::kStateFormatVersion);
+  m.settings_hash = static_cast<std::int64_t>(copy_.meta.settings_hash);
+  m.controller_kind = std::string(core::to_string(copy_.meta.kind));
+  m.dt = copy_.meta.dt_s;
+  const auto N = static_cast<std::size_t>(copy_.meta.trial_length);
+  const auto C = static_cast<std::size_t>(copy_.meta.channels);
+  m.n = static_cast<std::int32_t>(N);
+  m.c = static_cast<std::int32_t>(C);
+  m.channel_names.resize(C);
+  m.data.assign(C, std::vector<double>(N));
+  for (std::size_t ch = 0; ch < C; ++ch) {
+    m.channel_names[ch] = std::string(law_.channel_name(ch));
+    std::copy(copy_.data.begin() + static_cast<std::ptrdiff_t>(ch * N),
+              copy_.data.begin() + static_cast<std::ptrdiff_t>((ch + 1) * N), m.data[ch].begin());
+  }
+  pub_->publish_buffers(m);
+}
+
+}  // namespace pmilc::daemon

@@ -1,0 +1,149 @@
+#include "pmilc/daemon/telemetry_worker.hpp"
+
+#include <chrono>
+
+#include "pmilc/daemon/command_auth.hpp"
+#include "pmilc/telemetry/convert.hpp"
+#include "pmilc/telemetry/publisher.hpp"
+#include "pmilc_lcm/pmilc_command_t.hpp"
+
+namespace pmilc::daemon {
+
+TelemetryWorker::TelemetryWorker(ControlLoop& loop, telemetry::Publisher* pub, PersistenceWorker& persist,
+                                 TelemetryWorkerOptions o)
+    : loop_(loop), pub_(pub), persist_(persist), o_(std::move(o)) {
+  if (o_.commands_enabled && pub_)
+    pub_->lcm().subscribe(o_.channel_prefix + "COMMAND", &TelemetryWorker::on_command, this);
+}
+
+TelemetryWorker::~TelemetryWorker() {
+  running_.store(false);
+  if (thread_.joinable()) thread_.join();
+}
+
+void TelemetryWorker::start() {
+  running_.store(true);
+  thread_ = std::thread([this] { run(); });
+}
+
+void TelemetryWorker::stop_and_flush() {
+  running_.store(false);
+  if (thread_.joinable()) thread_.join();
+  drain();
+}
+
+void TelemetryWorker::run() {
+  while (running_.load(std::memory_order_relaxed)) {
+    drain();
+    if (o_.commands_enabled && pub_)
+      (void)pub_->lcm().handleTimeout(5);  // waits for commands at most 5 ms
+    else
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+std::vector<TrialStats> TelemetryWorker::history() const {
+  std::lock_guard<std::mutex> l(history_mutex_);
+  return history_;
+}
+
+void TelemetryWorker::print_header(std::FILE* out) {
+  std::fprintf(out, "%7s %13s %14s %6s %9s %14s %s\n", "trial", "max|z1| [m]", "max|z1'| [m/s]", "viol", "overruns",
+               "p99 late [us]", "note");
+}
+
+void TelemetryWorker::print_row(std::FILE* out, const TrialStats& s) {
+  const char* note = s.tripped ? "TRIPPED (buffers kept)" : (s.learned ? "" : "learning paused");
+  std::fprintf(out, "%7lld %13.4e %14.4e %6d %9lld %14.1f %s\n", static_cast<long long>(s.trial), s.max_abs_z1,
+               s.max_abs_z1dot, s.constraint_violations, static_cast<long long>(s.overruns),
+               static_cast<double>(s.lateness_p99_ns) * 1e-3, note);
+}
+
+void TelemetryWorker::drain() {
+  TrialStats s;
+  while (loop_.pop_trial(s)) {
+    ++trials_;
+    {
+      std::lock_guard<std::mutex> l(history_mutex_);
+      history_.push_back(s);
+    }
+    if (o_.table && o_.out) {
+      if (!header_printed_) print_header(o_.out);
+      header_printed_ = true;
+      print_row(o_.out, s);
+      std::fflush(o_.out);
+    }
+    if (pub_) {
+      pmilc_lcm::pmilc_trial_t m;
+      m.utime = s.utime_us;
+      m.trial = s.trial;
+      m.n = s.n;
+      m.dt = s.dt_s;
+      m.max_abs_z1 = s.max_abs_z1;
+      m.max_abs_z1dot = s.max_abs_z1dot;
+      m.max_abs_x1 = s.max_abs_x1;
+      m.max_abs_x2 = s.max_abs_x2;
+      m.constraint_violations = s.constraint_violations;
+      m.barrier_breaches = s.barrier_breaches;
+      m.max_abs_u = s.max_abs_u;
+      m.saturated_fraction = s.n > 0 ? static_cast<double>(s.clamped) / static_cast<double>(s.n) : 0.0;
+      m.tv_u = s.tv_u;
+      m.e_t = s.e_t;
+      m.overruns = s.overruns;
+      m.telemetry_drops = static_cast<std::int64_t>(pub_->drops());
+      m.lateness_p50_ns = s.lateness_p50_ns;
+      m.lateness_p99_ns = s.lateness_p99_ns;
+      m.lateness_max_ns = s.lateness_max_ns;
+      pub_->publish_trial(m);
+    }
+  }
+  EventSlot* e = nullptr;
+  while (loop_.pop_event(e)) {
+    if (pub_) {
+      const auto reason = static_cast<supervisor::TripReason>(e->reason);
+      const std::string text = "supervisor trip: " + std::string(supervisor::to_string(reason)) + " at trial " +
+                               std::to_string(e->trial) + " k " + std::to_string(e->k) + "; valve at safe pressure";
+      pub_->publish_event(telemetry::make_event(e->utime_us, e->trial, e->k, pmilc_lcm::pmilc_event_t::SEVERITY_TRIP,
+                                                e->reason, text, e->states.data(), e->size));
+    }
+    std::fprintf(stderr, "pmilcd: supervisor trip: %s at trial %lld k %d (valve at safe pressure, learning held)\n",
+                 std::string(supervisor::to_string(static_cast<supervisor::TripReason>(e->reason))).c_str(),
+                 static_cast<long long>(e->trial), e->k);
+    loop_.release_event(e);
+  }
+}
+
+void TelemetryWorker::info_event(std::int16_t reason, std::int8_t severity, const std::string& text) {
+  if (!pub_) return;
+  pub_->publish_event(telemetry::make_event(runtime::monotonic_now_ns() / 1000, loop_.boundary().next_trial, 0,
+                                            severity, reason, text, nullptr, 0));
+}
+
+void TelemetryWorker::on_command(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
+  pmilc_lcm::pmilc_command_t c;
+  const bool decoded = decode_command(rbuf->data, rbuf->data_size, c);
+  const char* what = nullptr;
+  bool ok = decoded && token_matches(o_.token, c.token);
+  if (ok) {
+    switch (c.command) {
+      case pmilc_lcm::pmilc_command_t::COMMAND_RESET_TRIP: ok = loop_.push_command(LoopCommand::reset_trip); what = "reset trip"; break;
+      case pmilc_lcm::pmilc_command_t::COMMAND_PAUSE_LEARNING: ok = loop_.push_command(LoopCommand::pause_learning); what = "pause learning"; break;
+      case pmilc_lcm::pmilc_command_t::COMMAND_RESUME_LEARNING: ok = loop_.push_command(LoopCommand::resume_learning); what = "resume learning"; break;
+      case pmilc_lcm::pmilc_command_t::COMMAND_SAVE_NOW: persist_.request_save(); what = "save now"; break;
+      default: ok = false;
+    }
+  }
+  if (!ok) {
+    ++rejected_;
+    info_event(pmilc_lcm::pmilc_event_t::REASON_COMMAND_REJECTED, pmilc_lcm::pmilc_event_t::SEVERITY_WARNING,
+               "command rejected (bad message, token or code); rejected so far: " + std::to_string(rejected_.load()));
+    return;
+  }
+  ++accepted_;
+  info_event(c.command == pmilc_lcm::pmilc_command_t::COMMAND_RESET_TRIP ? pmilc_lcm::pmilc_event_t::REASON_RESET
+                                                                         : pmilc_lcm::pmilc_event_t::REASON_NONE,
+             pmilc_lcm::pmilc_event_t::SEVERITY_INFO, std::string("command accepted: ") + what);
+  std::fprintf(stderr, "pmilcd: command accepted: %s\n", what);
+}
+
+}  // namespace pmilc::daemon

@@ -1,0 +1,33 @@
+#!/bin/sh
+# pmilcd + two Python LCM subscribers (one fast, checking; one slow) inside a private
+# network namespace with the default URL: no packet leaves the namespace.
+# usage: run_netns_daemon.sh PMILCD PYTHON PYDIR CONFIG WORKDIR
+set -u
+URL='udpm://239.255.76.67:7667?ttl=0'
+TRIALS=3
+N=500
+if [ "${PMILC_IN_NETNS:-}" != 1 ]; then
+  if ! unshare -n true 2>/dev/null; then
+    echo "SKIP: cannot create a network namespace (unshare -n needs CAP_SYS_ADMIN)"
+    exit 77
+  fi
+  PMILC_IN_NETNS=1 exec unshare -n "$0" "$@"
+fi
+pmilcd=$1 py=$2 pydir=$3 config=$4 work=$5
+here=$(dirname "$0")
+ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo || { echo "netns setup failed"; exit 1; }
+rm -rf "$work" && mkdir -p "$work"
+PYTHONPATH="$pydir" "$py" "$here/lcm_subscriber.py" "$URL" $TRIALS $N "$work/ready-fast" > "$work/fast.log" 2>&1 &
+fast=$!
+PYTHONPATH="$pydir" "$py" "$here/lcm_subscriber.py" "$URL" $TRIALS $N "$work/ready-slow" slow > "$work/slow.log" 2>&1 &
+slow=$!
+i=0
+while { [ ! -e "$work/ready-fast" ] || [ ! -e "$work/ready-slow" ]; } && [ $i -lt 100 ]; do sleep 0.1; i=$((i + 1)); done
+[ -e "$work/ready-fast" ] && [ -e "$work/ready-slow" ] || { echo "subscribers did not start"; kill $fast $slow; exit 1; }
+"$pmilcd" --config "$config" --trials $TRIALS --lcm-url "$URL" --state-dir "$work/state" --quiet
+rc=$?
+wait $fast; frc=$?
+wait $slow
+cat "$work/fast.log"
+[ $rc -eq 0 ] || { echo "pmilcd exit $rc"; exit 1; }
+exit $frc
