@@ -1,0 +1,91 @@
+#!/bin/sh
+# pmilc-latency (the daemon's RT loop on the sim, telemetry publishing over LCM udpm with a
+# subscriber attached) and cyclictest (rt-tests: the kernel's wake-up floor on this machine)
+# at the same period, priority and duration, one after the other in the same session, inside
+# a private network namespace (no packet leaves it). Prints both lateness distributions and
+# their ratios at p50 / p99 / p99.9. Target (issue 8): pmilc p99 ≤ 1.2 × cyclictest p99.
+#
+# usage: scripts/latency-vs-cyclictest.sh [BUILD] [DURATION_S] [PRIORITY] [CONTROLLER]
+#        defaults: build 30 80 rcilc   (PRIORITY 0 = normal scheduling for both; SCHED_FIFO needs root)
+set -eu
+BUILD=${1:-build}
+DUR=${2:-30}
+PRIO=${3:-80}
+LAW=${4:-rcilc}
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+PY=${PMILC_PYTHON:-$ROOT/.venv/bin/python}
+URL='udpm://239.255.76.67:7667?ttl=0'
+CONFIG=$ROOT/configs/default.toml
+PERIOD_US=1000   # configs/default.toml: controller.dt_s = 0.001
+OUT=$BUILD/bench
+mkdir -p "$OUT"
+OUT=$(cd "$OUT" && pwd)
+LAT=$(cd "$BUILD/bin" && pwd)/pmilc-latency
+[ -x "$LAT" ] || { echo "latency-vs-cyclictest: $LAT missing (cmake --build $BUILD --target pmilc-latency)"; exit 1; }
+if ! command -v cyclictest >/dev/null 2>&1; then
+  echo "latency-vs-cyclictest: cyclictest not found; installing Debian package rt-tests (apt-get install -y rt-tests)"
+  apt-get install -y rt-tests >/dev/null || { echo "latency-vs-cyclictest: could not install rt-tests; install it and rerun"; exit 1; }
+fi
+if [ "${PMILC_IN_NETNS:-}" != 1 ]; then
+  unshare -n true 2>/dev/null || { echo "latency-vs-cyclictest: cannot create a network namespace (unshare -n needs CAP_SYS_ADMIN)"; exit 1; }
+  PMILC_IN_NETNS=1 exec unshare -n "$0" "$BUILD" "$DUR" "$PRIO" "$LAW"
+fi
+ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo || { echo "netns setup failed"; exit 1; }
+
+echo "== $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), kernel $(uname -r)"
+echo "== period $PERIOD_US us, priority $PRIO, $DUR s each, law $LAW; load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
+MLOCK=""
+[ "$PRIO" -gt 0 ] && MLOCK="-m"
+echo "== cyclictest -q $MLOCK -p $PRIO -i $PERIOD_US -D $DUR -h 20000"
+cyclictest -q $MLOCK -p "$PRIO" -i "$PERIOD_US" -D "$DUR" -h 20000 --histfile="$OUT/cyclictest.hist" >/dev/null
+echo "== pmilc-latency (telemetry $URL + subscriber)"
+LMLOCK=""
+[ "$PRIO" -gt 0 ] && LMLOCK="--mlock"
+"$LAT" --config "$CONFIG" --controller "$LAW" --duration "$DUR" --priority "$PRIO" $LMLOCK --lcm-url "$URL" \
+  --subscriber --no-histogram --json "$OUT/latency_vs_cyclictest.json" --dump "$OUT/latency_ticks.csv"
+echo "== load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
+"$PY" - "$OUT" <<'PYEOF'
+import json, sys, pathlib
+out = pathlib.Path(sys.argv[1])
+# cyclictest histogram: "bin_us count" lines (1 us bins) and "# Histogram Overflows: n" (≥ 20 ms).
+bins, over, cmax = [], 0, None
+for line in (out / "cyclictest.hist").read_text().splitlines():
+    if line.startswith("# Histogram Overflows"):
+        over = int(line.split(":")[1].split()[0])
+    elif line.startswith("# Max Latencies"):
+        cmax = int(line.split(":")[1].split()[0])
+    elif line and not line.startswith("#"):
+        b, c = line.split()[:2]
+        bins.append((int(b), int(c)))
+total = sum(c for _, c in bins) + over
+def cq(q):  # smallest bin b with ≥ ceil(q·n) samples ≤ b (1 us resolution, as cyclictest reports)
+    need, acc = -(-int(q * total * 1000) // 1000), 0
+    for b, c in bins:
+        acc += c
+        if acc >= need:
+            return float(b)
+    return float(cmax if cmax is not None else 20000)
+cmin = next((float(b) for b, c in bins if c), 0.0)
+cyc = {"min": cmin, "p50": cq(0.5), "p99": cq(0.99), "p999": cq(0.999), "max": float(cmax or 0)}
+j = json.loads((out / "latency_vs_cyclictest.json").read_text())
+# pmilc lateness in the same 1 us resolution (floor to whole microseconds, like cyclictest).
+import math
+lat = [int(l.split(",")[0]) for l in (out / "latency_ticks.csv").read_text().splitlines()[1:]]
+lat.sort()
+def pq(q):
+    i = max(0, math.ceil(q * len(lat)) - 1)
+    return float(lat[i] // 1000)
+pm = {"min": float(lat[0] // 1000), "p50": pq(0.5), "p99": pq(0.99), "p999": pq(0.999), "max": float(lat[-1] // 1000)}
+print(f"samples: cyclictest {total}, pmilc {len(lat)} (pmilc overruns {j['overruns']}, telemetry received by subscriber {j['received']})")
+print(f"{'wake-up lateness [us]':24s} {'min':>7s} {'p50':>7s} {'p99':>7s} {'p99.9':>7s} {'max':>7s}")
+for name, d in (("cyclictest", cyc), ("pmilc-latency", pm)):
+    print(f"{name:24s} {d['min']:7.0f} {d['p50']:7.0f} {d['p99']:7.0f} {d['p999']:7.0f} {d['max']:7.0f}")
+ratio = {k: (pm[k] / cyc[k] if cyc[k] > 0 else float('inf')) for k in ("p50", "p99", "p999")}
+print(f"{'ratio pmilc/cyclictest':24s} {'':7s} {ratio['p50']:7.2f} {ratio['p99']:7.2f} {ratio['p999']:7.2f}")
+print(f"compute (pmilc): p50 {j['compute']['p50_ns']/1000:.2f} us, p99 {j['compute']['p99_ns']/1000:.2f} us, "
+      f"p99.9 {j['compute']['p999_ns']/1000:.2f} us, max {j['compute']['max_ns']/1000:.2f} us; CPU {j['cpu_per_s']:.4f} s/s")
+ok = pm["p99"] <= 1.2 * cyc["p99"]
+print("target pmilc p99 <= 1.2 x cyclictest p99:", "HOLDS" if ok else "MISSED")
+(out / "cyclictest_comparison.json").write_text(json.dumps({"cyclictest_us": cyc, "pmilc_us": pm, "ratio": ratio,
+                                                            "target_holds": ok}, indent=1) + "\n")
+PYEOF

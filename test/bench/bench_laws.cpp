@@ -1,0 +1,137 @@
+// One control step of each law at N = 2000 (through the Controller interface, as the loop
+// calls it), the trial-boundary call end_trial(), the velocity estimators and the supervisor.
+// Construction (NOILC's O(N³) factorisation included) happens once, outside the timed loop.
+#include <benchmark/benchmark.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bench_setup.hpp"
+#include "pmilc/core/discretize.hpp"
+#include "pmilc/core/estimator.hpp"
+#include "pmilc/study/factory.hpp"
+#include "pmilc/supervisor/supervisor.hpp"
+
+namespace {
+
+using pmilc::core::ControllerKind;
+constexpr std::size_t kN = 2000;  // ticks per trial for the law benchmarks (issue 8)
+
+// One tick of the law at phase k; the boundary (k wraps) is included: end_trial() is O(1).
+struct LawUnderTest {
+  std::unique_ptr<pmilc::core::Controller> law;
+  std::vector<pmilc::core::TickInput> in;
+};
+
+LawUnderTest& law_of(ControllerKind kind) {
+  return pmilc::bench::cached<LawUnderTest>(kind, [kind] {
+    const pmilc::config::Scenario s = pmilc::bench::scenario(kind, kN);
+    auto l = std::make_unique<LawUnderTest>();
+    l->law = pmilc::study::make_controller(s);
+    l->in = pmilc::bench::near_reference_inputs(s);
+    // Two warm trials so every law is past its cold-start branch (has a previous trial).
+    pmilc::core::TickOutput out;
+    for (int t = 0; t < 2; ++t) {
+      for (const auto& i : l->in) l->law->step(i, out);
+      l->law->end_trial();
+    }
+    return l;
+  });
+}
+
+void BM_LawStep(benchmark::State& st, ControllerKind kind) {
+  LawUnderTest& l = law_of(kind);
+  pmilc::core::Controller* law = l.law.get();
+  const auto& in = l.in;
+  pmilc::core::TickOutput out;
+  std::size_t k = 0;
+  for (auto _ : st) {
+    law->step(in[k], out);
+    benchmark::DoNotOptimize(out);
+    if (++k == kN) {
+      law->end_trial();
+      k = 0;
+    }
+  }
+  // Leave the memory at a trial start, as the next run expects (k restarts at 0).
+  if (k != 0) {
+    for (; k < kN; ++k) law->step(in[k], out);
+    law->end_trial();
+  }
+  st.counters["N"] = static_cast<double>(kN);
+}
+
+// The trial-boundary call alone (pointer swap of the learning buffers).
+void BM_LawEndTrial(benchmark::State& st, ControllerKind kind) {
+  pmilc::core::Controller* law = law_of(kind).law.get();
+  for (auto _ : st) {
+    law->end_trial();
+    benchmark::ClobberMemory();
+  }
+}
+
+void BM_FilteredDifference(benchmark::State& st) {
+  pmilc::core::FilteredDifference est(1e-3, 100.0);
+  est.reset(0.0);
+  double x = 0.0;
+  for (auto _ : st) {
+    x += 1e-6;
+    benchmark::DoNotOptimize(est.update(x, 100.0));
+  }
+}
+
+void BM_SteadyStateKalman(benchmark::State& st) {
+  const pmilc::config::Scenario s = pmilc::bench::scenario(ControllerKind::rcilc, kN);
+  const auto m = pmilc::core::nominal_discrete_model(s.plant.params, s.plant.P0_Pa,
+                                                      pmilc::core::DampingBranch::inflation, s.controller.dt_s);
+  pmilc::core::SteadyStateKalman est(m, pmilc::core::KalmanNoise{});
+  est.reset(0.0);
+  double x = 0.0;
+  for (auto _ : st) {
+    x += 1e-6;
+    benchmark::DoNotOptimize(est.update(x, 100.0));
+  }
+}
+
+void BM_SupervisorStep(benchmark::State& st) {
+  const pmilc::daemon::DaemonConfig cfg = pmilc::bench::load_config();
+  pmilc::supervisor::Supervisor sup(cfg.supervisor);
+  pmilc::supervisor::SupervisorInput in;
+  in.p0_Pa = cfg.scenario.plant.P0_Pa;
+  in.x = {0.01, 0.02};
+  in.law.u = 2e4;
+  in.sample.position_m = 0.01;
+  std::int64_t now = 0;
+  for (auto _ : st) {
+    now += 1'000'000;
+    in.now_ns = now;
+    in.sample.stamp_ns = now;
+    ++in.sample.sequence;  // a fresh sample every tick, as from the sim
+    benchmark::DoNotOptimize(sup.step(in));
+  }
+  if (sup.tripped()) st.SkipWithError("supervisor tripped on in-range input");
+}
+
+void register_all() {
+  for (ControllerKind k : pmilc::bench::kAllLaws) {
+    const std::string name(pmilc::core::to_string(k));
+    benchmark::RegisterBenchmark(("law_step/" + name).c_str(), BM_LawStep, k);
+    benchmark::RegisterBenchmark(("law_end_trial/" + name).c_str(), BM_LawEndTrial, k);
+  }
+}
+
+}  // namespace
+
+BENCHMARK(BM_FilteredDifference);
+BENCHMARK(BM_SteadyStateKalman);
+BENCHMARK(BM_SupervisorStep);
+
+int main(int argc, char** argv) {
+  register_all();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
