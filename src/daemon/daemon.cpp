@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <fstream>
+#include <sstream>
 #include <memory>
 #include <thread>
 
@@ -14,6 +16,7 @@
 #include "pmilc/sim/sim_backend.hpp"
 #include "pmilc/study/factory.hpp"
 #include "pmilc/telemetry/publisher.hpp"
+#include "pmilc_lcm/pmilc_config_t.hpp"
 
 namespace pmilc::daemon {
 
@@ -66,6 +69,24 @@ Built build(const RunOptions& o) {
   }
   b.state_dir = c.persistence.dir;
   return b;
+}
+
+// <prefix>CONFIG: the TOML text the run uses, once before the publisher thread starts
+// (no other publisher yet), so a log alone rebuilds the law (pmilc-replay, docs/replay.md).
+void publish_config_record(telemetry::Publisher& pub, const std::string& path, const config::Scenario& s) {
+  std::ifstream f(path, std::ios::binary);
+  std::ostringstream text;
+  text << f.rdbuf();
+  pmilc_lcm::pmilc_config_t m;
+  m.utime = runtime::monotonic_now_ns() / 1000;
+  m.log_format_version = pmilc_lcm::pmilc_config_t::LOG_FORMAT_VERSION;
+  m.state_format_version = static_cast<std::int32_t>(persistence::kStateFormatVersion);
+  m.settings_hash = static_cast<std::int64_t>(settings_hash(s));
+  m.text = text.str();
+  m.text_hash = static_cast<std::int64_t>(
+      persistence::fnv1a64(reinterpret_cast<const unsigned char*>(m.text.data()), m.text.size()));
+  m.source_path = path;
+  pub.lcm().publish(pub.channel("CONFIG"), &m);
 }
 
 std::string us(std::int64_t ns) {
@@ -157,6 +178,7 @@ int run(const RunOptions& o) {
   to.channel_prefix = c.telemetry.channel_prefix;
   TelemetryWorker tele(*loop, b.pub.get(), persist, to);
 
+  publish_config_record(*b.pub, o.config_path, s);
   b.pub->start();
   persist.start();  // publishes the buffers the first trial reads
   tele.info_event(pmilc_lcm::pmilc_event_t::REASON_STARTED, pmilc_lcm::pmilc_event_t::SEVERITY_INFO,

@@ -7,7 +7,7 @@ if(NOT lcm_FOUND)
   return()
 endif()
 
-set(PMILC_LCM_TYPE_NAMES pmilc_state_t pmilc_trial_t pmilc_event_t pmilc_buffers_t pmilc_command_t)
+set(PMILC_LCM_TYPE_NAMES pmilc_state_t pmilc_trial_t pmilc_event_t pmilc_buffers_t pmilc_command_t pmilc_config_t)
 set(lcm_cpp_dir ${CMAKE_BINARY_DIR}/lcmtypes/cpp)
 set(lcm_py_dir ${CMAKE_BINARY_DIR}/python)
 set(PMILC_LCM_PYTHON_DIR ${lcm_py_dir} CACHE INTERNAL "Where the generated Python LCM package pmilc_lcm lives")

@@ -1,0 +1,47 @@
+// Bit-exact verification of a logged run: the law (and estimator) rebuilt from the
+// recorded config and the first replayed trial's buffers, fed the logged sensor inputs
+// tick by tick; every replayed command must equal the logged one bit for bit.
+// Estimator input convention (control_loop.cpp): update(x1_measured, u_applied) with
+// u_applied = the previous tick's valve_pressure − P0 (0 before the first tick), reset
+// at the run's first sample (the sim's initial sample = the first tick's x1_measured).
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+
+#include "pmilc/daemon/daemon_config.hpp"
+#include "pmilc/replay/log_index.hpp"
+
+namespace pmilc::replay {
+
+// The config the run used, from the log's CONFIG record, else from a file beside the
+// log (LOG.toml). Throws LogError naming both places if neither exists, or on a
+// version mismatch (log_format_version, state_format_version, settings hash).
+[[nodiscard]] daemon::DaemonConfig logged_config(const LogIndex& ix);
+
+struct VerifyOptions {
+  std::int64_t from_trial = 0;   // 0: the first trial with logged buffers
+  std::int64_t to_trial = 0;     // 0: the last trial in the log
+  std::string csv_dir;           // "" = none; else replay-verify.csv (per tick, logged vs replayed)
+};
+
+enum class VerifyStatus { identical, differs, incomplete };
+
+struct VerifyResult {
+  VerifyStatus status = VerifyStatus::incomplete;
+  std::int64_t ticks = 0;                  // ticks replayed and compared
+  std::int64_t first_trial = 0, last_trial = 0;
+  double seconds = 0.0;                    // wall time of the replay loop
+  // First difference (status differs) or where the log stops being replayable (incomplete).
+  std::int64_t trial = 0;
+  std::int32_t k = 0;
+  std::string what;                        // "u", "z1", "x1 (estimator)", "buffers", …
+  double logged = 0.0, replayed = 0.0;
+  std::string message;                     // one or a few lines, for the user
+};
+
+// Throws LogError for a log that cannot be replayed at all (no config, no buffers, …).
+[[nodiscard]] VerifyResult verify(const LogIndex& ix, const VerifyOptions& o);
+
+}  // namespace pmilc::replay

@@ -1,0 +1,248 @@
+#include "pmilc/replay/verify.hpp"
+
+#include <bit>
+#include <chrono>
+#include <cinttypes>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "pmilc/config/reader.hpp"
+#include "pmilc/persistence/state_file.hpp"
+#include "pmilc/study/factory.hpp"
+
+namespace pmilc::replay {
+
+namespace {
+
+bool same_bits(double a, double b) noexcept { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+
+std::string num(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.17g (0x%016" PRIx64 ")", v, std::bit_cast<std::uint64_t>(v));
+  return b;
+}
+
+struct FileCloser {
+  std::FILE* f = nullptr;
+  ~FileCloser() { if (f) std::fclose(f); }
+};
+
+}  // namespace
+
+daemon::DaemonConfig logged_config(const LogIndex& ix) {
+  if (!ix.config) {
+    const std::string beside = ix.path + ".toml";
+    if (!std::filesystem::exists(beside))
+      throw LogError("pmilc-replay: " + ix.path + ": no " + ix.prefix + "CONFIG record in the log (a pmilcd before "
+                     "log format 1, or the logger started late) and no " + beside + " beside it: put the run's config there");
+    return daemon::load_daemon_config(beside);
+  }
+  const pmilc_lcm::pmilc_config_t& c = *ix.config;
+  if (c.log_format_version != pmilc_lcm::pmilc_config_t::LOG_FORMAT_VERSION)
+    throw LogError("pmilc-replay: " + ix.path + ": log format version " + std::to_string(c.log_format_version) +
+                   ", this pmilc-replay reads version " + std::to_string(pmilc_lcm::pmilc_config_t::LOG_FORMAT_VERSION));
+  if (c.state_format_version != static_cast<std::int32_t>(persistence::kStateFormatVersion))
+    throw LogError("pmilc-replay: " + ix.path + ": buffer format version " + std::to_string(c.state_format_version) +
+                   ", this pmilc-replay reads version " + std::to_string(persistence::kStateFormatVersion));
+  const auto h = persistence::fnv1a64(reinterpret_cast<const unsigned char*>(c.text.data()), c.text.size());
+  if (static_cast<std::int64_t>(h) != c.text_hash)
+    throw LogError("pmilc-replay: " + ix.path + ": the recorded config text does not match its hash (corrupt record)");
+  daemon::DaemonConfig cfg = daemon::read_daemon_config(config::Document::parse(c.text, c.source_path + " (from the log)"));
+  if (static_cast<std::int64_t>(daemon::settings_hash(cfg.scenario)) != c.settings_hash)
+    throw LogError("pmilc-replay: " + ix.path + ": this build derives another settings hash from the recorded config "
+                   "(reference sampling or model changed since the run): replay it with the pmilc-replay of that build");
+  return cfg;
+}
+
+VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
+  const daemon::DaemonConfig cfg = logged_config(ix);
+  const config::Scenario& s = cfg.scenario;
+  if (cfg.telemetry.decimation != 1)
+    throw LogError("pmilc-replay: telemetry.decimation = " + std::to_string(cfg.telemetry.decimation) +
+                   ": the log holds every " + std::to_string(cfg.telemetry.decimation) +
+                   "th tick only; --verify needs decimation = 1 (what-if replay works)");
+  if (ix.buffers_offset.empty())
+    throw LogError("pmilc-replay: " + ix.path + ": no " + ix.prefix + "BUFFERS in the log: no trial can be replayed "
+                   "(start lcm-logger before pmilcd; trials with buffers: none)");
+  std::int64_t first = o.from_trial;
+  if (first == 0) {
+    for (const auto& [t, off] : ix.buffers_offset) {
+      (void)off;
+      const auto it = ix.ticks.find(t);
+      if (it != ix.ticks.end() && it->second.first_k == 0) { first = t; break; }
+    }
+  }
+  const auto buf = load_buffers(ix, first);
+  if (!buf)
+    throw LogError("pmilc-replay: trial " + std::to_string(first) + " has no logged buffers; replayable trials: " +
+                   replayable_trials(ix));
+  std::unique_ptr<core::Controller> law = study::make_controller(s);
+  std::unique_ptr<core::VelocityEstimator> est = study::make_estimator(s);
+  const std::size_t N = s.ticks_per_trial();
+  const std::size_t C = law->channel_count();
+  auto check_layout = [&](const pmilc_lcm::pmilc_buffers_t& b) {
+    if (b.format_version != static_cast<std::int32_t>(persistence::kStateFormatVersion))
+      throw LogError("pmilc-replay: buffers of trial " + std::to_string(b.trial) + ": format version " +
+                     std::to_string(b.format_version) + ", this pmilc-replay reads " +
+                     std::to_string(persistence::kStateFormatVersion));
+    if (b.controller_kind != core::to_string(law->kind()) || static_cast<std::size_t>(b.n) != N ||
+        static_cast<std::size_t>(b.c) != C)
+      throw LogError("pmilc-replay: buffers of trial " + std::to_string(b.trial) + " are " + b.controller_kind + " N=" +
+                     std::to_string(b.n) + " C=" + std::to_string(b.c) + ", the recorded config builds " +
+                     std::string(core::to_string(law->kind())) + " N=" + std::to_string(N) + " C=" + std::to_string(C));
+  };
+  check_layout(*buf);
+  Eigen::MatrixXd& prev = law->memory().previous_trial_mutable();
+  for (std::size_t ch = 0; ch < C; ++ch)
+    for (std::size_t k = 0; k < N; ++k)
+      prev(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(ch)) = buf->data[ch][k];
+
+  const core::ReferenceTrajectory ref = s.sampled_reference();
+  const double P0 = s.plant.P0_Pa;
+  VerifyResult r;
+  r.first_trial = r.last_trial = first;
+  FileCloser csv;
+  if (!o.csv_dir.empty()) {
+    std::filesystem::create_directories(o.csv_dir);
+    const std::string p = o.csv_dir + "/replay-verify.csv";
+    csv.f = std::fopen(p.c_str(), "w");
+    if (!csv.f) throw LogError("pmilc-replay: --csv " + o.csv_dir + ": cannot write " + p);
+    std::fputs("trial,k,x1,x2,u_logged,u_replayed,u_ilc_logged,u_ilc_replayed,u_robust_logged,u_robust_replayed\n", csv.f);
+  }
+
+  bool started = false, estimator_started = false, in_range = false, last_tripped = false;
+  std::int64_t prev_trial = 0, cur_trial = 0;
+  std::int32_t prev_k = -1;
+  double u_applied = 0.0;  // control_loop.cpp: the deviation held over the last interval [Pa]
+  bool done = false;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto stop = [&](VerifyStatus st, std::int64_t trial, std::int32_t k, std::string what, double lv, double rv,
+                  std::string msg) {
+    r.status = st;
+    r.trial = trial;
+    r.k = k;
+    r.what = std::move(what);
+    r.logged = lv;
+    r.replayed = rv;
+    r.message = std::move(msg);
+    done = true;
+    return false;
+  };
+
+  (void)for_each_state(ix, [&](const pmilc_lcm::pmilc_state_t& m) {
+    if (o.to_trial > 0 && m.trial > o.to_trial) return false;
+    if (m.k < 0 || static_cast<std::size_t>(m.k) >= N)
+      return stop(VerifyStatus::incomplete, m.trial, m.k, "k", 0, 0,
+                  "trial " + std::to_string(m.trial) + ": k = " + std::to_string(m.k) + " outside 0.." +
+                      std::to_string(N - 1) + " of the recorded config");
+    // Every tick from the estimator's start on must be there (it carries state across ticks).
+    if (started) {
+      const bool next_ok = (m.trial == prev_trial && m.k == prev_k + 1) ||
+                           (m.trial == prev_trial + 1 && m.k == 0 && static_cast<std::size_t>(prev_k) == N - 1);
+      if (!next_ok && (in_range || est))
+        return stop(VerifyStatus::incomplete, m.trial, m.k, "missing ticks", 0, 0,
+                    "the log skips from trial " + std::to_string(prev_trial) + " k " + std::to_string(prev_k) +
+                        " to trial " + std::to_string(m.trial) + " k " + std::to_string(m.k) +
+                        " (telemetry drops or logger losses): verified " + std::to_string(r.ticks) + " ticks up to there");
+    }
+    started = true;
+    prev_trial = m.trial;
+    prev_k = m.k;
+    core::StateEstimate e{m.x1, m.x2};
+    if (est) {
+      if (!estimator_started) {
+        if (m.k != 0 || m.trial > first)
+          throw LogError("pmilc-replay: estimator \"" + std::string(config::to_string(s.estimator.kind)) +
+                         "\" carries state across ticks and the log starts at trial " + std::to_string(m.trial) +
+                         " k " + std::to_string(m.k) + ", not at the run's first tick: --verify not possible");
+        est->reset(m.x1_measured);  // the sim's initial sample is the first tick's sample
+        estimator_started = true;
+      }
+      e = est->update(m.x1_measured, u_applied);
+      u_applied = m.valve_pressure - P0;
+    }
+    if (m.trial < first) return true;
+    if (!in_range) {
+      if (m.k != 0)
+        return stop(VerifyStatus::incomplete, m.trial, m.k, "k", 0, 0,
+                    "trial " + std::to_string(first) + " starts at k " + std::to_string(m.k) + " in the log, not 0");
+      in_range = true;
+      cur_trial = m.trial;
+    } else if (m.trial != cur_trial) {
+      // Trial boundary: the daemon learns from a trial that ended untripped (and not paused).
+      if (!last_tripped) law->end_trial();
+      if (const auto b = load_buffers(ix, m.trial)) {
+        check_layout(*b);
+        auto equal_to = [&](const Eigen::MatrixXd& M, std::size_t& bad_ch, std::size_t& bad_k) {
+          for (std::size_t ch = 0; ch < C; ++ch)
+            for (std::size_t k = 0; k < N; ++k)
+              if (!same_bits(M(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(ch)), b->data[ch][k])) {
+                bad_ch = ch;
+                bad_k = k;
+                return false;
+              }
+          return true;
+        };
+        std::size_t bc = 0, bk = 0, bc2 = 0, bk2 = 0;
+        if (!equal_to(law->memory().previous_trial(), bc, bk)) {
+          if (equal_to(law->memory().current_trial(), bc2, bk2)) {
+            law->end_trial();  // the daemon did the other thing (learning paused, or a trip cleared by a reset)
+          } else {
+            const double lv = b->data[bc][bk];
+            const double rv = law->memory().previous(bk, bc);
+            return stop(VerifyStatus::differs, m.trial, static_cast<std::int32_t>(bk),
+                        "buffers[" + std::string(law->channel_name(bc)) + "]", lv, rv,
+                        "trial " + std::to_string(m.trial) + " starts from other buffers than replay computed: " +
+                            std::string(law->channel_name(bc)) + " at k " + std::to_string(bk) + ": logged " + num(lv) +
+                            ", replayed " + num(rv));
+          }
+        }
+      }
+      cur_trial = m.trial;
+    }
+    core::TickInput in;
+    in.k = static_cast<std::size_t>(m.k);
+    in.x = {e.x1_hat, e.x2_hat};
+    in.ref = ref[in.k];
+    core::TickOutput out;
+    law->step(in, out);
+    last_tripped = m.supervisor_state == pmilc_lcm::pmilc_state_t::SUPERVISOR_TRIPPED;
+    if (csv.f)
+      std::fprintf(csv.f, "%" PRId64 ",%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", m.trial, m.k, in.x.x1,
+                   in.x.x2, m.u, out.u, m.u_ilc, out.u_ilc, m.u_robust, out.u_robust);
+    // Data-flow order: estimator → reference → z1, z2 → θ̂ (16c) → u_ilc (16b) → u_r (16a) → u (16).
+    struct Field { const char* name; double logged; double replayed; };
+    const Field fields[] = {
+        {"x1 (estimator)", m.x1, in.x.x1},   {"x2 (estimator)", m.x2, in.x.x2}, {"x_r1 (reference)", m.x_r1, in.ref.x1},
+        {"x_r2 (reference)", m.x_r2, in.ref.x2}, {"z1", m.z1, out.z1},          {"z2", m.z2, out.z2},
+        {"theta_hat_1", m.theta_hat[0], out.theta_hat(0)}, {"theta_hat_2", m.theta_hat[1], out.theta_hat(1)},
+        {"u_ilc", m.u_ilc, out.u_ilc},       {"u_robust", m.u_robust, out.u_robust}, {"u", m.u, out.u}};
+    for (const Field& f : fields) {
+      if (same_bits(f.logged, f.replayed)) continue;
+      std::string msg = "trial " + std::to_string(m.trial) + ", k " + std::to_string(m.k) + ": u logged " + num(m.u) +
+                        " Pa, replayed " + num(out.u) + " Pa" + (same_bits(m.u, out.u) ? " (equal)" : "") +
+                        "\n  first differing intermediate: " + f.name + ": logged " + num(f.logged) + ", replayed " +
+                        num(f.replayed);
+      return stop(VerifyStatus::differs, m.trial, m.k, f.name, f.logged, f.replayed, msg);
+    }
+    ++r.ticks;
+    r.last_trial = m.trial;
+    return true;
+  });
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!done) {
+    if (!in_range) {
+      r.status = VerifyStatus::incomplete;
+      r.message = "no ticks of trial " + std::to_string(first) + " in the log";
+    } else {
+      r.status = VerifyStatus::identical;
+      r.message = "bit-identical: trials " + std::to_string(r.first_trial) + "-" + std::to_string(r.last_trial) + ", " +
+                  std::to_string(r.ticks) + " ticks (u, z1, z2, u_ilc, u_robust, theta_hat" +
+                  (est ? ", estimator x1 x2" : "") + "; buffers at each logged trial start)";
+    }
+  }
+  return r;
+}
+
+}  // namespace pmilc::replay
