@@ -18,17 +18,23 @@ void BM_Study20(benchmark::State& st, ControllerKind kind) {
   s.controller.kind = kind;
   pmilc::study::StudyOptions o;
   o.iterations = kTrials;
-  double last_max_z1 = 0.0;
+  double first_max_z1 = 0.0, last_max_z1 = 0.0;
+  bool non_finite = false;
   for (auto _ : st) {
     const pmilc::study::StudyResult r = pmilc::study::run_study(s, o);
+    first_max_z1 = r.trials.front().max_abs_z1;
     last_max_z1 = r.trials.back().max_abs_z1;
+    for (const auto& m : r.trials) non_finite = non_finite || m.non_finite;
     benchmark::DoNotOptimize(last_max_z1);
   }
+  if (non_finite) st.SkipWithError("a NaN/inf reached the plant command or state");
   const double sim_s = kTrials * s.reference.T_s;
   st.counters["sim_time_s"] = sim_s;
   // Simulated seconds per wall second (kIsIterationInvariantRate: × iterations / elapsed).
   st.counters["realtime_x"] = benchmark::Counter(sim_s, benchmark::Counter::kIsIterationInvariantRate);
-  st.counters["trial20_max_abs_z1_m"] = last_max_z1;
+  // Tracking figures in mm so the console's 3 significant digits show them.
+  st.counters["trial1_max_abs_z1_mm"] = 1e3 * first_max_z1;
+  st.counters["trial20_max_abs_z1_mm"] = 1e3 * last_max_z1;
 }
 
 }  // namespace

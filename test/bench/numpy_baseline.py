@@ -78,7 +78,7 @@ def run_numpy(cfg: dict, trials: int, substeps: int) -> list[float]:
                 u[k] = u_prev[k] + gamma * e_prev[k + 1] + upsilon * ed_prev[k + 1]
             else:
                 u[k] = u_prev[k] + gamma * e[0] + upsilon * ed[0]
-            P = min(max(P0 + u[k], vmin), vmax)
+            P = min(max(P0 + float(u[k]), vmin), vmax)
             if P > P_prev:
                 Bc = p.B_inflation
             elif P < P_prev:
