@@ -74,7 +74,9 @@ check(abs(med - 1000) <= 50, f"median tick spacing {med} µs (configured 1000 µ
 # and no per-tick message dropped inside the daemon (its publisher never blocked).
 ends = [s.utime for s in summaries]
 spans = [b - a for a, b in zip(ends, ends[1:])]
-check(all(n * 1000 <= sp <= 1.2 * n * 1000 for sp in spans), f"trial spacing {spans} µs (T = {n * 1000} µs)")
+# Lower bound 0.98·T, not T: each trial's utime is a wake-up time, so two of them differ by T
+# plus the difference of their wake-up latenesses, which can be negative by some µs.
+check(all(0.98 * n * 1000 <= sp <= 1.2 * n * 1000 for sp in spans), f"trial spacing {spans} µs (T = {n * 1000} µs)")
 check(all(s.lateness_p50_ns < 1_000_000 for s in summaries),
       f"p50 wake-up lateness per trial {[s.lateness_p50_ns for s in summaries]} ns < 1 period")
 check(all(s.telemetry_drops == 0 for s in summaries), f"daemon telemetry drops {[s.telemetry_drops for s in summaries]}")
