@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# The tests again under sanitizers (issue 7), each in its own Debug build directory:
+#   asan: AddressSanitizer + UBSan, every C++ unit and integration test (ctest, all labels
+#         but the Python-only pytest entries, which exercise no C++);
+#   tsan: ThreadSanitizer, only the threaded parts: SPSC ring, LCM publisher, state file,
+#         and the daemon's RT/persistence/telemetry threads (test_daemon_rt).
+#   scripts/sanitize.sh [asan|tsan|all|ci] [build-root]     (defaults: all build-san)
+# ci is what make test runs (see the measurements in docs/safety.md).
+# Exit status non-zero if any build or test fails. Prints the wall time of each part.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+what="${1:-all}"
+broot="${2:-build-san}"
+jobs="${JOBS:-$(nproc)}"
+py="$root/.venv/bin/python"
+site="$("$py" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
+
+configure() {  # dir sanitizers
+  cmake -S . -B "$1" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DPMILC_WERROR=ON -DPMILC_SANITIZE="$2" \
+    -DPMILC_BUILD_BENCH=OFF -Dlcm_DIR="$site/lib/lcm/cmake" -DPMILC_PYTHON="$py" >/dev/null
+}
+
+# halt on the first report; leak checking on (ASan); UBSan with stack traces.
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1"
+
+run_asan() {
+  local b="$broot/asan" t0=$SECONDS
+  configure "$b" address,undefined
+  cmake --build "$b" -j "$jobs"
+  (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 -E '^python_tests$')
+  echo "sanitize: asan+ubsan build and tests took $((SECONDS - t0)) s"
+}
+
+run_tsan() {
+  local b="$broot/tsan" t0=$SECONDS
+  local tests=(test_spsc_ring test_telemetry test_state_file)
+  configure "$b" thread
+  # The daemon's threads too, when the daemon is part of the build.
+  if ninja -C "$b" -t targets all 2>/dev/null | grep -q '^bin/test_daemon_rt:'; then tests+=(test_daemon_rt); fi
+  cmake --build "$b" -j "$jobs" --target "${tests[@]}"
+  # gcc 12's TSan cannot map its shadow with 28+ bits of mmap ASLR (Debian 12 default):
+  # run without address randomisation (setarch -R); it changes nothing else.
+  local fail=0
+  for t in "${tests[@]}"; do
+    echo "sanitize: tsan $t"
+    setarch "$(uname -m)" -R "$b/bin/$t" --gtest_brief=1 || fail=1
+  done
+  echo "sanitize: tsan build and tests took $((SECONDS - t0)) s"
+  return $fail
+}
+
+case "$what" in
+  asan) run_asan ;;
+  tsan) run_tsan ;;
+  all|ci) run_asan; run_tsan ;;
+  *) echo "usage: $0 [asan|tsan|all|ci] [build-root]" >&2; exit 2 ;;
+esac
