@@ -5,13 +5,17 @@
 # a private network namespace (no packet leaves it). Prints both lateness distributions and
 # their ratios at p50 / p99 / p99.9. Target (issue 8): pmilc p99 ≤ 1.2 × cyclictest p99.
 #
-# usage: scripts/latency-vs-cyclictest.sh [BUILD] [DURATION_S] [PRIORITY] [CONTROLLER]
-#        defaults: build 30 80 rcilc   (PRIORITY 0 = normal scheduling for both; SCHED_FIFO needs root)
+# usage: scripts/latency-vs-cyclictest.sh [BUILD] [DURATION_S] [PRIORITY] [CONTROLLER] [DMA]
+#        defaults: build 30 80 rcilc on   (PRIORITY 0 = normal scheduling for both; SCHED_FIFO needs root)
+# DMA: cyclictest holds /dev/cpu_dma_latency at 0 by default (no deep C-states), which alone
+# halves its median wake-up latency here. "on": both hold it (pmilc-latency
+# --cpu-dma-latency-zero); "off": neither (cyclictest --laptop). Same conditions either way.
 set -eu
 BUILD=${1:-build}
 DUR=${2:-30}
 PRIO=${3:-80}
 LAW=${4:-rcilc}
+DMA=${5:-on}
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 PY=${PMILC_PYTHON:-$ROOT/.venv/bin/python}
 URL='udpm://239.255.76.67:7667?ttl=0'
@@ -28,7 +32,7 @@ if ! command -v cyclictest >/dev/null 2>&1; then
 fi
 if [ "${PMILC_IN_NETNS:-}" != 1 ]; then
   unshare -n true 2>/dev/null || { echo "latency-vs-cyclictest: cannot create a network namespace (unshare -n needs CAP_SYS_ADMIN)"; exit 1; }
-  PMILC_IN_NETNS=1 exec unshare -n "$0" "$BUILD" "$DUR" "$PRIO" "$LAW"
+  PMILC_IN_NETNS=1 exec unshare -n "$0" "$BUILD" "$DUR" "$PRIO" "$LAW" "$DMA"
 fi
 ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo || { echo "netns setup failed"; exit 1; }
 
@@ -36,15 +40,17 @@ echo "== $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | se
 echo "== period $PERIOD_US us, priority $PRIO, $DUR s each, law $LAW; load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 MLOCK=""
 [ "$PRIO" -gt 0 ] && MLOCK="-m"
-echo "== cyclictest -q $MLOCK -p $PRIO -i $PERIOD_US -D $DUR -h 20000"
-cyclictest -q $MLOCK -p "$PRIO" -i "$PERIOD_US" -D "$DUR" -h 20000 --histfile="$OUT/cyclictest.hist" >/dev/null
+CDMA="" LDMA="--cpu-dma-latency-zero"
+[ "$DMA" = off ] && CDMA="--laptop" LDMA=""
+echo "== cyclictest -q $MLOCK $CDMA -p $PRIO -i $PERIOD_US -D $DUR -h 20000   (cpu_dma_latency 0: $DMA)"
+cyclictest -q $MLOCK $CDMA -p "$PRIO" -i "$PERIOD_US" -D "$DUR" -h 20000 --histfile="$OUT/cyclictest.hist" >/dev/null 2>&1
 echo "== pmilc-latency (telemetry $URL + subscriber)"
 LMLOCK=""
 [ "$PRIO" -gt 0 ] && LMLOCK="--mlock"
-"$LAT" --config "$CONFIG" --controller "$LAW" --duration "$DUR" --priority "$PRIO" $LMLOCK --lcm-url "$URL" \
+"$LAT" --config "$CONFIG" --controller "$LAW" --duration "$DUR" --priority "$PRIO" $LMLOCK $LDMA --lcm-url "$URL" \
   --subscriber --no-histogram --json "$OUT/latency_vs_cyclictest.json" --dump "$OUT/latency_ticks.csv"
 echo "== load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
-"$PY" - "$OUT" <<'PYEOF'
+"$PY" - "$OUT" "$DMA" <<'PYEOF'
 import json, sys, pathlib
 out = pathlib.Path(sys.argv[1])
 # cyclictest histogram: "bin_us count" lines (1 us bins) and "# Histogram Overflows: n" (≥ 20 ms).
@@ -86,6 +92,6 @@ print(f"compute (pmilc): p50 {j['compute']['p50_ns']/1000:.2f} us, p99 {j['compu
       f"p99.9 {j['compute']['p999_ns']/1000:.2f} us, max {j['compute']['max_ns']/1000:.2f} us; CPU {j['cpu_per_s']:.4f} s/s")
 ok = pm["p99"] <= 1.2 * cyc["p99"]
 print("target pmilc p99 <= 1.2 x cyclictest p99:", "HOLDS" if ok else "MISSED")
-(out / "cyclictest_comparison.json").write_text(json.dumps({"cyclictest_us": cyc, "pmilc_us": pm, "ratio": ratio,
+(out / f"cyclictest_comparison_dma_{sys.argv[2]}.json").write_text(json.dumps({"cyclictest_us": cyc, "pmilc_us": pm, "ratio": ratio,
                                                             "target_holds": ok}, indent=1) + "\n")
 PYEOF

@@ -5,6 +5,7 @@
 // resident size over time. Exit: 0 ok, 2 bad command line/config, 3 realtime refused, 1 other.
 #include <CLI/CLI.hpp>
 #include <sys/resource.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -96,7 +97,7 @@ int main(int argc, char** argv) {
   std::string config_path = "configs/default.toml", controller, lcm_url, json_path, dump_path;
   double duration_s = 10.0;
   int priority = 0, cpu = -1;
-  bool mlock = false, no_telemetry = false, subscriber = false, quiet_hist = false;
+  bool mlock = false, no_telemetry = false, subscriber = false, quiet_hist = false, dma_zero = false;
   app.add_option("--config", config_path, "daemon config (TOML), default configs/default.toml");
   app.add_option("--controller", controller, "override controller.kind")
       ->check(CLI::IsMember({"rcilc", "rcilc-paper", "pd-ilc", "inverse-ilc", "noilc"}));
@@ -105,6 +106,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 90));
   app.add_option("--cpu", cpu, "pin the loop thread to this CPU (-1: no pinning)");
   app.add_flag("--mlock", mlock, "mlockall(MCL_CURRENT|MCL_FUTURE)");
+  app.add_flag("--cpu-dma-latency-zero", dma_zero,
+               "hold /dev/cpu_dma_latency at 0 while running (no deep C-states; what cyclictest does by default)");
   app.add_option("--lcm-url", lcm_url, "telemetry LCM URL (default: [telemetry] url of the config)");
   app.add_flag("--no-telemetry", no_telemetry, "do not publish per-tick telemetry");
   app.add_flag("--subscriber", subscriber, "attach a PMILC_STATE subscriber (own LCM instance, own thread)");
@@ -119,6 +122,15 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  // PM QoS request: stays in force while the fd is open (closed at exit).
+  if (dma_zero) {
+    const int fd = open("/dev/cpu_dma_latency", O_WRONLY);
+    const std::int32_t zero = 0;
+    if (fd < 0 || write(fd, &zero, sizeof zero) != static_cast<ssize_t>(sizeof zero)) {
+      std::fprintf(stderr, "pmilc-latency: cannot hold /dev/cpu_dma_latency at 0 (needs root)\n");
+      return 3;
+    }
+  }
   pmilc::daemon::DaemonConfig cfg;
   std::unique_ptr<pmilc::core::Controller> law;
   std::unique_ptr<pmilc::core::VelocityEstimator> est;
@@ -205,9 +217,9 @@ int main(int argc, char** argv) {
   ls.probe = &pmilc::latency::probe;
   ls.probe_ctx = &samples;
 
-  std::printf("pmilc-latency: %s, law %s, period %.0f us, %.1f s, priority %d, cpu %d, mlock %s, telemetry %s%s\n",
+  std::printf("pmilc-latency: %s, law %s, period %.0f us, %.1f s, priority %d, cpu %d, mlock %s, cpu_dma_latency %s, telemetry %s%s\n",
               config_path.c_str(), std::string(pmilc::core::to_string(s.controller.kind)).c_str(), 1e-3 * double(period_ns),
-              duration_s, priority, cpu, mlock ? "on" : "off", pub ? url.c_str() : "off",
+              duration_s, priority, cpu, mlock ? "on" : "off", dma_zero ? "0" : "default", pub ? url.c_str() : "off",
               sub_lcm ? " + subscriber" : "");
   std::unique_ptr<pmilc::daemon::ControlLoop> loop;
   try {
