@@ -15,4 +15,6 @@ add_library(pmilc_daemon STATIC
 add_library(pmilc::daemon ALIAS pmilc_daemon)
 target_include_directories(pmilc_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pmilc_daemon PUBLIC pmilc::config pmilc::study pmilc::sim pmilc_runtime pmilc_supervisor
-                      pmilc_persistence pmilc_telemetry PRIVATE pmilc_warnings)
+                      pmilc_persistence pmilc_telemetry
+                      pmilc_hw  # by name: src/hw is added after src/daemon
+                      PRIVATE pmilc_warnings)

@@ -13,6 +13,7 @@
 #include "pmilc/daemon/persistence_worker.hpp"
 #include "pmilc/daemon/state_store.hpp"
 #include "pmilc/daemon/telemetry_worker.hpp"
+#include "pmilc/hw/hw_backend.hpp"
 #include "pmilc/sim/sim_backend.hpp"
 #include "pmilc/study/factory.hpp"
 #include "pmilc/telemetry/publisher.hpp"
@@ -26,7 +27,8 @@ struct Built {
   DaemonConfig cfg;
   std::unique_ptr<core::Controller> law;
   std::unique_ptr<core::VelocityEstimator> estimator;
-  std::unique_ptr<sim::SimBackend> sim;
+  std::unique_ptr<hal::Backend> backend;  // the sim or the rig (HwBackend)
+  const sim::SimBackend* sim = nullptr;    // the sim's true state ("plant-state"); nullptr on hw
   std::unique_ptr<supervisor::Supervisor> sup;
   std::unique_ptr<telemetry::Publisher> pub;
   std::string token;
@@ -45,13 +47,22 @@ Built build(const RunOptions& o) {
   if (o.realtime) c.realtime.enabled = true;
   if (o.cpu) c.realtime.cpu = *o.cpu;
   if (o.priority) c.realtime.priority = *o.priority;
-  if (c.backend == BackendKind::hw)
-    throw StartupError("pmilcd: --backend hw: hw backend not built yet (the rig driver is a later issue); use --backend sim");
+  if (c.backend == BackendKind::hw) {
+    if (!c.has_hw_section)
+      throw StartupError("pmilcd: hw backend: " + c.source_file + " has no [backend.hw] section (link, calibration; docs/hardware.md)");
+    if (const std::string p = hw_backend_problem(c); !p.empty()) throw StartupError("pmilcd: hw backend: " + p);
+  }
   if (c.commands.enabled) b.token = read_token_file(c.commands.token_file);
 
   b.law = study::make_controller(c.scenario);
   b.estimator = study::make_estimator(c.scenario);  // nullptr: "plant-state" (sim only)
-  b.sim = std::make_unique<sim::SimBackend>(study::make_sim_settings(c.scenario));
+  if (c.backend == BackendKind::hw) {
+    b.backend = std::make_unique<hw::HwBackend>(c.hw);  // opens the link in configure()
+  } else {
+    auto simb = std::make_unique<sim::SimBackend>(study::make_sim_settings(c.scenario));
+    b.sim = simb.get();
+    b.backend = std::move(simb);
+  }
   try {
     b.sup = std::make_unique<supervisor::Supervisor>(c.supervisor);
   } catch (const std::invalid_argument& e) {
@@ -124,16 +135,18 @@ int run(const RunOptions& o) {
   for (const std::string& n : mem.notes) std::fprintf(o.err, "%s\n", n.c_str());
 
   std::string err;
-  if (!b.sim->configure(&err) || !b.sim->activate(&err)) {
-    std::fprintf(o.err, "pmilcd: sim backend: %s\n", err.c_str());
+  // hw: configure() opens the link and waits (startup_timeout_s) for the node's first sample.
+  if (!b.backend->configure(&err) || !b.backend->activate(&err)) {
+    std::fprintf(o.err, "pmilcd: %s backend: %s\n", std::string(b.backend->name()).c_str(), err.c_str());
+    b.backend->close();
     return 2;
   }
 
   LoopSetup ls;
-  ls.backend = b.sim.get();
+  ls.backend = b.backend.get();
   ls.law = b.law.get();
   ls.estimator = b.estimator.get();
-  ls.truth = b.estimator ? nullptr : b.sim.get();
+  ls.truth = b.estimator ? nullptr : b.sim;
   ls.supervisor = b.sup.get();
   ls.publisher = b.pub.get();
   ls.reference = s.sampled_reference();
@@ -198,8 +211,8 @@ int run(const RunOptions& o) {
     std::fprintf(o.err, "pmilcd: realtime.policy = \"enforce\": stopping (nothing was driven)\n");
     code = 3;
   } else if (!o.quiet) {
-    std::fprintf(o.err, "pmilcd: running %s on the sim backend, trial %lld onward, %s; LCM %s\n",
-                 std::string(core::to_string(b.law->kind())).c_str(), static_cast<long long>(mem.learned_trial + 1),
+    std::fprintf(o.err, "pmilcd: running %s on the %s backend, trial %lld onward, %s; LCM %s\n",
+                 std::string(core::to_string(b.law->kind())).c_str(), std::string(b.backend->name()).c_str(), static_cast<long long>(mem.learned_trial + 1),
                  c.daemon.trials > 0 ? (std::to_string(c.daemon.trials) + " trials").c_str() : "until SIGINT/SIGTERM",
                  c.telemetry.url.c_str());
   }
@@ -208,13 +221,13 @@ int run(const RunOptions& o) {
   loop->request_stop();
   loop->join();
   // Safe state first, then the bookkeeping.
-  b.sim->enter_safe_state();
-  (void)b.sim->deactivate(nullptr);
+  b.backend->enter_safe_state();
+  (void)b.backend->deactivate(nullptr);
   tele.stop_and_flush();
   persist.stop_and_flush();
   tele.info_event(pmilc_lcm::pmilc_event_t::REASON_STOPPED, pmilc_lcm::pmilc_event_t::SEVERITY_INFO, "pmilcd stopped");
   b.pub->stop();
-  b.sim->close();
+  b.backend->close();
   if (code != 0) return code;
 
   const runtime::LatencyHistogram& h = loop->run_lateness();

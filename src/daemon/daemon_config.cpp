@@ -74,16 +74,49 @@ RealtimeSection read_realtime(const TableReader& t) {
   return c;
 }
 
+// [backend.hw] (pmilc_hw's reader); what [valve] and [supervisor] already say is inherited,
+// and a safe pressure that disagrees with the supervisor's is refused (two "safe" valves).
+hw::HwSettings read_hw(const TableReader& t, const config::Scenario& s, const supervisor::SupervisorConfig& sup) {
+  hw::HwSettings h = hw::parse_hw_section(t);
+  if (!t.has("valve_min_Pa")) h.valve_min_Pa = s.valve.min_Pa;
+  if (!t.has("valve_max_Pa")) h.valve_max_Pa = s.valve.max_Pa;
+  if (!t.has("safe_pressure_Pa")) {
+    h.safe_pressure_Pa = sup.safe_pressure_Pa;
+  } else if (h.safe_pressure_Pa != sup.safe_pressure_Pa) {
+    t.fail("safe_pressure_Pa", "supervisor.safe_pressure_Pa = " + config::format_number(sup.safe_pressure_Pa) +
+                                   " Pa (or leave it out: it is inherited)");
+  }
+  if (const std::string e = hw::validate(h); !e.empty())
+    throw config::ConfigError("config error: " + s.source_file + ": [backend.hw]: " + e);
+  return h;
+}
+
 }  // namespace
+
+std::string hw_backend_problem(const DaemonConfig& c) {
+  if (c.scenario.estimator.kind == config::EstimatorKind::plant_state)
+    return "estimator.kind = \"plant-state\" is the simulator's true state; the rig needs \"finite-difference\" or "
+           "\"kalman\"";
+  // The supervisor's stale timer must not be tighter than the age the backend accepts: a
+  // sample the backend calls fresh would otherwise trip the supervisor (hw author's rule).
+  if (c.supervisor.stale_after_ns < c.hw.max_sample_age_ns)
+    return "supervisor.stale_after_s = " + config::format_number(static_cast<double>(c.supervisor.stale_after_ns) * 1e-9) +
+           " s is below backend.hw.max_sample_age_s = " +
+           config::format_number(static_cast<double>(c.hw.max_sample_age_ns) * 1e-9) + " s; raise stale_after_s";
+  return {};
+}
 
 DaemonConfig read_daemon_config(const config::Document& doc) {
   DaemonConfig c;
   c.source_file = doc.source_name();
   c.scenario = config::read_scenario(doc);
   const TableReader root = doc.root();
-  const std::string backend = root.table("backend").choice("kind", "sim", {"sim", "hw"});
+  const TableReader be = root.table("backend");
+  const std::string backend = be.choice("kind", "sim", {"sim", "hw"});
   c.backend = backend == "hw" ? BackendKind::hw : BackendKind::sim;
   c.supervisor = read_supervisor(root.table("supervisor"), c.scenario);
+  c.has_hw_section = be.has("hw");
+  c.hw = read_hw(be.table("hw"), c.scenario, c.supervisor);
   c.telemetry = read_telemetry(root.table("telemetry"));
   c.persistence = read_persistence(root.table("persistence"));
   c.realtime = read_realtime(root.table("realtime"));

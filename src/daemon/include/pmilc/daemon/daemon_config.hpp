@@ -8,6 +8,7 @@
 
 #include "pmilc/config/reader.hpp"
 #include "pmilc/config/scenario.hpp"
+#include "pmilc/hw/hw_settings.hpp"
 #include "pmilc/runtime/realtime.hpp"
 #include "pmilc/supervisor/supervisor.hpp"
 
@@ -52,6 +53,10 @@ struct CommandsSection {
 struct DaemonConfig {
   config::Scenario scenario;
   BackendKind backend = BackendKind::sim;
+  // [backend.hw], read (and checked) whenever present, so `--backend hw` may select it.
+  // valve_min_Pa/valve_max_Pa/safe_pressure_Pa not given there come from [valve]/[supervisor].
+  hw::HwSettings hw;
+  bool has_hw_section = false;
   supervisor::SupervisorConfig supervisor;
   TelemetrySection telemetry;
   PersistenceSection persistence;
@@ -64,6 +69,10 @@ struct DaemonConfig {
 // Reads every section, then doc.finish(). Throws config::ConfigError (one line).
 [[nodiscard]] DaemonConfig read_daemon_config(const config::Document& doc);
 [[nodiscard]] DaemonConfig load_daemon_config(const std::string& path);
+
+// Empty if this config can drive the hardware backend, else one line saying why not:
+// an estimator (the rig has no true state), stale_after_s ≥ max_sample_age_s.
+[[nodiscard]] std::string hw_backend_problem(const DaemonConfig& c);
 
 // FNV-1a hash of the settings that give learned buffers their meaning (N, dt, kind,
 // reference samples, gains, P0): a state file with another hash is a mismatch.

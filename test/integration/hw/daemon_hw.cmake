@@ -1,0 +1,18 @@
+# pmilcd --backend hw ↔ the rig emulator (issue 5), included from test/integration/CMakeLists.txt
+# (pmilcd exists there). Each case runs the real daemon and pmilc-rig inside a private network
+# namespace (the daemon's telemetry is read on udpm ttl=0 there); SKIP where unshare -n is refused.
+if(NOT DEFINED PMILC_LCM_PYTHON_DIR OR NOT DEFINED PMILC_IO_LCM_PYTHON_DIR)
+  message(STATUS "pmilcd hw e2e tests: skipped (generated LCM Python packages not available)")
+  return()
+endif()
+foreach(case unix_learn unix_freeze unix_heartbeat lcm_learn lcm_heartbeat)
+  string(REPLACE "_" ";" _parts ${case})
+  list(GET _parts 0 _link)
+  list(GET _parts 1 _what)
+  add_test(NAME pmilcd_hw_${case}
+           COMMAND ${CMAKE_CURRENT_LIST_DIR}/run_netns_daemon_hw.sh ${_link} ${_what} $<TARGET_FILE:pmilcd> ${PMILC_PYTHON}
+                   ${CMAKE_CURRENT_LIST_DIR}/daemon-hw.toml ${CMAKE_CURRENT_BINARY_DIR}/work/hw_${case})
+  # RUN_SERIAL: two 1 kHz processes each with timing bounds; they should not compete with our own tests.
+  set_tests_properties(pmilcd_hw_${case} PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+    ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${PMILC_LCM_PYTHON_DIR}:${PMILC_IO_LCM_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
+endforeach()

@@ -1,0 +1,173 @@
+"""pmilcd --backend hw ↔ the rig emulator (pmilc-rig), end to end (issue 5), one case per ctest test.
+
+usage: daemon_hw_cases.py LINK CASE PMILCD PYTHON CONFIG WORK     LINK = unix | lcm, CASE = learn | freeze | heartbeat
+Runs inside a private network namespace (run_netns_daemon_hw.sh): pmilcd's telemetry goes to
+udpm://239.255.76.67:7667?ttl=0 there, where this script subscribes to PMILC_STATE/_TRIAL/_EVENT
+(and, over LCM, to the valve setpoints the node receives, PMILC_IO_SETPOINT).
+The config's [backend] kind is rewritten to "sim": `--backend hw` must override it.
+Scenario: daemon-hw.toml (PD-ILC, T = 0.5 s, 0-10 mm at 2 Hz; emulator plant (1)/(44), 49 N).
+  learn:     5 clean trials; max|z1| of trial 5 < 0.8 × trial 1's; no constraint violation, no trip;
+             every PMILC_STATE has 0 < sample_age_ns < max_sample_age_s.
+  freeze:    sensor frozen at 0.9 s for 0.3 s → sensor-stale trip once the sample is older than
+             supervisor.stale_after_s; valve at the safe pressure afterwards.
+  heartbeat: heartbeats stop at 0.9 s → sensor-fault trip ≈ heartbeat_timeout_s later; valve safe.
+"""
+import os
+import re
+import select
+import shutil
+import signal
+import statistics
+import subprocess
+import sys
+import threading
+import time
+
+import lcm
+from pmilc_lcm import pmilc_event_t, pmilc_state_t, pmilc_trial_t
+
+LINK, CASE, PMILCD, PY, CONFIG, WORK = sys.argv[1:7]
+URL = "udpm://239.255.76.67:7667?ttl=0"  # only ever inside the test's network namespace
+TRIALS, N = 5, 500
+STALE_AFTER_S, MAX_AGE_S, HEARTBEAT_S, SAFE_PA = 0.2, 0.1, 0.35, 1.8e5  # as in daemon-hw.toml
+FAULT_AT_S = 0.9
+ROW = re.compile(r"^\s*(\d+)\s+(\S+)\s+(\S+)\s+(\d+)\s+(\d+)\s+(\S+)(.*)$")
+ok = True
+
+
+def check(cond, msg):
+    global ok
+    print(("ok   " if cond else "FAIL ") + msg, flush=True)
+    ok = ok and bool(cond)
+
+
+shutil.rmtree(WORK, ignore_errors=True)
+os.makedirs(WORK)
+sock = os.path.join(WORK, "rig.sock")
+link_line = 'link = "lcm"' if LINK == "lcm" else f'link = "unix:{sock}"'
+with open(CONFIG) as f:
+    text = f.read()
+text = re.sub(r'^link = .*$', link_line, text, flags=re.M)
+text = re.sub(r'^kind = "hw" .*$', 'kind = "sim"', text, flags=re.M)  # --backend hw overrides it
+cfg = os.path.join(WORK, "daemon-hw.toml")
+with open(cfg, "w") as f:
+    f.write(text)
+
+# --- subscriber (a thread of this process) -------------------------------------------
+states, trials, events, setpoints = [], [], [], []
+lc = lcm.LCM(URL)
+lc.subscribe("PMILC_STATE", lambda ch, d: states.append(pmilc_state_t.decode(d)))
+lc.subscribe("PMILC_TRIAL", lambda ch, d: trials.append(pmilc_trial_t.decode(d)))
+lc.subscribe("PMILC_EVENT", lambda ch, d: events.append(pmilc_event_t.decode(d)))
+if LINK == "lcm":
+    from pmilc_io import pmilc_io_setpoint_t
+    lc.subscribe("PMILC_IO_SETPOINT", lambda ch, d: setpoints.append((time.monotonic(), pmilc_io_setpoint_t.decode(d))))
+stop = threading.Event()
+
+
+def pump():
+    while not stop.is_set():
+        r, _, _ = select.select([lc.fileno()], [], [], 0.05)
+        if r:
+            lc.handle()
+
+
+th = threading.Thread(target=pump, daemon=True)
+th.start()
+
+# --- emulator, then the daemon ------------------------------------------------------
+emu = [PY, "-m", "pmilc_tools.rig_emulator", "--rate-hz", "1000", "--duration", "60"]
+emu += ["--lcm", URL] if LINK == "lcm" else ["--can", f"pmilc_unix:{sock}", "--exit-when-host-leaves"]
+if CASE == "freeze":
+    emu += ["--fault", f"freeze@{FAULT_AT_S}+0.3"]
+elif CASE == "heartbeat":
+    emu += ["--fault", f"heartbeat-stop@{FAULT_AT_S}"]
+emu_p = subprocess.Popen(emu, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+d = subprocess.run([PMILCD, "--config", cfg, "--backend", "hw", "--trials", str(TRIALS), "--lcm-url", URL,
+                    "--state-dir", os.path.join(WORK, "state")], capture_output=True, text=True, timeout=60)
+if LINK == "lcm":
+    emu_p.send_signal(signal.SIGTERM)  # the unix node leaves by itself when the host hangs up
+try:
+    emu_out, _ = emu_p.communicate(timeout=10)
+except subprocess.TimeoutExpired:
+    emu_p.kill()
+    emu_out, _ = emu_p.communicate()
+time.sleep(0.3)  # the last datagrams
+stop.set()
+th.join()
+print(d.stdout + d.stderr + emu_out)
+
+check(d.returncode == 0, f"pmilcd exit {d.returncode}")
+check("on the hw backend" in d.stderr, "pmilcd ran on the hw backend although the config says kind = \"sim\"")
+check(emu_p.returncode == 0, f"emulator exit {emu_p.returncode}")
+rows = {}
+for line in d.stdout.splitlines():
+    m = ROW.match(line)
+    if m:
+        rows[int(m.group(1))] = (float(m.group(2)), int(m.group(4)), "TRIPPED" in m.group(7))
+check(sorted(rows) == list(range(1, TRIALS + 1)), f"table rows {sorted(rows)}")
+check(all(v[1] == 0 for v in rows.values()), "no constraint violation (9) in any trial")
+# UDP on loopback in a private namespace: ≥ 95 % arrive (the Python subscriber competes for 2 cores).
+check(len(states) >= 0.95 * TRIALS * N, f"received {len(states)} of {TRIALS * N} PMILC_STATE")
+ages = sorted(s.sample_age_ns for s in states)
+tripped = [s for s in states if s.supervisor_state == pmilc_state_t.SUPERVISOR_TRIPPED]
+if ages:
+    print(f"info: sample age median {ages[len(ages) // 2] * 1e-6:.3f} ms, p99 {ages[len(ages) * 99 // 100] * 1e-6:.3f} ms,"
+          f" max {ages[-1] * 1e-6:.3f} ms")
+    # Every tick reports the age of the sample it used (now = the tick's wake-up − receipt stamp): > 0
+    # except when the frame arrived between the wake-up and the read (HwBackend clamps that to 0),
+    # which is rare: ≥ 95 % of ticks > 0, none negative.
+    pos = sum(1 for a in ages if a > 0)
+    check(ages[0] >= 0 and pos >= 0.95 * len(ages), f"sample_age_ns > 0 on {pos} of {len(ages)} ticks, none < 0")
+    # One node period plus the hop: the median well under 5 ms (unix) / 10 ms (LCM's receive thread).
+    check(ages[len(ages) // 2] < (10e6 if LINK == "lcm" else 5e6), "median sample age plausible")
+
+if CASE == "learn":
+    if sorted(rows) == list(range(1, TRIALS + 1)):
+        z1, z5 = rows[1][0], rows[TRIALS][0]
+        # Measured on this box: trial 1 1.0e-2 m (u_ilc = 0), trial 5 ≈ 3-4e-3 m. 0.8 leaves room for the
+        # emulator's scheduling jitter while still failing if learning does nothing or diverges.
+        check(z5 < 0.8 * z1, f"learning: max|z1| trial 5 {z5:.3e} m < 0.8 × trial 1 {z1:.3e} m")
+        check(not any(v[2] for v in rows.values()), "no trial tripped")
+    check(not tripped, "no supervisor trip in PMILC_STATE")
+    # Staleness flagging starts at max_sample_age_s; the ticks stayed well inside it.
+    check(not ages or ages[-1] < MAX_AGE_S * 1e9, "all sample ages < max_sample_age_s")
+else:
+    want = pmilc_event_t.REASON_SENSOR_STALE if CASE == "freeze" else pmilc_event_t.REASON_SENSOR_FAULT
+    trips = [e for e in events if e.severity == pmilc_event_t.SEVERITY_TRIP]
+    check(len(trips) == 1 and trips[0].reason == want,
+          f"one trip event, reason {want}: {[(e.reason, e.text) for e in trips]}")
+    check(bool(tripped) and tripped[0].trip_reason == want, "PMILC_STATE shows the trip with the same reason")
+    if tripped and states:
+        t0 = states[0].utime
+        first = tripped[0]
+        at_s = (first.utime - t0) * 1e-6
+        print(f"info: trip at {at_s:.3f} s after the first tick (trial {first.trial} k {first.k}), "
+              f"sample age then {first.sample_age_ns * 1e-6:.1f} ms")
+        if CASE == "freeze":
+            # The supervisor trips when the sample is older than stale_after_s: the trip tick's sample
+            # is at least that old, and at most 50 ms more (2 ticks + wake-up jitter, up to ~10 ms
+            # seen here, + the node's own stalls); the trip is after the fault started.
+            check(STALE_AFTER_S * 1e9 <= first.sample_age_ns <= (STALE_AFTER_S + 0.05) * 1e9,
+                  "sensor-stale within stale_after_s (+50 ms) of the last fresh sample")
+            check(at_s > FAULT_AT_S - 0.15, "not before the freeze (fault clock starts ≤ 0.15 s before tick 0)")
+        else:
+            # The last heartbeat came ≤ 100 ms (one period) before the stop at 0.9 s on the node's clock,
+            # which starts ≤ 0.15 s before tick 0 (configure(), state load, threads): flagged at
+            # [0.9 − 0.1 + 0.35 − 0.15, 0.9 + 0.35 + 0.2 s of scheduling slack] = [1.0, 1.45] s.
+            lo, hi = FAULT_AT_S - 0.1 + HEARTBEAT_S - 0.15, FAULT_AT_S + HEARTBEAT_S + 0.2
+            check(lo <= at_s <= hi, f"sensor-fault within heartbeat_timeout_s: {at_s:.3f} s in [{lo:.2f}, {hi:.2f}] s")
+        after = [s for s in states if s.utime >= first.utime]
+        check(all(s.valve_pressure == SAFE_PA for s in after), "every tick after the trip commands the safe pressure")
+        if LINK == "lcm":
+            # What the node received: 1.8e5 Pa ↔ 3000 mV on the 0-10 V ↔ 0-6 bar calibration, enabled (hold).
+            late = [m for (_, m) in setpoints[-50:]]
+            check(bool(late) and all(m.setpoint_mV == 3000 and m.enable for m in late),
+                  f"the node's last setpoints are the safe pressure (3000 mV): {[m.setpoint_mV for m in late[-3:]]}")
+        else:
+            # The node's own plant: at P0 it returns to x0 (x = 0, equilibrium (2)); after ≥ 1.2 s at P0
+            # (≈ 3 slow time constants of 0.41 s) the residual of ≤ 10 mm is < 0.5 mm: bound 1 mm.
+            check(abs(states[-1].x1_measured) < 1e-3,
+                  f"the emulated load went back to x0 under the safe pressure: x = {states[-1].x1_measured:.2e} m")
+        check(all(v[2] for t, v in rows.items() if t > first.trial), "later trials reported TRIPPED (no learning)")
+sys.exit(0 if ok else 1)
