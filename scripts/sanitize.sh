@@ -16,9 +16,9 @@ jobs="${JOBS:-$(nproc)}"
 py="$root/.venv/bin/python"
 site="$("$py" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
 
-configure() {  # dir sanitizers
+configure() {  # dir sanitizers [extra CXX flags]
   cmake -S . -B "$1" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DPMILC_WERROR=ON -DPMILC_SANITIZE="$2" \
-    -DPMILC_BUILD_BENCH=OFF -Dlcm_DIR="$site/lib/lcm/cmake" -DPMILC_PYTHON="$py" >/dev/null
+    -DCMAKE_CXX_FLAGS="${3:-}" -DPMILC_BUILD_BENCH=OFF -Dlcm_DIR="$site/lib/lcm/cmake" -DPMILC_PYTHON="$py" >/dev/null
 }
 
 # halt on the first report; leak checking on (ASan); UBSan with stack traces.
@@ -37,7 +37,9 @@ run_asan() {
 run_tsan() {
   local b="$broot/tsan" t0=$SECONDS
   local tests=(test_spsc_ring test_telemetry test_state_file)
-  configure "$b" thread
+  # gcc 12 warns that TSan does not model std::atomic_thread_fence (the daemon's seqlock
+  # reader uses one); the accesses around it are still checked, so keep building.
+  configure "$b" thread -Wno-tsan
   # The daemon's threads too, when the daemon is part of the build.
   if ninja -C "$b" -t targets all 2>/dev/null | grep -q '^bin/test_daemon_rt:'; then tests+=(test_daemon_rt); fi
   cmake --build "$b" -j "$jobs" --target "${tests[@]}"
