@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "pmilc/telemetry/convert.hpp"
 #include "pmilc/telemetry/publisher.hpp"
 
 namespace pmilc::daemon {
@@ -33,7 +34,10 @@ void PersistenceWorker::stop_and_flush() {
   (void)pass(true);
   // Always leave a state file on stop: also when no trial was learned in this run (all
   // tripped or paused), the buffers it started from (trial index 0 when from zero/warm).
-  if (save_requested_.exchange(false) || saves_.load() == 0) save(std::max<std::int64_t>(copy_trial_, 0));
+  // A save that failed earlier (read-only or full disk) is retried once here: the disk
+  // may be back, and the last learned trial must not be lost on a clean stop.
+  const bool unsaved = copy_trial_ > 0 && last_saved_.load() != copy_trial_;
+  if (save_requested_.exchange(false) || saves_.load() == 0 || unsaved) save(std::max<std::int64_t>(copy_trial_, 0));
 }
 
 void PersistenceWorker::run() {
@@ -74,6 +78,14 @@ void PersistenceWorker::save(std::int64_t trial) {
   } else {
     ++failures_;
     if (warn_) warn_(r.message);
+    // An operator watching only the bus must see it too (REASON_STATE_SAVE_FAILED).
+    if (pub_)
+      pub_->publish_event(telemetry::make_event(
+          runtime::monotonic_now_ns() / 1000, trial, 0, pmilc_lcm::pmilc_event_t::SEVERITY_WARNING,
+          pmilc_lcm::pmilc_event_t::REASON_STATE_SAVE_FAILED,
+          "state not saved for trial " + std::to_string(trial) + " (learning continues in memory; file on disk = trial " +
+              std::to_string(last_saved_.load()) + "): " + r.message,
+          nullptr, 0));
   }
 }
 
