@@ -3,7 +3,8 @@
 #   asan: AddressSanitizer + UBSan, every C++ unit and integration test (ctest, all labels
 #         but the Python-only pytest entries, which exercise no C++);
 #   tsan: ThreadSanitizer, only the threaded parts: SPSC ring, LCM publisher, state file,
-#         and the daemon's RT/persistence/telemetry threads (test_daemon_rt).
+#         and the daemon's RT/persistence/telemetry threads (pmilcd under the integration
+#         drivers pmilcd_sigkill|corrupt|mismatch|bad_input, and test_daemon_rt).
 #   scripts/sanitize.sh [asan|tsan|all|ci] [build-root]     (defaults: all build-san)
 # ci is what make test runs (see the measurements in docs/safety.md).
 # Exit status non-zero if any build or test fails. Prints the wall time of each part.
@@ -24,7 +25,7 @@ configure() {  # dir sanitizers [extra CXX flags]
 # halt on the first report; leak checking on (ASan); UBSan with stack traces.
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/scripts/tsan-suppressions.txt"
 
 run_asan() {
   local b="$broot/asan" t0=$SECONDS
@@ -41,15 +42,23 @@ run_tsan() {
   # reader uses one); the accesses around it are still checked, so keep building.
   configure "$b" thread -Wno-tsan
   # The daemon's threads too, when the daemon is part of the build.
-  if ninja -C "$b" -t targets all 2>/dev/null | grep -q '^bin/test_daemon_rt:'; then tests+=(test_daemon_rt); fi
-  cmake --build "$b" -j "$jobs" --target "${tests[@]}"
+  local daemon=0
+  local targets; targets="$(ninja -C "$b" -t targets all 2>/dev/null || true)"
+  if grep -q '^bin/pmilcd:' <<<"$targets"; then daemon=1; tests+=(test_daemon_rt); fi
+  cmake --build "$b" -j "$jobs" --target "${tests[@]}" $( ((daemon)) && echo pmilcd)
   # gcc 12's TSan cannot map its shadow with 28+ bits of mmap ASLR (Debian 12 default):
-  # run without address randomisation (setarch -R); it changes nothing else.
+  # run without address randomisation (setarch -R, inherited by children); nothing else changes.
   local fail=0
   for t in "${tests[@]}"; do
     echo "sanitize: tsan $t"
     setarch "$(uname -m)" -R "$b/bin/$t" --gtest_brief=1 || fail=1
   done
+  if ((daemon)); then
+    echo "sanitize: tsan pmilcd integration drivers"
+    # Not pmilcd_resume: TSan slows the 1 kHz loop into overruns, the supervisor trips and
+    # tripped trials do not learn, so its "resumes at trial 6" expectation is timing-bound.
+    (cd "$b" && setarch "$(uname -m)" -R ctest --output-on-failure -R '^pmilcd_(sigkill|corrupt|mismatch|bad_input)$') || fail=1
+  fi
   echo "sanitize: tsan build and tests took $((SECONDS - t0)) s"
   return $fail
 }
