@@ -241,8 +241,12 @@ def case_overrun_burst():
     after = [s for s in bus.states() if s.trial == 1 and s.k >= k]
     check(len(after) >= 100 and all(s.valve_pressure == SAFE_PA and s.supervisor_state == 1 for s in after),
           f"all {len(after)} published states from the trip on at {SAFE_PA:.0f} Pa (publisher may drop at 100 kHz)")
+    # PMILC_BUFFERS here are 240 kB (fragmented) among 100 kHz states: the Python listener
+    # may lose one; the file must then still be all zero (the independent truth here).
     bufs = bus.buffers()
-    st = same_buffers(os.path.join(state, "learning.state"), bufs[1], "no good trial")
+    f = os.path.join(state, "learning.state")
+    msg = bufs.get(1) or bufs.get(2)
+    st = same_buffers(f, msg, "no good trial") if msg else state_reader.load(f)
     check(st["trial"] == 0 and all(v == 0.0 for row in st["data"] for v in row),
           "state file = trial 0, all zero (nothing was learned: no good trial)")
     print(f"RESULT overrun_burst: reason 10 at k = {k}")
