@@ -11,7 +11,8 @@
 //  - learning uses the previous trial's POSITION error only (a velocity estimate is
 //    biased where the plant leaves the estimator's model, which would leave a repeating
 //    error), through the local model inverse (1) with the valve lag and a zero-phase
-//    Gaussian Q-filter, computed row by row (O(filter length) per tick), plus a lead.
+//    Gaussian Q-filter, computed row by row (O(filter length) per tick, contiguous and
+//    vectorised: see inverse_of_error), plus a lead.
 //  - proj (18) is the valve range; the learned input starts from the model inverse.
 //  - the measurement delay is compensated by comparing y[k] with x_r[k − d].
 // Dropped: θ̂ adaptation (16c) and the α|u_ilc|, |θ̂ᵀz̄|, |ẋr2 − σ̇| sign terms (they
@@ -49,7 +50,7 @@ struct SampledRcilcSettings {
   double gain_margin = 0.5;    // η: kv_eff ≤ η·kv*_k in every tick
   // Learning (row by row from the previous trial's buffers).
   double learning_gain = 0.5;  // γ: u_ilc,i = u_ilc,i−1 − γ·(Q·Ĝ_k⁻¹ e_{i−1})[k + lead]
-  double q_sigma_s = 0.01;     // Gaussian zero-phase Q-filter σ [s] (support ±4σ)
+  double q_sigma_s = 0.01;     // Gaussian zero-phase Q-filter σ [s] (support ±6σ)
   int lead_ticks = 0;          // extra learning lead [ticks]
   int measurement_delay_ticks = 0;  // d: x[k] describes the plant at k − d
   double model_valve_lag_s = 0.0;   // τ̂ the inverse and the warm start compensate [s]
@@ -113,6 +114,7 @@ class SampledRcilc final : public Controller {
       : s_(s), ref_(ref), q_(checked(s, timing).q_sigma_s, timing.dt_s), memory_(ref.size(), kChannelNames.size()) {
     const std::size_t N = ref.size();
     if (q_.half_width * 2 + 1 > static_cast<int>(N)) throw std::invalid_argument("rcilc: Q-filter longer than the trial");
+    combine_kernels(s.model_valve_lag_s);
     const InverseTrace tr = invert_along_reference(model, s.P0_Pa, ref);
     c_.resize(N); Kbar_.resize(N); Bbar_.resize(N); kv_limit_.resize(N);
     for (std::size_t k = 0; k < N; ++k) {
@@ -221,26 +223,72 @@ class SampledRcilc final : public Controller {
 
   // (Q·Ĝ_k⁻¹ e_{i−1})[k + lead] [Pa]: the local inverse of (1) with the valve lag,
   // (1 + τ̂ d/dt)(ë + B̄ ė + K̄ e)/c, on the Q-filtered previous-trial error (periodic wrap).
+  // Expanded: [K̄·(Q⋆e + τ̂ Q⋆ė) + B̄·(Q⋆ė + τ̂ Q⋆ë) + (Q⋆ë + τ̂ Q⋆e⃛)]/c. τ̂ is fixed, so the three
+  // bracketed kernels are combined once at construction (qa_, qb_, qg_); only K̄_k, B̄_k, c vary
+  // per phase, outside the sums. Each tick: 3 dot products over the window e[kc−W … kc+W], read
+  // straight from the previous trial's z1 column (contiguous in the column-major buffer), split
+  // at the trial end into at most two contiguous runs (no per-tap index wrapping).
+  // Same value as the tap-by-tap sum up to reassociation (test_rcilc_sampled: FastPathEqualsPlainRows).
   [[nodiscard]] double inverse_of_error(std::size_t k) const noexcept {
     const auto N = static_cast<std::ptrdiff_t>(ref_.size());
+    const std::ptrdiff_t W = q_.half_width, L = 2 * W + 1;
     const std::ptrdiff_t kc = static_cast<std::ptrdiff_t>(k) + s_.lead_ticks;
     const std::size_t km = static_cast<std::size_t>(((kc % N) + N) % N);
-    const Eigen::MatrixXd& prev = memory_.previous_trial();
-    double e0 = 0.0, e1 = 0.0, e2 = 0.0, e3 = 0.0;
-    for (int j = -q_.half_width; j <= q_.half_width; ++j) {
-      const auto idx = static_cast<Eigen::Index>((((kc - j) % N) + N) % N);
-      const double e = prev(idx, static_cast<Eigen::Index>(kChannelZ1));
-      const auto i = static_cast<std::size_t>(j + q_.half_width);
-      e0 += q_.h0[i] * e;
-      e1 += q_.h1[i] * e;
-      e2 += q_.h2[i] * e;
-      e3 += q_.h3[i] * e;
-    }
-    const double K = Kbar_[km], B = Bbar_[km], tau = s_.model_valve_lag_s;
-    return ((K * e0 + B * e1 + e2) + tau * (K * e1 + B * e2 + e3)) / (s_.schedule_learning ? c_[km] : c_max_);
+    const std::ptrdiff_t start = (((kc - W) % N) + N) % N;  // e index of window tap 0
+    const double* e = memory_.previous_trial().col(static_cast<Eigen::Index>(kChannelZ1)).data();
+    const std::ptrdiff_t run1 = std::min(L, N - start);  // taps before the wrap (L ≤ N: checked at construction)
+    Acc3 acc;
+    accumulate(acc, 0, e + start, run1);
+    if (run1 < L) accumulate(acc, run1, e, L - run1);  // the window wraps past N−1 to 0
+    const double a = Acc3::sum(acc.a0, acc.a1, acc.ra), b = Acc3::sum(acc.b0, acc.b1, acc.rb),
+                 g = Acc3::sum(acc.g0, acc.g1, acc.rg);
+    return (Kbar_[km] * a + Bbar_[km] * b + g) / (s_.schedule_learning ? c_[km] : c_max_);
   }
 
  private:
+  // The three window sums in one pass over e, with 4 independent partial sums per kernel (lane =
+  // tap index mod 4 within the run, held as two Eigen::Array2d = one SSE2 register each on
+  // baseline x86-64, no -march): 12 independent add chains instead of 3 latency-bound ones. Every
+  // addition's order is fixed by this source (element-wise packet ops do not reorder), so the
+  // result is the same bits on any machine and at any alignment.
+  struct Acc3 {
+    Eigen::Array2d a0 = Eigen::Array2d::Zero(), a1 = a0, b0 = a0, b1 = a0, g0 = a0, g1 = a0;
+    double ra = 0.0, rb = 0.0, rg = 0.0;  // taps of the runs' remainders (n mod 4)
+    [[nodiscard]] static double sum(const Eigen::Array2d& x, const Eigen::Array2d& y, double r) noexcept {
+      return ((x[0] + x[1]) + (y[0] + y[1])) + r;
+    }
+  };
+  void accumulate(Acc3& acc, std::ptrdiff_t tap0, const double* e, std::ptrdiff_t n) const noexcept {
+    using P = Eigen::Map<const Eigen::Array2d>;
+    const double* qa = qa_.data() + tap0;
+    const double* qb = qb_.data() + tap0;
+    const double* qg = qg_.data() + tap0;
+    std::ptrdiff_t t = 0;
+    for (; t + 4 <= n; t += 4) {
+      const P e0(e + t), e1(e + t + 2);
+      acc.a0 += P(qa + t) * e0; acc.a1 += P(qa + t + 2) * e1;
+      acc.b0 += P(qb + t) * e0; acc.b1 += P(qb + t + 2) * e1;
+      acc.g0 += P(qg + t) * e0; acc.g1 += P(qg + t + 2) * e1;
+    }
+    for (; t < n; ++t) {
+      acc.ra += qa[t] * e[t];
+      acc.rb += qb[t] * e[t];
+      acc.rg += qg[t] * e[t];
+    }
+  }
+
+  // The window runs over e in increasing index, tap t ↔ j = W − t of Σ_j h[j]·e[k−j]: kernels reversed.
+  void combine_kernels(double tau) {
+    const auto L = q_.h0.size();
+    qa_.resize(L); qb_.resize(L); qg_.resize(L);
+    for (std::size_t t = 0; t < L; ++t) {
+      const std::size_t i = L - 1 - t;
+      qa_[t] = q_.h0[i] + tau * q_.h1[i];  // multiplies K̄
+      qb_[t] = q_.h1[i] + tau * q_.h2[i];  // multiplies B̄
+      qg_[t] = q_.h2[i] + tau * q_.h3[i];
+    }
+  }
+
   static const SampledRcilcSettings& checked(const SampledRcilcSettings& s, const LoopTiming& t) {
     auto bad = [](const std::string& what) { throw std::invalid_argument("rcilc: " + what); };
     if (!(s.kb1 > 0.0) || !(s.kb2 > 0.0)) bad("kb1 and kb2 must be > 0");
@@ -263,6 +311,7 @@ class SampledRcilc final : public Controller {
   GaussianKernels q_;
   LearningMemory memory_;
   std::vector<double> c_, Kbar_, Bbar_, kv_limit_;
+  std::vector<double> qa_, qb_, qg_;  // combined, reversed Q-filter kernels (see inverse_of_error)
   double u_lo_ = 0.0, u_hi_ = 0.0;
   double c_max_ = 0.0;  // largest local input gain along the reference [(m/s²)/Pa]
   SampledRcilcOutput last_;

@@ -1,8 +1,11 @@
 // The product's sampled RCILC (rcilc_sampled.hpp): Q-filter kernels vs analytic derivatives,
-// warm start vs (1), the per-tick gain bound, determinism, allocation-free step.
+// warm start vs (1), the per-tick gain bound, determinism, allocation-free step, and the
+// contiguous fast path of the learning row vs a plain tap-by-tap reference.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include "pmilc/core/estimator.hpp"
@@ -151,4 +154,77 @@ TEST(SampledRcilc, RefusesBadSettings) {
   s = settings();
   s.P0_Pa = 7e5;
   EXPECT_THROW((void)make_law(s), std::invalid_argument);
+}
+
+namespace {
+
+// The learning row written plainly, as the law computed it before the fast path: four sums over
+// j = −W…W with the index wrapped per tap, (1 + τ̂ d/dt)(ë + B̄ė + K̄e)/c. Also returns M, the same
+// expression with every term replaced by its absolute value (the scale rounding acts on).
+struct PlainRow { double value, magnitude; };
+PlainRow plain_row(const pc::GaussianKernels& q, const Eigen::VectorXd& e, std::ptrdiff_t kc, double K, double B,
+                   double tau, double c) {
+  const auto N = static_cast<std::ptrdiff_t>(e.size());
+  double s[4] = {0, 0, 0, 0}, m[4] = {0, 0, 0, 0};
+  for (int j = -q.half_width; j <= q.half_width; ++j) {
+    const double v = e[(((kc - j) % N) + N) % N];
+    const auto i = static_cast<std::size_t>(j + q.half_width);
+    const double h[4] = {q.h0[i], q.h1[i], q.h2[i], q.h3[i]};
+    for (int n = 0; n < 4; ++n) { s[n] += h[n] * v; m[n] += std::abs(h[n] * v); }
+  }
+  return {((K * s[0] + B * s[1] + s[2]) + tau * (K * s[1] + B * s[2] + s[3])) / c,
+          ((K * m[0] + B * m[1] + m[2]) + tau * (K * m[1] + B * m[2] + m[3])) / c};
+}
+
+}  // namespace
+
+// inverse_of_error(k) (combined kernels, contiguous runs split at the trial end) equals the plain
+// row at every phase, with the window wrapping at both ends (leads +37 and −61 ticks, W = 300),
+// for the conservative and the scheduled gain. It differs only by reassociation: each of the three
+// dot products of L = 601 taps, and the kernel combination, add at most ~L·u ≈ 6.7e-14 (u = 1.1e-16)
+// relative to the sum of |terms| M (standard dot-product error bound) — tolerance 1e-12·M keeps a
+// 15× margin. The test can fail: a window off by one tick, or a wrong sign of τ̂, is orders of
+// magnitude above it (checked below on the same data).
+TEST(SampledRcilc, FastPathEqualsPlainRows) {
+  const auto& ref = target_reference();
+  const auto N = ref.size();
+  const pc::InverseTrace tr = pc::invert_along_reference(pc::PhysicalParams{}, 1.8e5, ref);
+  double c_max = 0.0;
+  for (const auto& l : tr.local) c_max = std::max(c_max, l.c);
+  Eigen::VectorXd e(static_cast<Eigen::Index>(N));  // a previous-trial error: smooth part + rough part [m]
+  std::uint64_t lcg = 12345;
+  for (std::size_t k = 0; k < N; ++k) {
+    lcg = lcg * 6364136223846793005ULL + 1442695040888963407ULL;
+    const double rough = static_cast<double>(lcg >> 11) / 9007199254740992.0 - 0.5;
+    e[static_cast<Eigen::Index>(k)] = 1e-4 * std::sin(0.01 * static_cast<double>(k)) + 2e-5 * rough;
+  }
+  for (const int lead : {37, -61}) {
+    for (const bool scheduled : {false, true}) {
+      pc::SampledRcilcSettings s = settings();
+      s.lead_ticks = lead;
+      s.schedule_learning = scheduled;
+      pc::SampledRcilc law = make_law(s);
+      ASSERT_EQ(law.q_filter().half_width, 300);
+      law.memory().previous_trial_mutable().col(pc::SampledRcilc::kChannelZ1) = e;
+      const double tau = s.model_valve_lag_s;
+      double worst = 0.0, off_by_one = 0.0, wrong_tau = 0.0;
+      for (std::size_t k = 0; k < N; ++k) {
+        const auto kc = static_cast<std::ptrdiff_t>(k) + lead;
+        const auto km = static_cast<std::size_t>(((kc % static_cast<std::ptrdiff_t>(N)) + static_cast<std::ptrdiff_t>(N)) %
+                                                 static_cast<std::ptrdiff_t>(N));
+        const double K = tr.local[km].Kbar, B = tr.local[km].Bbar, c = scheduled ? tr.local[km].c : c_max;
+        const PlainRow want = plain_row(law.q_filter(), e, kc, K, B, tau, c);
+        const double got = law.inverse_of_error(k);
+        ASSERT_TRUE(std::isfinite(got) && want.magnitude > 0.0) << "k = " << k;
+        worst = std::max(worst, std::abs(got - want.value) / want.magnitude);
+        off_by_one = std::max(off_by_one, std::abs(got - plain_row(law.q_filter(), e, kc + 1, K, B, tau, c).value) /
+                                              want.magnitude);
+        wrong_tau = std::max(wrong_tau, std::abs(got - plain_row(law.q_filter(), e, kc, K, B, -tau, c).value) /
+                                            want.magnitude);
+      }
+      EXPECT_LE(worst, 1e-12) << "lead " << lead << " scheduled " << scheduled;
+      EXPECT_GT(off_by_one, 1e-6) << "the comparison must be able to see a one-tick shift";
+      EXPECT_GT(wrong_tau, 1e-6) << "the comparison must be able to see the lag term";
+    }
+  }
 }
