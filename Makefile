@@ -1,6 +1,6 @@
 # pmilc — the two commands a newcomer needs are `make run` and `make test`.
 # Everything else here is for developers.
-.PHONY: setup configure build run test bench asan clean help results
+.PHONY: setup configure build run test bench asan sanitize fuzz clean help results
 
 BUILD      ?= build
 BUILD_TYPE ?= Release
@@ -9,12 +9,17 @@ VENV       := .venv
 PY         := $(VENV)/bin/python
 SITE        = $(shell $(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
 CMAKE_ARGS ?=
+# make test also runs the sanitizer and fuzz passes of issue 7 (docs/safety.md), each in
+# its own build directory; SAFETY=0 skips them (e.g. while iterating on one part).
+SAFETY     ?= 1
 
 help:
 	@echo "make run    - set up if needed, build, run the main job (simulated plant)"
 	@echo "make test   - set up if needed, build, run every test through ctest"
 	@echo "make bench  - build and run the benchmarks (JSON in $(BUILD)/bench/)"
 	@echo "make asan   - Debug + AddressSanitizer/UBSan build and tests in build-asan/"
+	@echo "make sanitize - the CI sanitizer pass (scripts/sanitize.sh ci: ASan+UBSan, TSan) in build-san/"
+	@echo "make fuzz   - libFuzzer targets (clang), 15 s each from test/fuzz/corpus, in build-fuzz/"
 	@echo "make results - build pmilc-sim, regenerate docs/results/ and the tables of docs/results.md"
 
 setup:
@@ -34,16 +39,26 @@ run: build
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600
+ifeq ($(SAFETY),1)
+	JOBS=$(JOBS) scripts/sanitize.sh ci
+	JOBS=$(JOBS) scripts/fuzz.sh
+endif
+
+sanitize: setup
+	JOBS=$(JOBS) scripts/sanitize.sh ci
+
+fuzz: setup
+	JOBS=$(JOBS) scripts/fuzz.sh
 
 bench: build
 	scripts/run-bench.sh $(BUILD)
 
 asan:
-	$(MAKE) test BUILD=build-asan BUILD_TYPE=Debug CMAKE_ARGS=-DPMILC_SANITIZE=address,undefined
+	$(MAKE) test BUILD=build-asan BUILD_TYPE=Debug CMAKE_ARGS=-DPMILC_SANITIZE=address,undefined SAFETY=0
 
 results: configure
 	cmake --build $(BUILD) -j $(JOBS) --target pmilc-sim
 	scripts/study-all.sh $(BUILD)
 
 clean:
-	rm -rf $(BUILD) build-asan
+	rm -rf $(BUILD) build-asan build-san build-fuzz

@@ -23,13 +23,19 @@ configure() {  # dir sanitizers [extra CXX flags]
 }
 
 # halt on the first report; leak checking on (ASan); UBSan with stack traces.
-export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
+# verify_asan_link_order=0: pmilcd_fault_clock_jump LD_PRELOADs a clock shim ahead of libasan.
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:verify_asan_link_order=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/scripts/tsan-suppressions.txt"
 
 run_asan() {
   local b="$broot/asan" t0=$SECONDS
-  configure "$b" address,undefined
+  # -fno-sanitize=vptr: UBSan's vptr check reports lcm-cpp's own subscription objects
+  # (lcm/lcm-cpp-impl.hpp cb_func) as not of their dynamic type; with it off, ASan and the
+  # rest of UBSan are clean and the handlers run correctly (a false positive of the
+  # third-party header, see docs/safety.md). Every other UBSan check stays on.
+  # -O1: Debug -O0 makes the Eigen-heavy tests 5-10x slower under ASan (SampledRcilc: minutes).
+  configure "$b" address,undefined "-O1 -fno-sanitize=vptr"
   cmake --build "$b" -j "$jobs"
   (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 -E '^python_tests$')
   echo "sanitize: asan+ubsan build and tests took $((SECONDS - t0)) s"
