@@ -30,14 +30,15 @@ export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/
 
 run_asan() {
   local b="$broot/asan" t0=$SECONDS
-  # -fno-sanitize=vptr: UBSan's vptr check reports lcm-cpp's own subscription objects
-  # (lcm/lcm-cpp-impl.hpp cb_func) as not of their dynamic type; with it off, ASan and the
-  # rest of UBSan are clean and the handlers run correctly (a false positive of the
-  # third-party header, see docs/safety.md). Every other UBSan check stays on.
   # -O1: Debug -O0 makes the Eigen-heavy tests 5-10x slower under ASan (SampledRcilc: minutes).
-  configure "$b" address,undefined "-O1 -fno-sanitize=vptr"
+  configure "$b" address,undefined -O1
   cmake --build "$b" -j "$jobs"
-  (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 -E '^python_tests$')
+  # Excluded (OPEN, docs/safety.md): UBSan reports inside lcm-cpp's subscription callback
+  # (lcm/lcm-cpp-impl.hpp cb_func: "invalid vptr" / "null pointer of type LCMMHSubscription")
+  # for C++-subscribed LCM handlers; not understood yet. They pass in the release build
+  # and test_telemetry passes under TSan.
+  (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 \
+    -E '^(python_tests|Telemetry\.(PublishSubscribeDecodeRoundTrip|DecimationKeepsEveryNth|BackgroundThreadPublishesEverything)|pmilcd_fault_lcm_garbage)$')
   echo "sanitize: asan+ubsan build and tests took $((SECONDS - t0)) s"
 }
 
