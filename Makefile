@@ -9,8 +9,8 @@ VENV       := .venv
 PY         := $(VENV)/bin/python
 SITE        = $(shell $(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
 CMAKE_ARGS ?=
-# make test also runs the sanitizer and fuzz passes of issue 7 (docs/safety.md), each in
-# its own build directory; SAFETY=0 skips them (e.g. while iterating on one part).
+# make test also runs the TSan and fuzz passes of issue 7 (docs/safety.md), each in its own
+# build directory; SAFETY=0 skips them. `make sanitize` adds the full ASan+UBSan pass (~17 min).
 SAFETY     ?= 1
 
 help:
@@ -18,7 +18,7 @@ help:
 	@echo "make test   - set up if needed, build, run every test through ctest"
 	@echo "make bench  - build and run the benchmarks (JSON in $(BUILD)/bench/)"
 	@echo "make asan   - Debug + AddressSanitizer/UBSan build and tests in build-asan/"
-	@echo "make sanitize - the CI sanitizer pass (scripts/sanitize.sh ci: ASan+UBSan, TSan) in build-san/"
+	@echo "make sanitize - ASan+UBSan of every C++ test and TSan of the threaded parts, in build-san/"
 	@echo "make fuzz   - libFuzzer targets (clang), 15 s each from test/fuzz/corpus, in build-fuzz/"
 	@echo "make results - build pmilc-sim, regenerate docs/results/ and the tables of docs/results.md"
 
@@ -45,7 +45,7 @@ ifeq ($(SAFETY),1)
 endif
 
 sanitize: setup
-	JOBS=$(JOBS) scripts/sanitize.sh ci
+	JOBS=$(JOBS) scripts/sanitize.sh all
 
 fuzz: setup
 	JOBS=$(JOBS) scripts/fuzz.sh

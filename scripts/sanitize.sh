@@ -6,7 +6,9 @@
 #         and the daemon's RT/persistence/telemetry threads (pmilcd under the integration
 #         drivers pmilcd_sigkill|corrupt|mismatch|bad_input, and test_daemon_rt).
 #   scripts/sanitize.sh [asan|tsan|all|ci] [build-root]     (defaults: all build-san)
-# ci is what make test runs (see the measurements in docs/safety.md).
+# ci is what make test runs: TSan only. The ASan+UBSan pass of everything (run_asan) takes
+# ~17 min on 2 cores (a second full build at -O1 + tests), which would put .ci/run at ~28 min
+# against its 30 min budget; run it with `make sanitize` (= all) before landing C++ changes.
 # Exit status non-zero if any build or test fails. Prints the wall time of each part.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -73,6 +75,7 @@ run_tsan() {
 case "$what" in
   asan) run_asan ;;
   tsan) run_tsan ;;
-  all|ci) run_asan; run_tsan ;;
+  all) run_asan; run_tsan ;;
+  ci) run_tsan ;;
   *) echo "usage: $0 [asan|tsan|all|ci] [build-root]" >&2; exit 2 ;;
 esac
