@@ -37,6 +37,25 @@ std::set<int> parse_trials(const std::string& s) {
   return out;
 }
 
+// %g, not std::to_string's fixed 6 decimals (which prints 1e-7 as "0.000000").
+std::string format_g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// CLI::Range for doubles, with a message that shows small bounds readably.
+CLI::Validator range_g(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        double v = 0.0;
+        if (!CLI::detail::lexical_cast(text, v)) return "Value " + text + " is not a number";
+        if (!(v >= lo && v <= hi)) return "Value " + text + " not in range " + format_g(lo) + " to " + format_g(hi);
+        return {};
+      },
+      "FLOAT in [" + format_g(lo) + " - " + format_g(hi) + "]");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -51,7 +70,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"rcilc", "rcilc-paper", "pd-ilc", "inverse-ilc", "noilc"}));
   app.add_option("--iterations", iterations, "number of trials (default 20)")->check(CLI::Range(1, 100000));
   app.add_option("--dt", dt_override, "override controller.dt_s, the controller tick [s] (e.g. 2e-5)")
-      ->check(CLI::Range(1e-7, 1.0));
+      ->check(range_g(1e-7, 1.0));
   app.add_option("--json", json_path, "write the per-trial metrics as JSON to FILE");
   app.add_option("--csv", csv_dir, "write per-tick signals of chosen trials to DIR");
   app.add_option("--csv-trials", csv_trials, "trials for --csv, e.g. 1,5,20 (default 1)");
@@ -84,9 +103,9 @@ int main(int argc, char** argv) {
         (void)s.ticks_per_trial();
         (void)s.sampled_reference();
       } catch (const std::invalid_argument&) {
-        throw pmilc::config::ConfigError("config error: (command line): --dt = " + std::to_string(dt_override) +
+        throw pmilc::config::ConfigError("config error: (command line): --dt = " + format_g(dt_override) +
                                          ": a tick period that divides reference.T_s = " +
-                                         std::to_string(s.reference.T_s) + " s exactly (N·dt = T)");
+                                         format_g(s.reference.T_s) + " s exactly (N·dt = T)");
       }
     }
     if (!controller.empty()) s.controller.kind = pmilc::config::parse_controller_kind(controller);

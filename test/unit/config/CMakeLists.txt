@@ -15,6 +15,11 @@ if(TARGET pmilc-sim)
   add_test(NAME pmilc_sim_cli_bad_controller COMMAND sh ${_chk} 2 1 ${_sim} --config ${PROJECT_SOURCE_DIR}/configs/paper-sim.toml --controller foo)
   add_test(NAME pmilc_sim_cli_missing_config COMMAND sh ${_chk} 2 1 ${_sim} --config /nonexistent/x.toml)
   add_test(NAME pmilc_sim_cli_bad_dt COMMAND sh ${_chk} 2 1 ${_sim} --config ${PROJECT_SOURCE_DIR}/configs/paper-sim.toml --dt 0.0003)
+  # The range in the message must be readable (CLI::Range printed 1e-7 as "0.000000").
+  add_test(NAME pmilc_sim_cli_dt_out_of_range COMMAND sh ${_chk} 2 1 ${_sim} --config ${PROJECT_SOURCE_DIR}/configs/paper-sim.toml --dt 5)
+  set_tests_properties(pmilc_sim_cli_dt_out_of_range PROPERTIES
+    PASS_REGULAR_EXPRESSION "exit 2, stderr \\(1 lines\\): pmilc-sim: --dt: Value 5 not in range 1e-07 to 1"
+    FAIL_REGULAR_EXPRESSION "FAIL:")
   add_test(NAME pmilc_sim_cli_infeasible_refused COMMAND sh ${_chk} 3 1 ${_sim} --config ${PROJECT_SOURCE_DIR}/configs/paper-sim.toml --quiet)
   add_test(NAME pmilc_sim_cli_help COMMAND sh ${_chk} 0 0 ${_sim} --help)
 endif()
