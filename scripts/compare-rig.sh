@@ -11,6 +11,7 @@
 # A run pmilc-sim refuses is logged as SKIPPED with its reason; all four scenarios are feasible, so
 # --allow-infeasible is not used.
 set -euo pipefail
+trap 'echo "compare-rig: failed (exit $?) at line $LINENO" >&2' ERR
 
 LAWS=(rcilc rcilc-paper pd-ilc inverse-ilc noilc)
 if [[ ${1:-} == --skip-noilc ]]; then LAWS=(rcilc rcilc-paper pd-ilc inverse-ilc); shift; fi
@@ -33,7 +34,7 @@ mkdir -p "$SCRATCH/csv"
 {
   echo "generated $(date -u +%Y-%m-%dT%H:%M:%SZ) by scripts/compare-rig.sh, $ITER trials, seeds ${SEEDS[*]}"
   echo "git $(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$ROOT" diff --quiet HEAD -- src include sim apps 2>/dev/null || echo ' (+ uncommitted changes in src/include/sim/apps)')"
-  echo "pmilc-sim ${SIM#$ROOT/}"
+  echo "pmilc-sim ${SIM#$ROOT/}, built $(date -u -r "$SIM" +%Y-%m-%dT%H:%M:%SZ) (the tree at that time)"
 } > "$SCRATCH/manifest.txt"
 
 total=$(( ${#SCENARIOS[@]} * ${#SEEDS[@]} * ${#LAWS[@]} ))
@@ -76,8 +77,9 @@ rm -rf "$OUT/figures" "$OUT/data"   # only what this script writes
 mkdir -p "$OUT"
 configs=()
 for sc in "${SCENARIOS[@]}"; do configs+=("$ROOT/configs/$sc.toml"); done
-cmd="scripts/compare-rig.sh $([[ ${#LAWS[@]} -lt 5 ]] && echo '--skip-noilc ')${1:-build} $ITER"
-[[ ${SEEDS[*]} != "1 2 3" ]] && cmd="SEEDS=\"${SEEDS[*]}\" $cmd"
+cmd="scripts/compare-rig.sh ${1:-build} $ITER"
+if [[ ${#LAWS[@]} -lt 5 ]]; then cmd="scripts/compare-rig.sh --skip-noilc ${1:-build} $ITER"; fi
+if [[ ${SEEDS[*]} != "1 2 3" ]]; then cmd="SEEDS=\"${SEEDS[*]}\" $cmd"; fi
 (cd "$ROOT" && "$PY" -m pmilc_tools.compare_laws --json "$SCRATCH"/json/*/*/*.json --csv-dir "$SCRATCH/csv" \
   --csv-seed "${SEEDS[0]}" --config "${configs[@]#$ROOT/}" --out "$OUT" --doc "$DOC" \
   --command "$cmd" --manifest "$SCRATCH/manifest.txt") | sed 's/^/   wrote /'

@@ -35,10 +35,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pmilc_tools.pm_plant import PmParams  # noqa: E402
-from pmilc_tools.study_io import (CSV_NAME, KNOWN_CONTROLLERS, Study, StudyInputError, Trial,  # noqa: E402
-                                  controller_from_stem, load_study, load_trial)
+from pmilc_tools.study_io import (CSV_NAME, EXIT_BAD_INPUT, KNOWN_CONTROLLERS, Study, StudyInputError, Trial,  # noqa: E402, F401
+                                  controller_from_stem, load_study, load_trial, run_cli)
 
-EXIT_BAD_INPUT = 2
 DPI = 90                       # the repo carries enough figures: modest resolution
 PRODUCT = "rcilc"
 LAWS = KNOWN_CONTROLLERS       # table and legend order
@@ -576,15 +575,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        written = run(args)
-    except StudyInputError as e:
-        print(f"pmilc-compare: error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    for p in written:
-        print(p)
-    return 0
+    return run_cli("pmilc-compare", run, build_parser().parse_args(argv))
 
 
 if __name__ == "__main__":

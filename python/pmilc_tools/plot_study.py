@@ -26,10 +26,9 @@ matplotlib.use("Agg")  # no display: files only
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from pmilc_tools.study_io import (CSV_CONTROL, Study, StudyInputError, Trial, load_study, load_trial,  # noqa: E402
-                                  load_trials)
+from pmilc_tools.study_io import (CSV_CONTROL, EXIT_BAD_INPUT, Study, StudyInputError, Trial,  # noqa: E402, F401
+                                  load_study, load_trial, load_trials, run_cli)
 
-EXIT_BAD_INPUT = 2
 DPI = 120
 
 
@@ -227,15 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        written = run(args)
-    except StudyInputError as e:
-        print(f"pmilc-plot: error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    for p in written:
-        print(p)
-    return 0
+    return run_cli("pmilc-plot", run, build_parser().parse_args(argv))
 
 
 if __name__ == "__main__":

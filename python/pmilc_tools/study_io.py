@@ -18,6 +18,7 @@ import csv
 import json
 import math
 import re
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -26,6 +27,22 @@ import numpy as np
 
 class StudyInputError(Exception):
     """A missing or malformed input file; the message is one line."""
+
+
+EXIT_BAD_INPUT = 2
+
+
+def run_cli(prog: str, run, args) -> int:
+    """The study tools' main(): run(args) returns the written paths, printed one a line; a
+    StudyInputError becomes one line on stderr and exit code EXIT_BAD_INPUT."""
+    try:
+        written = run(args)
+    except StudyInputError as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    for p in written:
+        print(p)
+    return 0
 
 
 ITERATION_FIELDS = (
