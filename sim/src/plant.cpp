@@ -115,26 +115,11 @@ double Plant::acceleration(double x_s_m, double v_mps, double pressure_Pa, Dampi
   return m.acceleration(x_s_m - x0_m_, v_mps, pressure_Pa - P0_Pa_) + d;
 }
 
-void Plant::apply_end_stops() noexcept {
-  // Perfectly inelastic stop: sit on the stop, no velocity into it.
-  if (state_.x_s_m < end_stop_.min_contraction_m) {
-    state_.x_s_m = end_stop_.min_contraction_m;
-    state_.v_mps = std::max(state_.v_mps, 0.0);
-  } else if (state_.x_s_m > end_stop_.max_contraction_m) {
-    state_.x_s_m = end_stop_.max_contraction_m;
-    state_.v_mps = std::min(state_.v_mps, 0.0);
-  }
-}
-
-void Plant::step(double P) noexcept {
-  // Piecewise B of (1): inflation while the pressure rises, deflation while it falls;
-  // an unchanged pressure keeps the branch.
+void Plant::step_reference(double P) noexcept {
   if (P > state_.pressure_Pa) state_.damping_branch = DampingBranch::inflation;
   else if (P < state_.pressure_Pa) state_.damping_branch = DampingBranch::deflation;
   state_.pressure_Pa = P;
   const DampingBranch br = state_.damping_branch;
-
-  // Classical RK4 on (x_s, v), P held over the tick (zero-order hold).
   const double h = tick_s_ / substeps_;
   for (int i = 0; i < substeps_; ++i) {
     const double x = state_.x_s_m, v = state_.v_mps;
@@ -144,10 +129,80 @@ void Plant::step(double P) noexcept {
     const double k4x = v + h * k3v, k4v = acceleration(x + h * k3x, k4x, P, br);
     state_.x_s_m = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
     state_.v_mps = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-    apply_end_stops();
+    if (state_.x_s_m < end_stop_.min_contraction_m) {
+      state_.x_s_m = end_stop_.min_contraction_m;
+      state_.v_mps = std::max(state_.v_mps, 0.0);
+    } else if (state_.x_s_m > end_stop_.max_contraction_m) {
+      state_.x_s_m = end_stop_.max_contraction_m;
+      state_.v_mps = std::min(state_.v_mps, 0.0);
+    }
   }
   state_.at_end_stop =
       state_.x_s_m <= end_stop_.min_contraction_m || state_.x_s_m >= end_stop_.max_contraction_m;
+  ++state_.ticks;
+}
+
+Plant::TickCoefficients Plant::tick_coefficients(double P, DampingBranch br) const noexcept {
+  // Within a tick P and the branch are fixed, so both models' ẍ_s is affine in (x_s, v)
+  // plus the Coulomb sgn term: a = c0 + kx·x_s + kv·v − coulomb·sgn(v). Computing c0, kx,
+  // kv once per tick (instead of F, B, K, the branch test and a division at each of the
+  // 4·S RK4 stages) is what makes the step cheap; it only reassociates the arithmetic.
+  TickCoefficients c;
+  if (model_ == PlantModel::physical) {  // (1) with (44): (F − Mg − B·v − K·x_s)/M
+    const double inv_M = 1.0 / params_.mass_kg;
+    c.c0 = (params_.contraction_force(P) - params_.load_weight_N()) * inv_M;
+    c.kx = -params_.spring(P) * inv_M;
+    c.kv = -params_.damping(P, br) * inv_M;
+  } else {  // (4): −K̄x1 − B̄x2 + (a·x2 + b·x1 + c)·u with x1 = x_s − x0, u = P − P0
+    const core::ReducedModel& m = br == DampingBranch::inflation ? reduced_inflation_ : reduced_deflation_;
+    const double u = P - P0_Pa_;
+    c.kx = -m.Kbar + m.b * u;
+    c.kv = -m.Bbar + m.a * u;
+    c.c0 = m.c * u - c.kx * x0_m_;
+  }
+  if (friction_.enabled) {  // d of Section V.B: ∓(m·sgn(v) + n·v)
+    const double s = friction_.sign == FrictionSign::physical ? -1.0 : 1.0;
+    c.kv += s * friction_.viscous_per_s;
+    c.coulomb = -s * friction_.coulomb_mps2;
+  }
+  return c;
+}
+
+void Plant::step(double P) noexcept {
+  // Piecewise B of (1): inflation while the pressure rises, deflation while it falls;
+  // an unchanged pressure keeps the branch.
+  if (P > state_.pressure_Pa) state_.damping_branch = DampingBranch::inflation;
+  else if (P < state_.pressure_Pa) state_.damping_branch = DampingBranch::deflation;
+  state_.pressure_Pa = P;
+  const TickCoefficients c = tick_coefficients(P, state_.damping_branch);
+  const auto acc = [&c](double x, double v) noexcept {
+    const double sgn = (v > 0.0) ? 1.0 : (v < 0.0 ? -1.0 : 0.0);
+    return c.c0 + c.kx * x + c.kv * v - c.coulomb * sgn;
+  };
+
+  // Classical RK4 on (x_s, v), P held over the tick (zero-order hold).
+  const double h = tick_s_ / substeps_, h2 = 0.5 * h, h6 = h / 6.0;
+  double x = state_.x_s_m, v = state_.v_mps;
+  const double lo = end_stop_.min_contraction_m, hi = end_stop_.max_contraction_m;
+  for (int i = 0; i < substeps_; ++i) {
+    const double k1x = v, k1v = acc(x, v);
+    const double k2x = v + h2 * k1v, k2v = acc(x + h2 * k1x, k2x);
+    const double k3x = v + h2 * k2v, k3v = acc(x + h2 * k2x, k3x);
+    const double k4x = v + h * k3v, k4v = acc(x + h * k3x, k4x);
+    x += h6 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+    v += h6 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+    // Perfectly inelastic end stops: sit on the stop, no velocity into it.
+    if (x < lo) {
+      x = lo;
+      v = std::max(v, 0.0);
+    } else if (x > hi) {
+      x = hi;
+      v = std::min(v, 0.0);
+    }
+  }
+  state_.x_s_m = x;
+  state_.v_mps = v;
+  state_.at_end_stop = x <= lo || x >= hi;
   ++state_.ticks;
 }
 

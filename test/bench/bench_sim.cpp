@@ -21,13 +21,17 @@ double pressure_at(std::size_t k, double P0) {
   return P0 + 3e4 * std::sin(2.0 * 3.14159265358979323846 * static_cast<double>(k % 1000) / 1000.0);
 }
 
-void BM_PlantStep(benchmark::State& st) {
+// reference = true: Plant::step_reference (each RK4 stage through the model's formula), the
+// before of step()'s per-tick coefficients, timed in the same run for the ratio.
+void BM_PlantStep(benchmark::State& st, bool reference) {
   const pmilc::config::Scenario s = pmilc::bench::load_config().scenario;
   const pmilc::sim::SimSettings ss = pmilc::study::make_sim_settings(s);
   pmilc::sim::Plant plant(ss.plant, ss.tick_s);
   std::size_t k = 0;
   for (auto _ : st) {
-    plant.step(pressure_at(k++, s.plant.P0_Pa));
+    const double P = pressure_at(k++, s.plant.P0_Pa);
+    if (reference) plant.step_reference(P);
+    else plant.step(P);
     benchmark::DoNotOptimize(plant.state());
   }
   st.counters["substeps"] = plant.substeps_per_tick();
@@ -70,7 +74,8 @@ void BM_WholeTick(benchmark::State& st, ControllerKind kind) {
 
 }  // namespace
 
-BENCHMARK(BM_PlantStep);
+BENCHMARK_CAPTURE(BM_PlantStep, fast, false);
+BENCHMARK_CAPTURE(BM_PlantStep, reference, true);
 BENCHMARK(BM_SimBackendReadWrite);
 
 int main(int argc, char** argv) {

@@ -98,6 +98,9 @@ class Plant {
   // The damping branch follows the sign of P − P_previous; an unchanged P keeps the
   // branch (remembered across ticks and trials). P must be finite (the valve ensures it).
   void step(double pressure_Pa) noexcept;
+  // The same tick, each RK4 stage through acceleration() (the model's formula as written,
+  // ≈ 4× slower): the reference step() is tested and benchmarked against.
+  void step_reference(double pressure_Pa) noexcept;
 
   [[nodiscard]] const PlantState& state() const noexcept { return state_; }
   [[nodiscard]] double x_m() const noexcept { return state_.x_s_m - x0_m_; }  // x = x_s − x0
@@ -106,13 +109,21 @@ class Plant {
   [[nodiscard]] const core::PhysicalParams& params() const noexcept { return params_; }
   [[nodiscard]] int substeps_per_tick() const noexcept { return substeps_; }
   [[nodiscard]] double tick_s() const noexcept { return tick_s_; }
-  // ẍ_s [m/s²] of the selected model (with friction) at a state, pressure and branch.
+  // ẍ_s [m/s²] of the selected model (with friction) at a state, pressure and branch, written
+  // as the model's formula; step() evaluates the same per-tick affine form (reassociated).
   [[nodiscard]] double acceleration(double x_s_m, double v_mps, double pressure_Pa,
                                     core::DampingBranch branch) const noexcept;
   [[nodiscard]] const FrictionSettings& friction() const noexcept { return friction_; }
 
  private:
-  void apply_end_stops() noexcept;
+  // ẍ_s = c0 + kx·x_s + kv·v − coulomb·sgn(v) for one tick's P and branch (friction included).
+  struct TickCoefficients {
+    double c0 = 0.0;       // [m/s²]
+    double kx = 0.0;       // [1/s²]
+    double kv = 0.0;       // [1/s]
+    double coulomb = 0.0;  // [m/s²]
+  };
+  [[nodiscard]] TickCoefficients tick_coefficients(double pressure_Pa, core::DampingBranch branch) const noexcept;
 
   core::PhysicalParams params_;
   core::ReducedModel reduced_inflation_{}, reduced_deflation_{};
