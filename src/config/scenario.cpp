@@ -156,6 +156,9 @@ ControllerSection read_controller(const TableReader& t) {
   g.lead_ticks = static_cast<int>(sm.integer("lead_ticks", g.lead_ticks, -1000, 1000));
   g.warm_start = sm.boolean("warm_start", g.warm_start);
   g.model_valve_lag_s = sm.number("model_valve_lag_s", g.model_valve_lag_s, Range::closed(-1.0, 10.0), "s");
+  g.learning_gain_window_s =
+      sm.number("learning_gain_window_s", g.learning_gain_window_s, Range::closed(-1.0, 1e4), "s");
+  g.switch_guard_s = sm.number("switch_guard_s", g.switch_guard_s, Range::closed(0.0, 1e4), "s");
   const TableReader pd = t.table("pd_ilc");
   c.pd_ilc.gamma_Pa_per_m = pd.number("gamma", c.pd_ilc.gamma_Pa_per_m, Range::non_negative(), "Pa/m");
   c.pd_ilc.upsilon_Pa_per_mps = pd.number("upsilon", c.pd_ilc.upsilon_Pa_per_mps, Range::non_negative(), "Pa/(m/s)");

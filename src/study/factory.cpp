@@ -49,6 +49,8 @@ std::unique_ptr<core::Controller> make_sampled_rcilc(const config::Scenario& s) 
   o.measurement_delay_ticks = measured ? s.sensor.delay_ticks : 0;
   o.model_valve_lag_s = g.model_valve_lag_s >= 0.0 ? g.model_valve_lag_s : s.valve.lag_s;
   o.warm_start = g.warm_start;
+  o.learning_gain_window_s = g.learning_gain_window_s;
+  o.switch_guard_s = g.switch_guard_s;
   o.P0_Pa = s.plant.P0_Pa;
   o.valve_min_Pa = s.valve.min_Pa;
   o.valve_max_Pa = s.valve.max_Pa;

@@ -24,6 +24,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -43,7 +44,7 @@ struct SampledRcilcSettings {
   double kb2 = 0.03;           // [m/s]
   double kappa1 = 3.0;         // σ gain [1/s]
   // Robust feedback (16a), in acceleration units so one value fits both branches:
-  double kappa2 = 20.0;        // nominal velocity loop gain c_k·kv [1/s] (kv_nom,k = κ2/c_k [Pa/(m/s)])
+  double kappa2 = 8.0;         // nominal velocity loop gain c_k·kv [1/s] (kv_nom,k = κ2/c_k [Pa/(m/s)])
   double position_ratio = 0.0; // extra position feedback r [1/s]: u_r ∝ −(z2 + r·z1)
   double beta = 0.0;           // β‖z̄‖·sat(z2/w) robust term [1/s²]
   double boundary_layer_mps = 5e-3;  // w [m/s]
@@ -59,9 +60,13 @@ struct SampledRcilcSettings {
   double valve_min_Pa = 0.0;   // proj bound (18) = what the valve can deliver
   double valve_max_Pa = 6e5;
   int gain_limit_stride_ticks = 10;  // kv* computed every stride ticks, min of the two neighbours used
-  // Learning inverse uses c_k (true) or max_k c_k (false: one conservative gain for the whole trial;
-  // the branch switch makes the local gain a poor guide to the step the plant needs there).
-  bool schedule_learning = false;
+  // Learning step per phase (docs/control.md, "Learning gain per phase"). The inverse divides by
+  // c̃_k = max of the local input gain c over ±learning_gain_window_s (< 0: the whole trial, one
+  // conservative c_max; 0: the local c_k). Learning is off within ±switch_guard_s of a spring-branch
+  // switch of the exact input and comes back over the next switch_guard_s (raised cosine): across
+  // the switch (44) is discontinuous and lowering P raises the contraction (the local gain's sign flips).
+  double learning_gain_window_s = 0.0;  // [s]
+  double switch_guard_s = 0.05;          // [s]
 };
 
 struct SampledRcilcOutput {
@@ -132,6 +137,7 @@ class SampledRcilc final : public Controller {
       kvs[j] = velocity_gain_limit(tr.local[j * S], timing, estimator, s.kappa1 + s.position_ratio).kv_max;
     kvs[nS] = kvs[0];  // periodic
     for (std::size_t k = 0; k < N; ++k) kv_limit_[k] = std::min(kvs[k / S], kvs[k / S + 1]);
+    schedule_learning(model, tr, timing.dt_s);
     // Warm start: u_ilc,0 = P_k + τ̂·dP/dt − P0 (central difference, periodic), in the valve range.
     u_lo_ = s.valve_min_Pa - s.P0_Pa;
     u_hi_ = s.valve_max_Pa - s.P0_Pa;
@@ -155,7 +161,7 @@ class SampledRcilc final : public Controller {
     SampledRcilcOutput o;
     const double u_prev = memory_.previous(k, kChannelUilc);
     // Learned part: row k of u_ilc,i = proj(u_ilc,i−1 − γ·Q·Ĝ⁻¹ e_{i−1}), evaluated at k + lead.
-    o.u_ilc = std::clamp(u_prev - s_.learning_gain * inverse_of_error(k), u_lo_, u_hi_);
+    o.u_ilc = std::clamp(u_prev - gamma_[k] * inverse_of_error(k), u_lo_, u_hi_);
     o.kv_limit = kv_limit_[k];
     const RefSample& r = ref_[kd];
     if (!std::isfinite(in.x.x1) || !std::isfinite(in.x.x2) || !std::isfinite(u_prev)) {
@@ -219,6 +225,9 @@ class SampledRcilc final : public Controller {
   [[nodiscard]] const SampledRcilcSettings& settings() const noexcept { return s_; }
   [[nodiscard]] double gain_limit(std::size_t k) const noexcept { return kv_limit_[k % kv_limit_.size()]; }
   [[nodiscard]] double input_gain(std::size_t k) const noexcept { return c_[k % c_.size()]; }
+  // c̃_k the learning inverse divides by, and γ_k = γ·(switch guard weight) at phase k.
+  [[nodiscard]] double learning_input_gain(std::size_t k) const noexcept { return c_learn_[k % c_learn_.size()]; }
+  [[nodiscard]] double learning_gain(std::size_t k) const noexcept { return gamma_[k % gamma_.size()]; }
   [[nodiscard]] const GaussianKernels& q_filter() const noexcept { return q_; }
 
   // (Q·Ĝ_k⁻¹ e_{i−1})[k + lead] [Pa]: the local inverse of (1) with the valve lag,
@@ -242,7 +251,7 @@ class SampledRcilc final : public Controller {
     if (run1 < L) accumulate(acc, run1, e, L - run1);  // the window wraps past N−1 to 0
     const double a = Acc3::sum(acc.a0, acc.a1, acc.ra), b = Acc3::sum(acc.b0, acc.b1, acc.rb),
                  g = Acc3::sum(acc.g0, acc.g1, acc.rg);
-    return (Kbar_[km] * a + Bbar_[km] * b + g) / (s_.schedule_learning ? c_[km] : c_max_);
+    return (Kbar_[km] * a + Bbar_[km] * b + g) / c_learn_[km];
   }
 
  private:
@@ -289,6 +298,40 @@ class SampledRcilc final : public Controller {
     }
   }
 
+  // c̃_k = max c_j over |j − k| ≤ window (periodic; sliding-window maximum, O(N)), and γ_k.
+  void schedule_learning(const PhysicalParams& model, const InverseTrace& tr, double dt_s) {
+    const std::size_t N = c_.size();
+    c_learn_.assign(N, c_max_);
+    if (s_.learning_gain_window_s >= 0.0) {
+      const auto W = std::min(static_cast<std::size_t>(std::llround(s_.learning_gain_window_s / dt_s)), N / 2);
+      std::vector<std::size_t> dq(2 * W + N + 1);  // monotone deque of indices into the unrolled c
+      std::size_t head = 0, tail = 0;
+      auto at = [&](std::size_t j) { return c_[(j + N - W) % N]; };  // unrolled index j ↔ phase j − W
+      for (std::size_t j = 0; j < N + 2 * W; ++j) {
+        while (tail > head && at(dq[tail - 1]) <= at(j)) --tail;
+        dq[tail++] = j;
+        if (j >= 2 * W) {  // the unrolled window [j − 2W, j] is centred on phase j − 2W
+          while (dq[head] + 2 * W < j) ++head;
+          c_learn_[j - 2 * W] = at(dq[head]);
+        }
+      }
+    }
+    // Distance (ticks, periodic) to the nearest spring-branch switch of the exact input.
+    std::vector<std::size_t> switches;
+    for (std::size_t k = 0; k < N; ++k)
+      if (model.spring_branch(tr.P_Pa[k]) != model.spring_branch(tr.P_Pa[(k + N - 1) % N])) switches.push_back(k);
+    const double G = s_.switch_guard_s / dt_s;  // [ticks]
+    gamma_.assign(N, s_.learning_gain);
+    if (!(G > 0.0)) return;
+    for (std::size_t k = 0; k < N; ++k) {
+      std::size_t d = N;
+      for (const std::size_t sw : switches) d = std::min({d, (k + N - sw) % N, (sw + N - k) % N});
+      const double x = (static_cast<double>(d) - G) / G;  // < 0 inside the guard, 0…1 on the ramp
+      const double w = x <= 0.0 ? 0.0 : x >= 1.0 ? 1.0 : 0.5 - 0.5 * std::cos(std::numbers::pi * x);
+      gamma_[k] = s_.learning_gain * w;
+    }
+  }
+
   static const SampledRcilcSettings& checked(const SampledRcilcSettings& s, const LoopTiming& t) {
     auto bad = [](const std::string& what) { throw std::invalid_argument("rcilc: " + what); };
     if (!(s.kb1 > 0.0) || !(s.kb2 > 0.0)) bad("kb1 and kb2 must be > 0");
@@ -300,6 +343,7 @@ class SampledRcilc final : public Controller {
     if (!(s.q_sigma_s > 0.0)) bad("q_sigma must be > 0 s");
     if (s.measurement_delay_ticks < 0 || s.gain_limit_stride_ticks < 1) bad("delay >= 0 and stride >= 1 tick");
     if (!(s.model_valve_lag_s >= 0.0)) bad("model valve lag must be >= 0 s");
+    if (!(s.switch_guard_s >= 0.0) || std::isnan(s.learning_gain_window_s)) bad("switch_guard must be >= 0 s");
     if (!(s.valve_max_Pa > s.valve_min_Pa) || !(s.P0_Pa >= s.valve_min_Pa && s.P0_Pa <= s.valve_max_Pa))
       bad("need valve_min < valve_max and P0 inside the valve range");
     if (!(t.dt_s > 0.0)) bad("dt must be > 0");
@@ -311,6 +355,7 @@ class SampledRcilc final : public Controller {
   GaussianKernels q_;
   LearningMemory memory_;
   std::vector<double> c_, Kbar_, Bbar_, kv_limit_;
+  std::vector<double> c_learn_, gamma_;  // c̃_k and γ_k of the learning row (schedule_learning)
   std::vector<double> qa_, qb_, qg_;  // combined, reversed Q-filter kernels (see inverse_of_error)
   double u_lo_ = 0.0, u_hi_ = 0.0;
   double c_max_ = 0.0;  // largest local input gain along the reference [(m/s²)/Pa]

@@ -202,7 +202,7 @@ TEST(SampledRcilc, FastPathEqualsPlainRows) {
     for (const bool scheduled : {false, true}) {
       pc::SampledRcilcSettings s = settings();
       s.lead_ticks = lead;
-      s.schedule_learning = scheduled;
+      s.learning_gain_window_s = scheduled ? 0.0 : -1.0;  // local c_k, or one c_max for the whole trial
       pc::SampledRcilc law = make_law(s);
       ASSERT_EQ(law.q_filter().half_width, 300);
       law.memory().previous_trial_mutable().col(pc::SampledRcilc::kChannelZ1) = e;

@@ -101,7 +101,7 @@ struct NoilcGains {               // norm-optimal ILC: min ‖e‖² + ρ‖u‖
 };
 
 struct SampledRcilcGains {        // [controller.sampled]: the product's "rcilc" (core/rcilc_sampled.hpp)
-  double kappa2 = 10.0;           // nominal velocity loop gain c_k·kv [1/s]
+  double kappa2 = 8.0;            // nominal velocity loop gain c_k·kv [1/s]
   double position_ratio = 0.0;    // extra position feedback r [1/s]
   double beta = 0.0;              // β‖z̄‖·sat(z2/w) term [1/s²]
   double boundary_layer_mps = 5e-3;  // w [m/s]
@@ -111,6 +111,8 @@ struct SampledRcilcGains {        // [controller.sampled]: the product's "rcilc"
   int lead_ticks = 0;
   bool warm_start = true;         // start from the model inverse
   double model_valve_lag_s = -1.0;  // τ̂ the law compensates [s]; < 0 = valve.lag_s
+  double learning_gain_window_s = 0.0;  // c̃_k = max c over ±window [s]; 0 = local c_k, < 0 = whole trial
+  double switch_guard_s = 0.05;     // no learning within ±guard of a spring-branch switch [s]
 };
 
 struct ControllerSection {
