@@ -168,6 +168,24 @@ Plant::TickCoefficients Plant::tick_coefficients(double P, DampingBranch br) con
   return c;
 }
 
+namespace {
+// One classical RK4 substep of (x_s, v) under ẍ_s = acc(x, v); also returns the velocities
+// at which stages 2–4 evaluate acc (where a Coulomb sgn(v) is read).
+struct Substep {
+  double x, v, v2, v3, v4;
+};
+template <typename Acc>
+Substep rk4_substep(double x, double v, double h, Acc acc) noexcept {
+  const double h2 = 0.5 * h;
+  const double k1x = v, k1v = acc(x, v);
+  const double k2x = v + h2 * k1v, k2v = acc(x + h2 * k1x, k2x);
+  const double k3x = v + h2 * k2v, k3v = acc(x + h2 * k2x, k3x);
+  const double k4x = v + h * k3v, k4v = acc(x + h * k3x, k4x);
+  return {x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x), v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+          k2x, k3x, k4x};
+}
+}  // namespace
+
 void Plant::step(double P) noexcept {
   // Piecewise B of (1): inflation while the pressure rises, deflation while it falls;
   // an unchanged pressure keeps the branch.
@@ -175,22 +193,37 @@ void Plant::step(double P) noexcept {
   else if (P < state_.pressure_Pa) state_.damping_branch = DampingBranch::deflation;
   state_.pressure_Pa = P;
   const TickCoefficients c = tick_coefficients(P, state_.damping_branch);
-  const auto acc = [&c](double x, double v) noexcept {
-    const double sgn = (v > 0.0) ? 1.0 : (v < 0.0 ? -1.0 : 0.0);
-    return c.c0 + c.kx * x + c.kv * v - c.coulomb * sgn;
-  };
+  const auto sgn = [](double v) noexcept { return (v > 0.0) ? 1.0 : (v < 0.0 ? -1.0 : 0.0); };
+  const auto acc = [&](double x, double v) noexcept { return c.c0 + c.kx * x + c.kv * v - c.coulomb * sgn(v); };
 
-  // Classical RK4 on (x_s, v), P held over the tick (zero-order hold).
-  const double h = tick_s_ / substeps_, h2 = 0.5 * h, h6 = h / 6.0;
+  // Classical RK4 on (x_s, v), P held over the tick (zero-order hold). While sgn(v) is the
+  // same s at all four stages, ẍ_s = kx·x + kv·v + g with g = c0 − coulomb·s is affine, so
+  // the substep is the affine map (x, v, g) ↦ x·X + v·V + g·G of three basis substeps
+  // computed once per tick: the same RK4 step, without the 4-stage dependency chain.
+  // Stage velocities are part of the map, so the sign condition is checked exactly; any
+  // substep where it fails (a velocity reversal, v = 0) runs stage by stage.
+  const double h = tick_s_ / substeps_;
+  const auto lin = [&c](double x, double v) noexcept { return c.kx * x + c.kv * v; };
+  const Substep X = rk4_substep(1.0, 0.0, h, lin);
+  const Substep V = rk4_substep(0.0, 1.0, h, lin);
+  const Substep G = rk4_substep(0.0, 0.0, h, [&lin](double x, double v) noexcept { return lin(x, v) + 1.0; });
   double x = state_.x_s_m, v = state_.v_mps;
   const double lo = end_stop_.min_contraction_m, hi = end_stop_.max_contraction_m;
   for (int i = 0; i < substeps_; ++i) {
-    const double k1x = v, k1v = acc(x, v);
-    const double k2x = v + h2 * k1v, k2v = acc(x + h2 * k1x, k2x);
-    const double k3x = v + h2 * k2v, k3v = acc(x + h2 * k2x, k3x);
-    const double k4x = v + h * k3v, k4v = acc(x + h * k3x, k4x);
-    x += h6 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-    v += h6 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+    const double s = sgn(v);
+    const double g = c.c0 - c.coulomb * s;
+    const bool affine = c.coulomb == 0.0 ||
+                        (s != 0.0 && (x * X.v2 + v * V.v2 + g * G.v2) * s > 0.0 &&
+                         (x * X.v3 + v * V.v3 + g * G.v3) * s > 0.0 && (x * X.v4 + v * V.v4 + g * G.v4) * s > 0.0);
+    if (affine) {
+      const double xn = x * X.x + v * V.x + g * G.x;
+      v = x * X.v + v * V.v + g * G.v;
+      x = xn;
+    } else {
+      const Substep r = rk4_substep(x, v, h, acc);
+      x = r.x;
+      v = r.v;
+    }
     // Perfectly inelastic end stops: sit on the stop, no velocity into it.
     if (x < lo) {
       x = lo;

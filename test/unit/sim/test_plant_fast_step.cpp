@@ -1,6 +1,8 @@
 // Plant::step evaluates ẍ_s from per-tick coefficients (c0, kx, kv, Coulomb) instead of
-// the model's formula at each RK4 stage. That only reassociates the arithmetic, so it
-// must track Plant::step_reference (the formula as written) to rounding: both models,
+// the model's formula at each RK4 stage, and runs a substep whose four stages share one
+// sgn(v) as the affine map of three basis substeps. Both only reassociate the arithmetic
+// of the same RK4 step, so it must track Plant::step_reference (the formula as written,
+// stage by stage) to rounding: both models,
 // both friction signs and none, end stops, the no-load mass (S = 205), 4 000 ticks.
 #include <gtest/gtest.h>
 
@@ -39,10 +41,10 @@ Diff compare(const sim::PlantSettings& s, double amplitude_Pa) {
 }
 }  // namespace
 
-// Tolerance 1e-14 m / 1e-12 m/s (measured ≤ 1.4e-17 m, 1.7e-16 m/s): rounding of ~1e-16
-// relative per stage on x_s ≈ 0.04 m in a contracting system; 1e-14 m leaves room for other
-// compilers' reassociation, and is 6 orders of magnitude below the 1e-8 m convergence
-// criterion of test_plant_convergence.cpp.
+// Tolerance 1e-12 m / 1e-10 m/s (measured ≤ 4.9e-16 m, 2.4e-15 m/s at S = 5 and ≤ 2.6e-14 m,
+// 1.5e-13 m/s at the no-load S = 205): rounding of ~1e-16 relative per substep on x_s ≈ 0.04 m,
+// over up to 205 substeps per tick; 40× headroom over the worst measured, and 4 orders of
+// magnitude below the 1e-8 m convergence criterion of test_plant_convergence.cpp.
 TEST(SimPlantFastStep, EqualsTheFormulaEvaluatedAtEachStageToRounding) {
   for (sim::PlantModel model : {sim::PlantModel::physical, sim::PlantModel::reduced})
     for (int friction = 0; friction < 3; ++friction)
@@ -56,8 +58,8 @@ TEST(SimPlantFastStep, EqualsTheFormulaEvaluatedAtEachStageToRounding) {
         const Diff d = compare(s, 1.7e5);
         std::printf("[measure] model %d friction %d no_load %d: max|Δx_s| = %.3e m, max|Δv| = %.3e m/s\n",
                     static_cast<int>(model), friction, no_load, d.x_m, d.v_mps);
-        EXPECT_LT(d.x_m, 1e-14);
-        EXPECT_LT(d.v_mps, 1e-12);
+        EXPECT_LT(d.x_m, 1e-12);
+        EXPECT_LT(d.v_mps, 1e-10);
         EXPECT_TRUE(d.branch_and_stop_agree);
       }
 }
