@@ -21,6 +21,11 @@ one "KIND [DURATION] [ARG]" per line, starting at once):
   freeze          the last SENSOR frame is re-sent unchanged (host: sequence_repeat, no new sample)
   delay           SENSOR frames are sent ARG ms late (default 20)
   reorder         consecutive SENSOR frames are sent swapped in pairs
+  duplicate       every SENSOR frame is sent twice (host: the copy is a sequence_repeat)
+  reject-setpoints  every VALVE_SETPOINT arrives with one bit flipped (as if corrupted on the
+                  way to the node): the node rejects it (bad_checksum), sets SETPOINT_REJECTED in
+                  the next SENSOR frame and, after --watchdog-ms without a valid one, drives its
+                  safe setpoint
   heartbeat-stop  no NODE_HEARTBEAT
   adc-fault       ADC_FAULT = 1;  valve-fault: VALVE_FAULT = 1
 """
@@ -41,7 +46,8 @@ from .io_codec import (NODE_HEARTBEAT, SENSOR, VALVE_SETPOINT, FrameError, IoCod
                        crc8_sae_j1850)
 from .pm_plant import PmParams, PmPlant
 
-FAULT_KINDS = ("drop", "corrupt", "freeze", "delay", "reorder", "heartbeat-stop", "adc-fault", "valve-fault")
+FAULT_KINDS = ("drop", "corrupt", "freeze", "delay", "reorder", "duplicate", "heartbeat-stop", "adc-fault",
+               "valve-fault", "reject-setpoints")
 
 
 @dataclass
@@ -74,6 +80,7 @@ class Fault:
     start_s: float
     duration_s: float = math.inf
     arg: float | None = None
+    onset_mono_s: float | None = None  # CLOCK_MONOTONIC when first active (the host's clock too)
 
     def active(self, t: float | None) -> bool:
         return t is not None and self.start_s <= t < self.start_s + self.duration_s
@@ -151,6 +158,8 @@ class IoNode:
     def on_frame(self, frame_id: int, data: bytes, now: float) -> None:
         if frame_id != self.codec.frame_id(VALVE_SETPOINT):
             return  # our own SENSOR/heartbeat echoed by a bus, or another node's traffic
+        if self._active("reject-setpoints", self.fault_clock(now)):
+            data = bytes([data[0] ^ 0x01]) + data[1:]  # corrupted on the way: the codec says bad_checksum
         try:
             d = self.codec.decode(frame_id, data, self.rx)
         except FrameError as e:
@@ -178,6 +187,10 @@ class IoNode:
             self.boot_t = now
             self.next_hb_t = now
         t = self.fault_clock(now)
+        with self._lock:
+            for f in self.faults:
+                if f.onset_mono_s is None and f.active(t):
+                    f.onset_mono_s = now
         out: list[tuple[int, bytes]] = []
         P_cmd, enabled = self.commanded_Pa(now)
         x1, _ = self.plant.step(P_cmd)
@@ -216,11 +229,15 @@ class IoNode:
             else:
                 out.append(frame)
                 frame, self.held = self.held, None
+                self.stats["reordered_pairs"] += 1
         elif self.held is not None:
             out.append(self.held)
             self.held = None
         if frame is not None:
             out.append(frame)
+            if self._active("duplicate", t):
+                out.append(frame)
+                self.stats["duplicated"] += 1
         while self.delayed and self.delayed[0][0] <= now:
             out.append(self.delayed.popleft()[1])
 
@@ -443,7 +460,7 @@ def run(a: argparse.Namespace) -> int:
                 break
             for frame_id, data in node.tick(now):
                 if present:
-                    node.stats["sent"] += link.send(frame_id, data)
+                    node.stats["sent" if link.send(frame_id, data) else "send_failed"] += 1
             next_t += period
             if now - next_t > 50 * period:  # we were descheduled: restart the schedule, do not burst
                 next_t = now + period
@@ -453,6 +470,9 @@ def run(a: argparse.Namespace) -> int:
         link.close()
     if not a.quiet:
         print(f"pmilc-rig: {node.ticks} ticks, {dict(node.stats)}", file=sys.stderr)
+        for f in node.faults:
+            if f.onset_mono_s is not None:
+                print(f"pmilc-rig: fault {f.kind} began at monotonic {f.onset_mono_s:.6f} s", file=sys.stderr)
     return 0
 
 

@@ -167,6 +167,7 @@ int run(const RunOptions& o) {
   ls.realtime.priority = c.realtime.priority;
   ls.realtime.cpu = c.realtime.cpu;
   ls.realtime.policy = c.realtime.policy;
+  ls.realtime.cpu_dma_latency_zero = true;  // with --realtime: no deep C-states (docs/performance.md)
   ls.probe = o.probe;
   ls.probe_ctx = o.probe_ctx;
   std::unique_ptr<ControlLoop> loop;
@@ -206,6 +207,7 @@ int run(const RunOptions& o) {
   const runtime::RealtimeReport rt = loop->start();
   for (const std::string& g : rt.granted) std::fprintf(o.err, "pmilcd: realtime: %s\n", g.c_str());
   for (const std::string& r : rt.refusals) std::fprintf(o.err, "pmilcd: realtime refused: %s\n", r.c_str());
+  for (const std::string& w : rt.warnings) std::fprintf(o.err, "pmilcd: realtime warning: %s\n", w.c_str());
   int code = 0;
   if (!rt.ok) {
     std::fprintf(o.err, "pmilcd: realtime.policy = \"enforce\": stopping (nothing was driven)\n");
@@ -225,7 +227,12 @@ int run(const RunOptions& o) {
   (void)b.backend->deactivate(nullptr);
   tele.stop_and_flush();
   persist.stop_and_flush();
-  tele.info_event(pmilc_lcm::pmilc_event_t::REASON_STOPPED, pmilc_lcm::pmilc_event_t::SEVERITY_INFO, "pmilcd stopped");
+  std::string stopped = "pmilcd stopped";
+  if (const auto* hwb = dynamic_cast<const hw::HwBackend*>(b.backend.get())) {  // link counters (issue 7)
+    stopped += "; " + hw::summary(hwb->counters());
+    std::fprintf(o.err, "pmilcd: %s\n", hw::summary(hwb->counters()).c_str());
+  }
+  tele.info_event(pmilc_lcm::pmilc_event_t::REASON_STOPPED, pmilc_lcm::pmilc_event_t::SEVERITY_INFO, stopped);
   b.pub->stop();
   b.backend->close();
   if (code != 0) return code;

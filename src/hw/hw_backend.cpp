@@ -4,6 +4,7 @@
 #include <cmath>
 #include <ctime>
 #include <exception>
+#include <string_view>
 
 #include "pmilc/hw/calibration.hpp"
 
@@ -22,6 +23,24 @@ bool set_error(std::string* error, const std::string& what) {
 }
 
 }  // namespace
+
+std::string summary(const HwCounters& c) {
+  std::string out = "hw link:";
+  // append() one piece at a time: gcc 12's -Wrestrict misfires on chained operator+ here.
+  const auto kv = [&out](std::string_view key, std::uint64_t v) {
+    out.append(" ").append(key).append("=").append(std::to_string(v));
+  };
+  kv("samples", c.samples);
+  kv("heartbeats", c.heartbeats);
+  for (std::size_t r = 1; r < kRejectKinds; ++r) kv(to_string(static_cast<Reject>(r)), c.rejected[r]);
+  kv("link_errors", c.link_errors);
+  kv("reads_no_new", c.reads_no_new);
+  kv("reads_too_old", c.reads_too_old);
+  kv("reads_heartbeat_lost", c.reads_heartbeat_lost);
+  kv("tx_frames", c.tx_frames);
+  kv("tx_failures", c.tx_failures);
+  return out;
+}
 
 HwBackend::HwBackend(HwSettings s) : s_(std::move(s)) {}
 HwBackend::HwBackend(HwSettings s, std::unique_ptr<FrameTransport> transport)

@@ -126,6 +126,37 @@ def test_reorder_swaps_pairs():
     assert seqs[:8] == [0, 1, 2, 3, 5, 4, 7, 6]
 
 
+def test_duplicate_sends_each_frame_twice_and_the_copy_is_a_repeat():
+    out = run_with(Fault("duplicate", 0.004, 0.002))
+    assert [len(sensors(o)) for o in out[3:7]] == [1, 2, 2, 1]
+    tr = SequenceTracker()
+    for o in out[:4]:
+        CODEC.decode(*sensors(o)[0], tracker=tr)
+    first, copy = sensors(out[4])
+    assert first == copy and CODEC.decode(*first, tracker=tr).raw["SEQ"] == 4
+    with pytest.raises(FrameError) as e:
+        CODEC.decode(*copy, tracker=tr)
+    assert e.value.reason == "sequence_repeat"
+    CODEC.decode(*sensors(out[5])[0], tracker=tr)  # the next frame is in order: no gap
+
+
+def test_reject_setpoints_flags_every_sample_then_the_watchdog_drives_the_safe_setpoint():
+    node = make_node([Fault("reject-setpoints", 0.002, 0.1)], watchdog_s=0.01, node_safe_Pa=1.8e5)
+    flags, enabled = [], []
+    for k in range(40):
+        t = k * 1e-3
+        node.on_frame(*setpoint(4.0, True, k), now=t)  # valid frames: the fault corrupts them on arrival
+        d = decode(sensors(node.tick(t))[0]).raw
+        flags.append(d["SETPOINT_REJECTED"])
+        enabled.append(d["VALVE_ENABLED"])
+    assert flags[:2] == [0, 0] and all(flags[2:]), flags
+    # The last valid setpoint was at t = 1 ms: the node follows it while ≤ 10 ms old, then its safe setpoint.
+    assert all(enabled[:12]) and not any(enabled[12:]), enabled
+    assert node.commanded_Pa(0.039) == (1.8e5, False)
+    assert node.stats["rejected_bad_checksum"] == 38
+    assert node.faults[0].onset_mono_s == pytest.approx(0.002)
+
+
 def test_heartbeat_stop_and_adc_fault():
     node = make_node([Fault("heartbeat-stop", 0.25), Fault("adc-fault", 0.5, 0.001)])
     node.on_frame(*setpoint(3.0, True, 0), now=0.0)
@@ -151,7 +182,7 @@ def test_fault_spec_fields():
 
 def test_help_mentions_every_fault_kind():
     text = build_parser().format_help()
-    for k in ("drop", "corrupt", "freeze", "delay", "reorder", "heartbeat-stop"):
+    for k in ("drop", "corrupt", "freeze", "delay", "reorder", "duplicate", "heartbeat-stop", "reject-setpoints"):
         assert k in text
 
 

@@ -16,3 +16,13 @@ foreach(case unix_learn unix_freeze unix_heartbeat lcm_learn lcm_heartbeat)
   set_tests_properties(pmilcd_hw_${case} PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
     ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${PMILC_LCM_PYTHON_DIR}:${PMILC_IO_LCM_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+# Hardware-path faults through the real processes (issue 7): setpoints rejected by the node, SENSOR
+# frames duplicated / reordered, LCM garbage on the node's channels; daemon_hw_faults.py states the
+# outcome and tick bound of each. The script enters its own network namespace (SKIP where refused).
+foreach(case reject duplicate reorder_burst reorder_long lcm_garbage)
+  add_test(NAME pmilcd_hw_fault_${case}
+           COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/daemon_hw_faults.py ${case} $<TARGET_FILE:pmilcd> ${PMILC_PYTHON}
+                   ${CMAKE_CURRENT_LIST_DIR}/daemon-hw.toml ${CMAKE_CURRENT_BINARY_DIR}/work/hw_fault_${case})
+  set_tests_properties(pmilcd_hw_fault_${case} PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+    ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${PMILC_LCM_PYTHON_DIR}:${PMILC_IO_LCM_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
+endforeach()

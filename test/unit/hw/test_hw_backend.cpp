@@ -214,6 +214,34 @@ TEST_F(HwBackendTest, MalformedAndGapAreFlaggedOnceAndNeverReachTheSample) {
   EXPECT_EQ(out.position_m, 233 * (0.1 / 65536.0));
 }
 
+// A duplicated frame is a repeat, a swapped pair two gaps plus one for the in-order frame after
+// it (the tracker resynced to the older SEQ): none of them is a sample; the counters and the
+// summary line the daemon publishes at stop say so.
+TEST_F(HwBackendTest, DuplicatedAndSwappedFramesAreCountedNeverSamples) {
+  start();
+  hal::SensorSample out;
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  const std::uint64_t samples0 = be->counters().samples;
+  const std::uint8_t s0 = seq;
+  const Frame a = sensor(33000, s0);
+  for (const Frame& f : {a, a, sensor(33002, static_cast<std::uint8_t>(s0 + 2)), sensor(33001, static_cast<std::uint8_t>(s0 + 1)),
+                         sensor(33003, static_cast<std::uint8_t>(s0 + 3)), sensor(33004, static_cast<std::uint8_t>(s0 + 4))})
+    ASSERT_TRUE(node.send(f));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_EQ(out.status, hal::kSensorMalformed | hal::kSensorSequenceGap);
+  EXPECT_EQ(out.position_m, 236 * (0.1 / 65536.0));  // the last in-order frame (33004 − 32768 counts)
+  const HwCounters& c = be->counters();
+  EXPECT_EQ(c.samples - samples0, 2u);  // a and the last one
+  EXPECT_EQ(c.rejected[static_cast<std::size_t>(Reject::sequence_repeat)], 1u);
+  EXPECT_EQ(c.rejected[static_cast<std::size_t>(Reject::sequence_gap)], 3u);
+  const std::string line = summary(c);
+  EXPECT_EQ(line.rfind("hw link: samples=" + std::to_string(c.samples) + " ", 0), 0u) << line;
+  for (const char* want : {" sequence_repeat=1 ", " sequence_gap=3 ", " bad_checksum=0 ", " link_errors=0 "})
+    EXPECT_NE(line.find(want), std::string::npos) << want << " in " << line;
+  EXPECT_EQ(line.find('\n'), std::string::npos);
+}
+
 TEST_F(HwBackendTest, NodeFlagsMapToStatusBits) {
   start();
   hal::SensorSample out;

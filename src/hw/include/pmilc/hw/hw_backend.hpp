@@ -46,6 +46,10 @@ struct HwCounters {
   std::uint8_t last_seq_echo = 0;       // SETPOINT_SEQ_ECHO of the newest sample
 };
 
+// One line "hw link: samples=… heartbeats=… <reason>=… link_errors=… …" (every reason, also 0s),
+// for the daemon's stop event and stderr; not for the RT path (it allocates).
+[[nodiscard]] std::string summary(const HwCounters& c);
+
 class HwBackend final : public hal::Backend {
  public:
   explicit HwBackend(HwSettings s);
