@@ -33,7 +33,7 @@ trap 'rm -rf "$SCRATCH"' EXIT
 mkdir -p "$SCRATCH/csv"
 {
   echo "generated $(date -u +%Y-%m-%dT%H:%M:%SZ) by scripts/compare-rig.sh, $ITER trials, seeds ${SEEDS[*]}"
-  echo "git $(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$ROOT" diff --quiet HEAD -- src include sim apps 2>/dev/null || echo ' (+ uncommitted changes in src/include/sim/apps)')"
+  echo "git $(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$ROOT" diff --quiet HEAD -- src include sim apps configs 2>/dev/null || echo ' (+ uncommitted changes in src/include/sim/apps/configs)')"
   echo "pmilc-sim ${SIM#$ROOT/}, built $(date -u -r "$SIM" +%Y-%m-%dT%H:%M:%SZ) (the tree at that time)"
 } > "$SCRATCH/manifest.txt"
 

@@ -318,7 +318,7 @@ def _seed_stack(by_seed: dict[int, RunSummary], name: str) -> tuple[np.ndarray, 
 
 
 def _bands(ax, laws: dict[str, dict[int, RunSummary]], name: str, scale: float, floor: float) -> None:
-    for law in LAWS:
+    for law in [lw for lw in LAWS if lw != PRODUCT] + [PRODUCT]:  # the product on top: 0-lines overlap
         if law not in laws:
             continue
         trials, v = _seed_stack(laws[law], name)
@@ -326,7 +326,8 @@ def _bands(ax, laws: dict[str, dict[int, RunSummary]], name: str, scale: float, 
         with np.errstate(all="ignore"):
             med, lo, hi = np.nanmedian(v, axis=0), np.nanmin(v, axis=0), np.nanmax(v, axis=0)
         seeds = ",".join(str(k) for k in sorted(laws[law]))
-        ax.plot(trials, med, color=COLORS.get(law), linewidth=1.3, label=f"{law} (seeds {seeds})")
+        ax.plot(trials, med, color=COLORS.get(law), linewidth=2.0 if law == PRODUCT else 1.2,
+                label=f"{law} (seeds {seeds})")
         if v.shape[0] > 1:
             ax.fill_between(trials, lo, hi, color=COLORS.get(law), alpha=0.2, linewidth=0)
 
@@ -474,7 +475,7 @@ def summary_table(runs: Runs) -> list[str]:
                 cells.append("not run")
                 continue
             ok = sum(all_pass(s) for s in by_seed.values())
-            failed = sorted({label for s in by_seed.values() for label, v in s.verdicts if v is False})
+            failed = list(dict.fromkeys(label for s in by_seed.values() for label, v in s.verdicts if v is False))
             cells.append(f"{ok}/{len(by_seed)} seeds" + (f" (fails: {'; '.join(failed)})" if failed else ""))
         lines.append(f"| {law} | " + " | ".join(cells) + " |")
     return lines
