@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <vector>
 
 #include "pmilc/core/estimator.hpp"
 #include "pmilc/core/rcilc_sampled.hpp"
@@ -78,6 +79,49 @@ TEST(SampledRcilc, WarmStartIsTheModelInverseWithLagCompensation) {
   const std::size_t k = 500;
   const double dP = (tr.P_Pa[k + 1] - tr.P_Pa[k - 1]) / 2e-3;
   EXPECT_NEAR(law.memory().previous(k, pc::SampledRcilc::kChannelUilc), tr.P_Pa[k] + 0.01 * dP - 1.8e5, 1e-6);
+}
+
+// The learning schedule: c̃_k = max c over ±window (checked against a brute-force window max at
+// every phase, exact: a max has no rounding), window < 0 gives c_max everywhere; γ_k = 0 within
+// ±guard of each spring-branch switch of the exact input, γ on the far side of the ramp, and the
+// raised cosine γ/2 at its middle (1e-12: cos(π/2) rounding). The target reference switches K
+// branch twice per trial (issue 9's facts).
+TEST(SampledRcilc, LearningScheduleWindowMaxAndSwitchGuard) {
+  const auto& ref = target_reference();
+  const std::size_t N = ref.size();
+  const pc::PhysicalParams p;
+  const pc::InverseTrace tr = pc::invert_along_reference(p, 1.8e5, ref);
+  std::vector<std::size_t> sw;
+  for (std::size_t k = 0; k < N; ++k)
+    if (p.spring_branch(tr.P_Pa[k]) != p.spring_branch(tr.P_Pa[(k + N - 1) % N])) sw.push_back(k);
+  ASSERT_EQ(sw.size(), 2u);
+  pc::SampledRcilcSettings s = settings();
+  s.learning_gain_window_s = 0.1;  // ±100 ticks
+  s.switch_guard_s = 0.05;         // ±50 ticks, ramp over the next 50
+  const pc::SampledRcilc law = make_law(s);
+  double c_max = 0.0;
+  for (std::size_t k = 0; k < N; ++k) {
+    double want = 0.0;
+    for (std::size_t j = 0; j <= 200; ++j) want = std::max(want, tr.local[(k + N - 100 + j) % N].c);
+    ASSERT_EQ(law.learning_input_gain(k), want) << "k = " << k;
+    c_max = std::max(c_max, tr.local[k].c);
+  }
+  EXPECT_GT(c_max / law.learning_input_gain(500), 5.0) << "the high-K branch must keep its own, smaller c";
+  for (const std::size_t k : sw) {
+    EXPECT_EQ(law.learning_gain(k), 0.0);
+    EXPECT_EQ(law.learning_gain(k + 50), 0.0);
+    EXPECT_EQ(law.learning_gain((k + N - 50) % N), 0.0);
+    EXPECT_NEAR(law.learning_gain(k + 75), 0.5 * s.learning_gain, 1e-12);
+    EXPECT_EQ(law.learning_gain(k + 100), s.learning_gain);
+    EXPECT_EQ(law.learning_gain((k + N - 100) % N), s.learning_gain);
+  }
+  s.learning_gain_window_s = -1.0;
+  s.switch_guard_s = 0.0;
+  const pc::SampledRcilc flat = make_law(s);
+  for (std::size_t k = 0; k < N; ++k) {
+    ASSERT_EQ(flat.learning_input_gain(k), c_max);
+    ASSERT_EQ(flat.learning_gain(k), s.learning_gain);
+  }
 }
 
 // In every tick the barrier gain stays at or below η·kv*_k, also when the state is driven next
@@ -153,6 +197,9 @@ TEST(SampledRcilc, RefusesBadSettings) {
   EXPECT_THROW((void)make_law(s), std::invalid_argument);
   s = settings();
   s.P0_Pa = 7e5;
+  EXPECT_THROW((void)make_law(s), std::invalid_argument);
+  s = settings();
+  s.switch_guard_s = -0.01;
   EXPECT_THROW((void)make_law(s), std::invalid_argument);
 }
 

@@ -4,3 +4,9 @@ foreach(src IN LISTS sim_tests)
   get_filename_component(name ${src} NAME_WE)
   pmilc_add_gtest(sim_${name} SOURCES ${src} LIBS pmilc::sim pmilc_test_support)
 endforeach()
+
+# Issue 9's goals on the shipped configs/rig-realistic*.toml (needs the study's factory).
+if(TARGET pmilc::study)
+  pmilc_add_gtest(sim_rig_goals SOURCES rig_goals.cpp LIBS pmilc::study pmilc::sim)
+  target_compile_definitions(sim_rig_goals PRIVATE PMILC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
+endif()

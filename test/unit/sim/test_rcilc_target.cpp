@@ -46,7 +46,7 @@ TEST(RcilcTarget, HundredTrialsZeroViolationsEndBelowPoint15mm) {
   s.kb1 = 0.005;
   s.kb2 = 0.035;
   s.kappa1 = 3.0;
-  s.kappa2 = 10.0;
+  s.kappa2 = 8.0;  // learning_gain_window_s = 0, switch_guard_s = 0.05: the defaults, as in the config
   s.learning_gain = 0.3;
   s.q_sigma_s = 0.05;
   s.measurement_delay_ticks = 1;
