@@ -19,7 +19,7 @@ help:
 	@echo "make bench  - build and run the benchmarks (JSON in $(BUILD)/bench/)"
 	@echo "make asan   - Debug + AddressSanitizer/UBSan build and tests in build-asan/"
 	@echo "make sanitize - ASan+UBSan of every C++ test and TSan of the threaded parts, in build-san/"
-	@echo "make fuzz   - libFuzzer targets (clang), 15 s each from test/fuzz/corpus, in build-fuzz/"
+	@echo "make fuzz   - libFuzzer targets (clang), 12 s each (5 targets) from test/fuzz/corpus, in build-fuzz/"
 	@echo "make results - build pmilc-sim, regenerate docs/results/ and the tables of docs/results.md"
 
 setup:

@@ -2,7 +2,7 @@
 # Builds the libFuzzer targets with clang (ASan+UBSan, coverage-instrumented project
 # libraries) in their own build directory and runs each for a bounded time from the
 # checked-in corpus (test/fuzz/corpus/<target>/) through ctest (label "fuzz").
-#   scripts/fuzz.sh [build-dir] [seconds-per-target]      (defaults: build-fuzz 15)
+#   scripts/fuzz.sh [build-dir] [seconds-per-target]      (defaults: build-fuzz 12: 5 targets ≈ 60 s)
 # New interesting inputs land in <build-dir>/test/fuzz/work/<target>/, crashes in
 # <build-dir>/test/fuzz/artifacts/; copy a crash into test/fuzz/corpus/<target>/ to make
 # it a regression test of the normal build (fuzz_replay.<target>).
@@ -10,7 +10,7 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 build="${1:-build-fuzz}"
-secs="${2:-15}"
+secs="${2:-12}"
 py="$root/.venv/bin/python"
 site="$("$py" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
 if ! command -v clang++ >/dev/null; then

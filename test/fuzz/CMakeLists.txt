@@ -5,13 +5,19 @@
 #    corpus/<target>/, so every seed and every crash ever found (saved into corpus/)
 #    is a regression test of the normal build.
 option(PMILC_FUZZ "Build libFuzzer targets (needs clang++ with -fsanitize=fuzzer)" OFF)
-set(PMILC_FUZZ_SECONDS 15 CACHE STRING "libFuzzer -max_total_time per target in ctest [s]")
+# 5 targets × 12 s ≈ 60 s of fuzzing in make test (issue 7's budget).
+set(PMILC_FUZZ_SECONDS 12 CACHE STRING "libFuzzer -max_total_time per target in ctest [s]")
 
 set(fuzz_corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 set(fuzz_targets can_codec state_file config)
 set(fuzz_libs_can_codec pmilc::hw)
 set(fuzz_libs_state_file pmilc::persistence)
 set(fuzz_libs_config pmilc::config)
+# daemon_config: src/daemon/daemon_config.cpp compiled in (below), not the whole daemon.
+if(TARGET pmilc_daemon)
+  list(APPEND fuzz_targets daemon_config)
+  set(fuzz_libs_daemon_config pmilc::config pmilc::hw pmilc_supervisor pmilc_runtime pmilc::persistence)
+endif()
 if(TARGET pmilc_lcmtypes AND TARGET pmilc_io_lcmtypes_gen AND TARGET pmilc_daemon)
   list(APPEND fuzz_targets lcm_decode)
   set(fuzz_libs_lcm_decode pmilc_lcmtypes)
@@ -58,6 +64,13 @@ foreach(exe fuzz_lcm_decode fuzz_replay_lcm_decode)
     # The daemon's full include path (its headers pull in config, hw, runtime, …), without
     # building the daemon library itself.
     target_include_directories(${exe} PRIVATE $<TARGET_PROPERTY:pmilc_daemon,INCLUDE_DIRECTORIES>)
+  endif()
+endforeach()
+
+foreach(exe fuzz_daemon_config fuzz_replay_daemon_config)
+  if(TARGET ${exe})
+    target_sources(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon/daemon_config.cpp)
+    target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon/include)
   endif()
 endforeach()
 
