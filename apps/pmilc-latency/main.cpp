@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "cli_parse.hpp"
 #include "pmilc/daemon/control_loop.hpp"
 #include "pmilc/daemon/daemon_config.hpp"
 #include "pmilc/sim/sim_backend.hpp"
@@ -114,13 +115,7 @@ int main(int argc, char** argv) {
   app.add_option("--json", json_path, "write the figures as JSON to FILE");
   app.add_option("--dump", dump_path, "write every kept tick's lateness_ns,compute_ns to FILE (CSV)");
   app.add_flag("--no-histogram", quiet_hist, "print the figures only");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);
-    std::fprintf(stderr, "pmilc-latency: %s (see --help)\n", e.what());
-    return 2;
-  }
+  if (const auto rc = pmilc::apps::parse_cli(app, argc, argv, "pmilc-latency")) return *rc;
 
   // PM QoS request: stays in force while the fd is open (closed at exit).
   if (dma_zero) {

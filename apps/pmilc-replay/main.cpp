@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "cli_parse.hpp"
 #include "pmilc/config/reader.hpp"
 #include "pmilc/replay/verify.hpp"
 #include "pmilc/replay/what_if.hpp"
@@ -42,11 +43,7 @@ int main(int argc, char** argv) {
   app.add_option("--csv", csv, "write per-tick CSV files into this directory");
   app.add_option("--json", json, "write a JSON summary to this file");
   app.add_option("--prefix", prefix, "channel prefix (telemetry.channel_prefix)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const auto rc = pmilc::apps::parse_cli(app, argc, argv, "pmilc-replay")) return *rc;
   if (verify == !config.empty()) {
     std::fprintf(stderr, "pmilc-replay: give exactly one of --verify or --config FILE\n");
     return 2;

@@ -2,7 +2,6 @@
 // Exit codes: 0 ok; 2 bad command line or config (one line on stderr); 3 infeasible
 // scenario without --allow-infeasible; 4 plotting failed; 1 other failure.
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -11,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli_parse.hpp"
 #include "pmilc/config/scenario.hpp"
 #include "pmilc/study/feasibility.hpp"
 #include "pmilc/study/runner.hpp"
@@ -77,19 +77,7 @@ int main(int argc, char** argv) {
   app.add_option("--plot", plot_dir, "after the run, plot with $PMILC_PYTHON -m pmilc_tools.plot_study into DIR");
   app.add_flag("--allow-infeasible", allow_infeasible, "run even if the feasibility report says INFEASIBLE");
   app.add_flag("--quiet", quiet, "no progress and no table (JSON/CSV still written)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::string what = e.what();
-    for (char& c : what)
-      if (c == '\n') c = ' ';
-    std::fprintf(stderr, "pmilc-sim: %s (see --help)\n", what.c_str());
-    return 2;
-  }
+  if (const auto rc = pmilc::apps::parse_cli(app, argc, argv, "pmilc-sim")) return *rc;
 
   try {
     const std::set<int> trials = parse_trials(csv_trials);

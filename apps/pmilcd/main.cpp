@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <string>
 
+#include "cli_parse.hpp"
 #include "pmilc/daemon/daemon.hpp"
 
 #ifndef PMILC_VERSION_STRING
@@ -38,19 +39,7 @@ int main(int argc, char** argv) {
   app.add_option("--priority", priority, "SCHED_FIFO priority 1..90 (with --realtime)")->check(CLI::Range(1, 90));
   app.add_flag("--quiet", o.quiet, "no live table (the final summary line stays)");
   app.set_version_flag("--version", std::string("pmilcd ") + PMILC_VERSION_STRING);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::string what = e.what();
-    for (char& c : what)
-      if (c == '\n') c = ' ';
-    std::fprintf(stderr, "pmilcd: %s (see --help)\n", what.c_str());
-    return 2;
-  }
+  if (const auto rc = pmilc::apps::parse_cli(app, argc, argv, "pmilcd")) return *rc;
   if (!backend.empty()) o.backend = backend;
   if (trials >= 0) o.trials = trials;
   if (!state_dir.empty()) o.state_dir = state_dir;
