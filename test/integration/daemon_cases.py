@@ -14,6 +14,7 @@ import sys
 import time
 
 CASE, PMILCD, CFG_DIR, WORK = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
+os.makedirs(WORK, exist_ok=True)  # a case run alone (ctest -R) must not depend on another having created it
 CONFIG = os.path.join(CFG_DIR, "short-trial.toml")
 ROW = re.compile(r"^\s*(\d+)\s+(\S+)\s+(\S+)\s+(\d+)\s+(\d+)\s+(\S+)")
 
