@@ -12,7 +12,9 @@
 //    biased where the plant leaves the estimator's model, which would leave a repeating
 //    error), through the local model inverse (1) with the valve lag and a zero-phase
 //    Gaussian Q-filter, computed row by row (O(filter length) per tick, contiguous and
-//    vectorised: see inverse_of_error), plus a lead.
+//    vectorised: see inverse_of_error), plus a lead. The step divides by the local c_k of the
+//    branch (not one c_max: 9× too slow on the high-K branch), and learning is off near the two
+//    spring-branch switches of the exact input, where the plant's response to P flips sign.
 //  - proj (18) is the valve range; the learned input starts from the model inverse.
 //  - the measurement delay is compensated by comparing y[k] with x_r[k − d].
 // Dropped: θ̂ adaptation (16c) and the α|u_ilc|, |θ̂ᵀz̄|, |ẋr2 − σ̇| sign terms (they
