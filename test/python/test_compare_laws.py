@@ -12,7 +12,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from pmilc_tools import compare_laws
@@ -50,9 +49,10 @@ def verdicts(cells: list[str]) -> dict[str, str]:
     return dict(v.rsplit(": ", 1) for v in cells[11].split(", "))
 
 
-@pytest.fixture
-def synthetic(tmp_path: Path):
-    """rig-realistic (goals known by construction) and rig-realistic-10kg, 100 trials each."""
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory):
+    """rig-realistic (goals known by construction) and rig-realistic-10kg, 100 trials each; built once."""
+    tmp_path = tmp_path_factory.mktemp("synthetic")
     d = tmp_path / "json"
     d.mkdir()
     good = [0.5] + [0.1] * 99            # 0.1 mm from trial 2: passes 0.5 mm @5 and 0.15 mm @20–100
@@ -216,5 +216,5 @@ def test_script_sets_the_seed(tmp_path):
         assert len(kept["runs"]) == 4
     doc = (tmp_path / "rig.md").read_text()
     assert 'SEEDS="2" scripts/compare-rig.sh --skip-noilc unused 2' in doc
-    assert np.all([(tmp_path / "rig" / "figures" / "rig-realistic" / n).is_file()
-                   for n in ("error.png", "violations.png", "tracking.png")])
+    assert all((tmp_path / "rig" / "figures" / "rig-realistic" / n).is_file()
+               for n in ("error.png", "violations.png", "tracking.png"))
