@@ -1,5 +1,6 @@
 #include "pmilc/daemon/control_loop.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
@@ -40,7 +41,9 @@ ControlLoop::ControlLoop(LoopSetup setup)
     e.states.resize(s_.supervisor->config().history_capacity);
     (void)free_events_.try_push(&e);
   }
-  data_.store(s_.law->memory().previous_trial().data(), std::memory_order_relaxed);
+  snap_.assign(s_.law->memory().previous_trial().size(), 0.0);
+  // ≥ 4·C values per tick finishes the copy of N·C values within N/4 ticks (never spans a boundary).
+  snap_chunk_ = std::max<std::size_t>(256, 4 * s_.law->memory().channels());
   learned_.store(s_.learned_trial, std::memory_order_relaxed);
   next_.store(s_.first_trial, std::memory_order_relaxed);
 }
@@ -60,13 +63,50 @@ void ControlLoop::join() {
   if (thread_.joinable()) thread_.join();
 }
 
-BoundarySnapshot ControlLoop::boundary() const noexcept {
+bool ControlLoop::acquire_snapshot(BoundarySnapshot& out) const noexcept {
+  if (snap_state_.load(std::memory_order_acquire) != kSnapPublished) return false;
+  out = snap_meta_;
+  return true;
+}
+
+BoundarySnapshot ControlLoop::quiescent_snapshot() const noexcept {
   BoundarySnapshot b;
-  b.seq = seq_.load(std::memory_order_acquire);
-  b.data = data_.load(std::memory_order_relaxed);
+  b.seq = seq_.load(std::memory_order_relaxed);
+  b.data = s_.law->memory().previous_trial().data();
+  b.size = static_cast<std::size_t>(s_.law->memory().previous_trial().size());
   b.learned_trial = learned_.load(std::memory_order_relaxed);
   b.next_trial = next_.load(std::memory_order_relaxed);
   return b;
+}
+
+// RT, at a trial boundary: start copying the (now read-only) previous-trial buffers,
+// unless the worker still holds the last snapshot.
+void ControlLoop::begin_snapshot(std::int64_t learned, std::int64_t next) noexcept {
+  if (snap_copying_ || snap_state_.load(std::memory_order_acquire) != kSnapFree) {
+    skipped_snaps_.fetch_add(1, std::memory_order_relaxed);
+    snap_copying_ = false;
+    return;
+  }
+  snap_meta_.seq = boundaries_;
+  snap_meta_.data = snap_.data();
+  snap_meta_.size = snap_.size();
+  snap_meta_.learned_trial = learned;
+  snap_meta_.next_trial = next;
+  snap_pos_ = 0;
+  snap_copying_ = true;
+}
+
+// RT, every tick while copying: one chunk; publishes when complete.
+void ControlLoop::copy_snapshot_chunk() noexcept {
+  if (!snap_copying_) return;
+  const double* src = s_.law->memory().previous_trial().data();
+  const std::size_t n = std::min(snap_chunk_, snap_.size() - snap_pos_);
+  std::copy(src + snap_pos_, src + snap_pos_ + n, snap_.data() + snap_pos_);
+  snap_pos_ += n;
+  if (snap_pos_ == snap_.size()) {
+    snap_copying_ = false;
+    snap_state_.store(kSnapPublished, std::memory_order_release);
+  }
 }
 
 void ControlLoop::thread_main() noexcept {
@@ -141,6 +181,7 @@ void ControlLoop::run_ticks() noexcept {
   std::uint64_t trial_overruns = 0;
   std::int64_t trial_compute_max = 0;
   std::uint64_t tick = 0;
+  bool trial_tripped = false;  // the supervisor was tripped at some tick of this trial
 
   while (!stop_.load(std::memory_order_relaxed)) {
     runtime::TickTiming t = clock_.wait();
@@ -168,9 +209,11 @@ void ControlLoop::run_ticks() noexcept {
     si.x = x;
     si.law = out;
     si.p0_Pa = s_.p0_Pa;
+    si.ref = in.ref;
     si.consecutive_overruns = clock_.overruns().consecutive();
     const supervisor::SupervisorOutput so = sup.step(si);
     if (so.newly_tripped) be.enter_safe_state();
+    trial_tripped = trial_tripped || so.state == supervisor::SupervisorState::tripped;
     (void)be.write(t.wake_ns, so.cmd);
     u_applied = so.cmd.pressure_Pa - s_.p0_Pa;
 
@@ -202,14 +245,16 @@ void ControlLoop::run_ticks() noexcept {
     if (so.newly_tripped) on_trip(r);
     if (s_.publisher) (void)s_.publisher->offer(r);
     acc_.tick(x.x1, x.x2, in.ref, out.u, so.clamped);
+    copy_snapshot_chunk();
     trial_lateness_.record(t.lateness_ns);
     run_lateness_.record(t.lateness_ns);
 
     bool last_trial = false;
     if (++k == N_) {
       // Trial boundary (alignment condition: the next trial starts from this state).
-      // Learning only from a clean trial: paused or tripped keeps the last good buffers.
-      const bool learn = !paused_.load(std::memory_order_relaxed) && !sup.tripped();
+      // Learning only from a clean trial: paused, or tripped at any tick of it (also when
+      // reset since), keeps the last good buffers.
+      const bool learn = !paused_.load(std::memory_order_relaxed) && !trial_tripped;
       if (learn) {
         law.end_trial();  // O(1) pointer swap (LearningMemory::swap_trials)
         learned = trial;
@@ -224,17 +269,17 @@ void ControlLoop::run_ticks() noexcept {
       st.lateness_max_ns = trial_lateness_.max();
       st.compute_max_ns = trial_compute_max;
       st.learned = learn;
-      st.tripped = sup.tripped();
+      st.tripped = trial_tripped;
+      trial_tripped = sup.tripped();  // still latched: the next trial starts tripped
       trial_lateness_.clear();
       trial_overruns = 0;
       trial_compute_max = 0;
       if (!trials_.try_push(st)) dropped_trials_.fetch_add(1, std::memory_order_relaxed);
-      // Seqlock write side: the previous-trial buffers are only read (never written)
-      // during the next trial, so the persistence thread may copy them meanwhile.
-      data_.store(law.memory().previous_trial().data(), std::memory_order_relaxed);
+      ++boundaries_;
       learned_.store(learned, std::memory_order_relaxed);
       next_.store(trial + 1, std::memory_order_relaxed);
-      seq_.fetch_add(1, std::memory_order_release);
+      seq_.store(boundaries_, std::memory_order_relaxed);
+      begin_snapshot(learned, trial + 1);
       k = 0;
       ++trial;
       ++trials_done;

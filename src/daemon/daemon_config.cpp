@@ -32,6 +32,13 @@ supervisor::SupervisorConfig read_supervisor(const TableReader& t, const config:
   c.command_policy = t.choice("command_policy", "clamp", {"clamp", "trip"}) == "trip" ? supervisor::RangePolicy::trip
                                                                                       : supervisor::RangePolicy::clamp;
   c.overrun_run_limit = static_cast<std::uint32_t>(t.integer("overrun_run_limit", 5, 1, 1000000));
+  c.stuck_after_ns = static_cast<std::int64_t>(t.number("stuck_after_s", 0.05, Range::open_closed(0.0, 10.0), "s") * 1e9);
+  c.stuck_command_span_Pa = t.number("stuck_command_span_Pa", c.stuck_command_span_Pa,
+                                     Range::closed(0.0, s.valve.max_Pa - s.valve.min_Pa), "Pa");
+  c.stuck_reference_span_m = t.number("stuck_reference_span_m", c.stuck_reference_span_m, Range::closed(0.0, 1.0), "m");
+  c.tracking_error_max_m = t.number("tracking_error_max_m", c.tracking_error_max_m, Range::closed(0.0, 1.0), "m");
+  c.tracking_window_ns =
+      static_cast<std::int64_t>(t.number("tracking_window_s", 0.05, Range::open_closed(0.0, 10.0), "s") * 1e9);
   c.safe_pressure_Pa = t.number("safe_pressure_Pa", s.plant.P0_Pa, Range::closed(s.valve.min_Pa, s.valve.max_Pa), "Pa");
   c.history_capacity = static_cast<std::size_t>(t.integer("history_ticks", 512, 1, 100000));
   return c;

@@ -49,17 +49,21 @@ void PersistenceWorker::run() {
 }
 
 bool PersistenceWorker::pass(bool final_pass) {
-  const BoundarySnapshot b = loop_.boundary();
-  if (b.seq == handled_seq_ && !final_pass) return false;
-  if (b.seq == handled_seq_ && final_pass && b.learned_trial == copy_trial_) return false;
-  if (b.data == nullptr) return false;
-  std::copy(b.data, b.data + scratch_.size(), scratch_.begin());
-  // Seqlock read side: the copy is good only if no boundary passed while copying
-  // (a boundary swaps the buffers; the one copied is written again one trial later).
-  if (!final_pass && loop_.boundary_seq() != b.seq) {
-    ++discarded_;
+  // While the loop runs: only a published snapshot (hand-over, see BoundarySnapshot).
+  // Before start() and after join() nothing writes the buffers: read them directly.
+  BoundarySnapshot b;
+  if (final_pass) {
+    b = loop_.quiescent_snapshot();
+    if (b.seq == handled_seq_ && b.learned_trial == copy_trial_) return false;
+  } else if (!loop_.acquire_snapshot(b)) {
     return false;
   }
+  if (b.data == nullptr || b.size != scratch_.size()) {
+    if (!final_pass) loop_.release_snapshot();
+    return false;
+  }
+  std::copy(b.data, b.data + b.size, scratch_.begin());
+  if (!final_pass) loop_.release_snapshot();  // handed back before the slow save/publish
   handled_seq_ = b.seq;
   copy_.data.swap(scratch_);
   const bool changed = b.learned_trial != copy_trial_;

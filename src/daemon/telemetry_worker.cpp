@@ -115,7 +115,7 @@ void TelemetryWorker::drain() {
 
 void TelemetryWorker::info_event(std::int16_t reason, std::int8_t severity, const std::string& text) {
   if (!pub_) return;
-  pub_->publish_event(telemetry::make_event(runtime::monotonic_now_ns() / 1000, loop_.boundary().next_trial, 0,
+  pub_->publish_event(telemetry::make_event(runtime::monotonic_now_ns() / 1000, loop_.next_trial(), 0,
                                             severity, reason, text, nullptr, 0));
 }
 

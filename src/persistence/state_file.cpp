@@ -6,6 +6,7 @@
 
 #include <bit>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 
 namespace pmilc::persistence {
@@ -90,6 +91,7 @@ std::string_view to_string(LoadError e) noexcept {
     case LoadError::bad_version: return "bad-version";
     case LoadError::bad_length: return "bad-length";
     case LoadError::checksum: return "checksum";
+    case LoadError::non_finite: return "non-finite";
     case LoadError::mismatch_trial_length: return "mismatch-trial-length";
     case LoadError::mismatch_channels: return "mismatch-channels";
     case LoadError::mismatch_dt: return "mismatch-dt";
@@ -214,6 +216,12 @@ LoadResult load_state(const std::filesystem::path& file, const StateExpectation&
   std::uint64_t sum2 = fnv1a64(h, kOffChecksum);
   sum2 = fnv1a64(reinterpret_cast<const unsigned char*>(r.state.data.data()), static_cast<std::size_t>(payload), sum2);
   if (sum2 != sum) return fail(LoadError::checksum, file, "changed while being read");
+  // The header carries no value bounds (proj/valve ranges live in the config), so only
+  // finiteness: the learning laws never store NaN/inf, a file holding one was not theirs.
+  for (std::size_t i = 0; i < r.state.data.size(); ++i)
+    if (!std::isfinite(r.state.data[i]))
+      return fail(LoadError::non_finite, file, "non-finite value (NaN or inf) at channel " + std::to_string(i / n) +
+                                                   ", phase " + std::to_string(i % n) + " (valid checksum; rejected)");
   return r;
 }
 

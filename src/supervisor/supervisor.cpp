@@ -1,5 +1,6 @@
 #include "pmilc/supervisor/supervisor.hpp"
 
+#include <bit>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -20,6 +21,8 @@ std::string_view to_string(TripReason r) noexcept {
     case TripReason::command_non_finite: return "command-non-finite";
     case TripReason::overrun_run: return "overrun-run";
     case TripReason::external: return "external";
+    case TripReason::sensor_stuck: return "sensor-stuck";
+    case TripReason::tracking_error: return "tracking-error";
   }
   return "unknown";
 }
@@ -41,6 +44,14 @@ Supervisor::Supervisor(const SupervisorConfig& cfg) : cfg_(cfg) {
   require(cfg.safe_pressure_Pa >= cfg.valve_min_Pa && cfg.safe_pressure_Pa <= cfg.valve_max_Pa,
           "safe_pressure_Pa " + std::to_string(cfg.safe_pressure_Pa) + " is outside the valve range");
   require(cfg.overrun_run_limit >= 1, "overrun_run_limit must be >= 1");
+  require(cfg.stuck_after_ns > 0, "stuck_after_ns must be > 0, got " + std::to_string(cfg.stuck_after_ns));
+  require(cfg.stuck_command_span_Pa >= 0 && std::isfinite(cfg.stuck_command_span_Pa),
+          "stuck_command_span_Pa must be >= 0, got " + std::to_string(cfg.stuck_command_span_Pa));
+  require(cfg.stuck_reference_span_m >= 0 && std::isfinite(cfg.stuck_reference_span_m),
+          "stuck_reference_span_m must be >= 0, got " + std::to_string(cfg.stuck_reference_span_m));
+  require(cfg.tracking_error_max_m >= 0 && std::isfinite(cfg.tracking_error_max_m),
+          "tracking_error_max_m must be >= 0 (0: off), got " + std::to_string(cfg.tracking_error_max_m));
+  require(cfg.tracking_window_ns > 0, "tracking_window_ns must be > 0, got " + std::to_string(cfg.tracking_window_ns));
   require(cfg.history_capacity >= 1, "history_capacity must be >= 1");
   ring_.resize(cfg.history_capacity);
 }
@@ -67,6 +78,46 @@ void Supervisor::reset() noexcept {
   reason_ = TripReason::none;
   frozen_ = false;
   have_sample_ = false;
+  stuck_samples_ = 0;
+  tracking_out_ = false;
+}
+
+// Stuck sensor. Only new samples are evidence (no new sample at all is sensor_stale's case).
+bool Supervisor::stuck(const SupervisorInput& in, double p_Pa) noexcept {
+  const bool is_new = !have_sample_ || in.sample.sequence != last_seq_;
+  if (!is_new) return false;
+  const auto bits = std::bit_cast<std::uint64_t>(in.sample.position_m);
+  if (stuck_samples_ == 0 || bits != stuck_bits_) {  // moved: restart the interval here
+    stuck_bits_ = bits;
+    stuck_samples_ = 1;
+    stuck_since_ns_ = in.now_ns;
+    p_lo_ = p_hi_ = p_Pa;
+    r_lo_ = r_hi_ = in.ref.x1;
+    return false;
+  }
+  ++stuck_samples_;
+  if (std::isfinite(p_Pa)) {
+    p_lo_ = std::fmin(p_lo_, p_Pa);
+    p_hi_ = std::fmax(p_hi_, p_Pa);
+  }
+  r_lo_ = std::fmin(r_lo_, in.ref.x1);
+  r_hi_ = std::fmax(r_hi_, in.ref.x1);
+  const bool moved = (cfg_.stuck_command_span_Pa > 0 && p_hi_ - p_lo_ > cfg_.stuck_command_span_Pa) ||
+                     (cfg_.stuck_reference_span_m > 0 && r_hi_ - r_lo_ > cfg_.stuck_reference_span_m);
+  return moved && in.now_ns - stuck_since_ns_ > cfg_.stuck_after_ns;
+}
+
+bool Supervisor::tracking_lost(const SupervisorInput& in) noexcept {
+  if (!(cfg_.tracking_error_max_m > 0)) return false;
+  if (!(std::fabs(in.x.x1 - in.ref.x1) > cfg_.tracking_error_max_m)) {
+    tracking_out_ = false;
+    return false;
+  }
+  if (!tracking_out_) {
+    tracking_out_ = true;
+    tracking_out_since_ns_ = in.now_ns;
+  }
+  return in.now_ns - tracking_out_since_ns_ > cfg_.tracking_window_ns;
 }
 
 SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
@@ -79,6 +130,9 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
   if (s.position_m < cfg_.position_min_m || s.position_m > cfg_.position_max_m || (s.status & hal::kSensorOutOfRange))
     return latch(TripReason::sensor_out_of_range);
   if (s.status & (hal::kSensorHeartbeatLost | hal::kNodeFault | hal::kValveRejected)) return latch(TripReason::sensor_fault);
+  // Command: P = P0 + u (3); checked below, needed here for the stuck-sensor spans.
+  const double p = in.p0_Pa + in.law.u;
+  if (stuck(in, p)) return latch(TripReason::sensor_stuck);
   if (!have_sample_ || s.sequence != last_seq_) {
     have_sample_ = true;
     last_seq_ = s.sequence;
@@ -90,6 +144,7 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
   // State constraints (9) with margin.
   if (std::fabs(in.x.x1) >= cfg_.ks1_m - cfg_.margin1_m) return latch(TripReason::position_limit);
   if (std::fabs(in.x.x2) >= cfg_.ks2_mps - cfg_.margin2_mps) return latch(TripReason::velocity_limit);
+  if (tracking_lost(in)) return latch(TripReason::tracking_error);
 
   // Error constraints (14): the law reports its barrier margins 1 − |z|/kb.
   const bool breach = in.law.barrier_breached || !(in.law.barrier_margin1 > 0.0) || !(in.law.barrier_margin2 > 0.0);
@@ -100,8 +155,6 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
 
   if (in.consecutive_overruns >= cfg_.overrun_run_limit) return latch(TripReason::overrun_run);
 
-  // Command: P = P0 + u (3).
-  const double p = in.p0_Pa + in.law.u;
   if (!std::isfinite(p)) return latch(TripReason::command_non_finite);
   SupervisorOutput o;
   o.cmd.enable = true;

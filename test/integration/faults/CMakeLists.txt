@@ -10,7 +10,7 @@ add_library(pmilc_clock_jump_shim MODULE ${CMAKE_CURRENT_LIST_DIR}/clock_jump_sh
 target_link_libraries(pmilc_clock_jump_shim PRIVATE ${CMAKE_DL_LIBS})
 set(_fc ${CMAKE_CURRENT_LIST_DIR}/fault_campaign.py)
 set(_fc_cases fault_nan fault_out_of_range fault_dropout fault_spike_small fault_stuck fault_valve_stuck
-    fault_added_delay overrun_burst state_readonly state_disk_full sigkill_random sigterm sigint clock_jump
+    fault_added_delay fault_stuck_fd fault_valve_stuck_default overrun_burst overrun_cpu_load trip_reset_not_learned state_readonly state_disk_full sigkill_random sigterm sigint clock_jump
     lcm_garbage)
 foreach(c ${_fc_cases})
   add_test(NAME pmilcd_fault_${c}
@@ -20,5 +20,5 @@ foreach(c ${_fc_cases})
                        ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endforeach()
 # Timing-bound cases run alone: they should not compete with each other on 2 cores.
-set_tests_properties(pmilcd_fault_fault_dropout pmilcd_fault_overrun_burst pmilcd_fault_clock_jump
+set_tests_properties(pmilcd_fault_fault_dropout pmilcd_fault_overrun_burst pmilcd_fault_overrun_cpu_load pmilcd_fault_clock_jump
                      pmilcd_fault_sigkill_random PROPERTIES RUN_SERIAL TRUE)

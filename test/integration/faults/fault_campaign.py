@@ -156,15 +156,28 @@ FAULTS = {
     # Sensor faults the law only sees with a measured-velocity estimator ("finite-difference",
     # 1 ms FD): under "plant-state" (the sim's true state) they never reach the law.
     "spike_small": dict(faults=[("sensor-spike", 3, 0.2, 0.001, 0.003)], reason=2, ticks=(1, 1), edits=FD),
-    # Stuck: samples keep arriving with new sequence numbers, so nothing is stale; nothing
-    # trips while stuck. The 250-tick freeze ends at k0 + 250, the sample jumps to the true
-    # position and the FD velocity trips velocity-limit then: 251 ticks (a detection GAP).
-    "stuck": dict(faults=[("sensor-stuck", 3, 0.2, 0.25, 0.0)], reason=2, ticks=(251, 251), edits=FD),
+    # Stuck: samples keep arriving with new sequence numbers (nothing is stale) but the
+    # position is bit-identical while the command moves: sensor-stuck once the value has
+    # been frozen > stuck_after_s = 50 ms with a command span > 2e4 Pa (defaults). The frozen
+    # value is the sample read at k0, so 50 ticks plus jitter (measured 50 and 51); a tick k0
+    # late by L ms adds up to L ticks, a late tick later on can only make it fewer (bound 2..60). Under
+    # "plant-state" the law never sees the sample (its command keeps moving); with
+    # "finite-difference" it does (the old velocity-limit trip came only at unstick, 251).
+    "stuck": dict(faults=[("sensor-stuck", 3, 0.2, 0.25, 0.0)], reason=12, ticks=(2, 60)),
+    "stuck_fd": dict(faults=[("sensor-stuck", 3, 0.2, 0.25, 0.0)], reason=12, ticks=(2, 60), edits=FD),
     # 20 ticks of extra sensor delay: the sample steps back 20 ms of motion → FD velocity spike.
     "added_delay": dict(faults=[("added-delay", 3, 0.2, 0.25, 20)], reason=2, ticks=(1, 1), edits=FD),
-    # Valve stuck: the sim's valve raises no flag and PD-ILC reports no barrier, so NOTHING
-    # trips (a GAP): the tracking error grows past trial 1's and that trial is learned from.
-    "valve_stuck": dict(faults=[("valve-stuck", 3, 0.2, 0.25, 0.0)], reason=None),
+    # Valve stuck at its k0 value: the sim's valve raises no flag; the law keeps deflating
+    # while x1 creeps up and |x1 − x_r1| reaches 14.4 mm at k = 450 (measured). Caught by the
+    # tracking-error check with tracking_error_max_m = 12 mm (trial 1 of PD-ILC from zero
+    # peaks at exactly 10.0 mm = the reference's peak, legitimately) for > 20 ms: |z1| passes
+    # 12 mm at k ≈ 415 (the sim is deterministic: the tick depends only on the model), so
+    # bound 200..245 ticks after k0. The default bound 20 mm would NOT trip on this fault.
+    "valve_stuck": dict(faults=[("valve-stuck", 3, 0.2, 0.25, 0.0)], reason=13, ticks=(200, 245),
+                        edits=[("overrun_run_limit = 1000", "overrun_run_limit = 1000\ntracking_error_max_m = 0.012\n"
+                                "tracking_window_s = 0.02")]),
+    # The same stuck valve under the defaults: the documented gap that remains (no trip).
+    "valve_stuck_default": dict(faults=[("valve-stuck", 3, 0.2, 0.25, 0.0)], reason=None),
 }
 
 
@@ -250,6 +263,108 @@ def case_overrun_burst():
     check(st["trial"] == 0 and all(v == 0.0 for row in st["data"] for v in row),
           "state file = trial 0, all zero (nothing was learned: no good trial)")
     print(f"RESULT overrun_burst: reason 10 at k = {k}")
+
+
+def case_overrun_cpu_load():
+    # Real CPU load: one busy-looping child per CPU (plain Python processes, same nice level
+    # as the daemon, which runs without --realtime), two per CPU, overrun_run_limit = 3.
+    # On a noisy 2-core VM nothing about WHEN (or whether) the loop overruns is guaranteed,
+    # so the assertions are the invariants: the daemon runs its trials and exits 0; every
+    # overrun it counts shows in the trial summaries; any trip is overrun-run, comes from a
+    # run of ≥ 3 overruns and is followed only by safe-pressure states; a trial with a trip
+    # is not learned and the file holds the last trial learned before it (== its
+    # PMILC_BUFFERS bit for bit).
+    # Measured here: load from trial 3 on gave 1-36 overruns and no run of 3 (CFS lets the
+    # waking loop preempt the hogs); load from the start trips in trial 1 (the start-up
+    # ticks are the vulnerable ones), so the load runs for the whole run.
+    cfg, d = config("cpuload", [("overrun_run_limit = 1000", "overrun_run_limit = 3")])
+    state = os.path.join(d, "state")
+    f = os.path.join(state, "learning.state")
+    bus = Bus()
+    burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2 * (os.cpu_count() or 2))]
+    try:
+        time.sleep(0.2)
+        p = start_daemon(cfg, state, ["--trials", "4"])
+        out, err = p.communicate(timeout=60)
+    finally:
+        for b in burners:
+            b.kill()
+            b.wait()
+    bus.close()
+    check(p.returncode == 0, f"under load: ran 4 trials, exit 0 ({p.returncode}: {err.strip()[-300:]})")
+    tr = sorted(bus.trials(), key=lambda t: t.trial)
+    check([t.trial for t in tr] == [1, 2, 3, 4], f"4 trial summaries ({[t.trial for t in tr]})")
+    m = re.search(r"overruns (\d+)", out)
+    total = int(m.group(1)) if m else -1
+    # The last trial's boundary tick is counted after its summary went out: Σ may miss 1.
+    check(0 <= total - sum(t.overruns for t in tr) <= 1, f"summary line overruns {total} == Σ per-trial overruns "
+          f"{[t.overruns for t in tr]} (+ at most the final boundary tick)")
+    trips = [e for e in bus.events() if e.severity == pmilc_event_t.SEVERITY_TRIP]
+    check(len(trips) <= 1, f"at most one trip (latched; got {[(e.reason, e.trial, e.k) for e in trips]})")
+    bufs = bus.buffers()
+    if trips:
+        e = trips[0]
+        check(e.reason == pmilc_event_t.REASON_OVERRUN_RUN, f"the trip is overrun-run (reason {e.reason})")
+        check(tr[e.trial - 1].overruns >= 3 or (e.trial > 1 and e.k < 3),
+              f"trial {e.trial} counted {tr[e.trial - 1].overruns} overruns (≥ limit 3)")
+        after = [x for x in bus.states() if (x.trial, x.k) >= (e.trial, e.k)]
+        check(all(x.valve_pressure == SAFE_PA and x.supervisor_state == 1 for x in after),
+              f"all {len(after)} states from the trip on at {SAFE_PA:.0f} Pa, tripped")
+        st = state_reader.load(f)
+        check(st["trial"] == e.trial - 1, f"file = trial {st['trial']}: the last trial before the tripped trial {e.trial}")
+        if e.trial in bufs:
+            same_buffers(f, bufs[e.trial], "last good")
+        outcome = f"tripped overrun-run in trial {e.trial} at k = {e.k}; file = trial {st['trial']}"
+    else:
+        st = same_buffers(f, bufs[5], "no trip") if 5 in bufs else state_reader.load(f)
+        check(st["trial"] == 4, f"no trip: every trial learned, file = trial {st['trial']}")
+        outcome = "no overrun run reached the limit (no trip); file = trial 4"
+    print(f"RESULT overrun_cpu_load: {total} overruns {[t.overruns for t in tr]}; {outcome}")
+
+
+def case_trip_reset_not_learned():
+    # A trip mid-trial 3 (1 tick of NaN at k0), then an operator reset (PMILC_COMMAND) while
+    # trial 3 still runs: the rest of trial 3 runs un-tripped, yet trial 3 must NOT be learned
+    # (it was tripped at some tick); trial 4 reads trial 2's buffers and is learned again.
+    tokfile = os.path.join(WORK, "reset.token")
+    os.makedirs(WORK, exist_ok=True)
+    token = "k3y-for-the-reset-case-0123456789"
+    fd = os.open(tokfile, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    os.write(fd, token.encode())
+    os.close(fd)
+    os.chmod(tokfile, 0o600)
+    cfg, d = config("tripreset", [("enabled = false             # off by default", "enabled = true  # off by default"),
+                                  ('# token_file = "/etc/pmilc/command.token"', f'token_file = "{tokfile}"')],
+                    [("sensor-nan", 3, 0.2, 0.001, 0.0)])
+    state = os.path.join(d, "state")
+    bus = Bus()
+    p = start_daemon(cfg, state, ["--trials", "5", "--quiet"])
+    tx = lcm.LCM(URL)
+    deadline, sent = time.monotonic() + 20, False
+    while time.monotonic() < deadline and not sent:
+        if any(pmilc_event_t.decode(x).severity == pmilc_event_t.SEVERITY_TRIP for x in list(bus.raw["PMILC_EVENT"])):
+            c = pmilc_command_t()
+            c.utime, c.command, c.token = 1, pmilc_command_t.COMMAND_RESET_TRIP, token
+            tx.publish("PMILC_COMMAND", c.encode())
+            sent = True
+        time.sleep(0.005)
+    out, err = p.communicate(timeout=30)
+    bus.close()
+    check(sent, "saw the trip event and sent a reset")
+    check(p.returncode == 0, f"exit 0 after 5 trials ({p.returncode}: {err.strip()[-200:]})")
+    trips = [e for e in bus.events() if e.severity == pmilc_event_t.SEVERITY_TRIP]
+    check(len(trips) == 1 and trips[0].trial == 3 and trips[0].reason == 4, f"one NaN trip in trial 3 "
+          f"({[(e.reason, e.trial, e.k) for e in trips]})")
+    sts = [x for x in bus.states() if x.trial == 3]
+    resumed = [x.k for x in sts if x.k > trips[0].k and x.supervisor_state == 0]
+    check(resumed and max(resumed) == N - 1, f"reset inside trial 3: un-tripped again from k = {min(resumed) if resumed else None}")
+    bufs = bus.buffers()
+    check(all(t in bufs for t in (3, 4, 5, 6)), f"PMILC_BUFFERS 3..6 seen ({sorted(bufs)})")
+    check(bufs[4].data == bufs[3].data, "trial 3 (tripped, then reset) was NOT learned: trial 4 reads trial 2's buffers")
+    check(bufs[5].data != bufs[4].data, "trial 4 (clean) was learned")
+    st = same_buffers(os.path.join(state, "learning.state"), bufs[6], "end of run")
+    check(st["trial"] == 5, f"file = trial {st['trial']} (5: the last clean trial)")
+    print(f"RESULT trip_reset_not_learned: trip k = {trips[0].k}, reset from k = {min(resumed)}; trial 3 not learned")
 
 
 # ------------------------------------------------------------------ state directory faults
@@ -514,7 +629,8 @@ def case_lcm_garbage():
 
 # ------------------------------------------------------------------ dispatch
 CASES = {f"fault_{n}": (lambda n=n: fault_case(n)) for n in FAULTS}
-CASES.update(overrun_burst=case_overrun_burst, state_readonly=case_state_readonly,
+CASES.update(overrun_burst=case_overrun_burst, overrun_cpu_load=case_overrun_cpu_load,
+             trip_reset_not_learned=case_trip_reset_not_learned, state_readonly=case_state_readonly,
              state_disk_full=case_state_disk_full, sigkill_random=case_sigkill_random,
              sigterm=lambda: signal_case(signal.SIGTERM), sigint=lambda: signal_case(signal.SIGINT),
              clock_jump=case_clock_jump, lcm_garbage=case_lcm_garbage)

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include "pmilc/persistence/state_file.hpp"
@@ -175,6 +176,29 @@ TEST_F(StateFile, EveryFlippedBitIsCorruption) {
       ASSERT_TRUE(is_corruption(r.error)) << "byte " << byte << " bit " << bit << ": " << r.message;
     }
   }
+}
+
+// Integrity is not validity: a file with a correct checksum but a NaN/±inf value (a
+// foreign writer, a bug) is rejected on load, one line naming where, nothing kept.
+TEST_F(StateFile, NonFinitePayloadWithValidChecksumIsRejected) {
+  const double bad[] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                        -std::numeric_limits<double>::infinity()};
+  for (const double v : bad) {
+    LearningState s = make_state(3);
+    s.data[1000 + 17] = v;  // channel 1, phase 17
+    write_bytes(encode_state(s));  // encode_state computes a valid checksum
+    const LoadResult r = load_state(file(), meta());
+    EXPECT_EQ(r.error, LoadError::non_finite) << r.message;
+    EXPECT_TRUE(is_corruption(r.error));  // the daemon refuses it like a corrupted file (exit 2, kept)
+    EXPECT_NE(r.message.find("channel 1, phase 17"), std::string::npos) << r.message;
+    EXPECT_EQ(r.message.find('\n'), std::string::npos);
+    EXPECT_TRUE(r.state.data.empty());
+  }
+  // Huge but finite values are accepted: the header carries no bounds to check them against.
+  LearningState s = make_state(3);
+  s.data[0] = std::numeric_limits<double>::max();
+  write_bytes(encode_state(s));
+  EXPECT_TRUE(load_state(file(), meta()).ok());
 }
 
 TEST_F(StateFile, MismatchesAreReportedSeparatelyFromCorruption) {

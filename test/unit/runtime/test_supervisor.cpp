@@ -219,6 +219,116 @@ TEST(Supervisor, RejectsBadConfigWithOneLine) {
   EXPECT_THROW(Supervisor{c}, std::invalid_argument);
 }
 
+// Stuck sensor (TripReason::sensor_stuck): defaults stuck_after 50 ms, command span
+// 2e4 Pa (reference span off by default; 1 mm where enabled). The interval starts at the first sample of the frozen
+// value (t = 1 ms here), so "> 50 ms" first holds at t = 52 ms: exact, integer ns.
+TEST(Supervisor, StuckSensorTripsWhenCommandOrReferenceMoves) {
+  {  // command ramps 1 kPa per tick (span 2e4 Pa passed at t = 22): trips at 52, not at 51
+    Supervisor s(cfg());
+    for (std::int64_t t = 1; t <= 51; ++t) {
+      auto in = good(t);
+      in.law.u = 1000.0 * static_cast<double>(t);
+      ASSERT_FALSE(s.step(in).newly_tripped) << t;
+    }
+    auto in = good(52);
+    in.law.u = 52000.0;
+    expect_trip(s, in, TripReason::sensor_stuck);
+  }
+  {  // reference moves 0.1 mm per tick, constant command (reference criterion enabled)
+    SupervisorConfig c = cfg();
+    c.stuck_reference_span_m = 1e-3;
+    Supervisor s(c);
+    for (std::int64_t t = 1; t <= 51; ++t) {
+      auto in = good(t);
+      in.ref.x1 = 1e-4 * static_cast<double>(t);
+      in.x.x1 = in.ref.x1;
+      ASSERT_FALSE(s.step(in).newly_tripped) << t;
+    }
+    auto in = good(52);
+    in.ref.x1 = 52e-4;
+    expect_trip(s, in, TripReason::sensor_stuck);
+  }
+}
+
+TEST(Supervisor, StuckSensorSparesAStillMuscleAFlickeringSensorAndNoNewSamples) {
+  Supervisor still(cfg());  // constant command and reference, bit-identical position for 10 s
+  for (std::int64_t t = 1; t <= 10000; ++t) ASSERT_FALSE(still.step(good(t)).newly_tripped) << t;
+
+  Supervisor open_loop(cfg());  // default: a still muscle under a constant command while the reference moves
+  for (std::int64_t t = 1; t <= 1000; ++t) {
+    auto in = good(t);
+    in.ref.x1 = 0.005 * std::sin(0.0125 * static_cast<double>(t));
+    ASSERT_FALSE(open_loop.step(in).newly_tripped) << t;
+  }
+
+  Supervisor flicker(cfg());  // moving command, but the reading changes by one 1 µm quantum every 40 ms
+  for (std::int64_t t = 1; t <= 2000; ++t) {
+    auto in = good(t);
+    in.law.u = 1000.0 * static_cast<double>(t % 100);
+    in.sample.position_m = 0.01 + 1e-6 * static_cast<double>((t / 40) % 2);
+    ASSERT_FALSE(flicker.step(in).newly_tripped) << t;
+  }
+
+  SupervisorConfig c = cfg();
+  c.stale_after_ns = 1'000'000'000;  // no new samples (same sequence) is sensor_stale's case, not stuck
+  Supervisor frozen(c);
+  for (std::int64_t t = 1; t <= 500; ++t) {
+    auto in = good(t);
+    in.sample.sequence = 1;
+    in.law.u = 1000.0 * static_cast<double>(t);
+    ASSERT_FALSE(frozen.step(in).newly_tripped) << t;
+  }
+
+  c = cfg();  // both spans 0: the detector is off
+  c.stuck_command_span_Pa = 0.0;
+  Supervisor off(c);
+  for (std::int64_t t = 1; t <= 500; ++t) {
+    auto in = good(t);
+    in.law.u = 1000.0 * static_cast<double>(t);
+    ASSERT_FALSE(off.step(in).newly_tripped) << t;
+  }
+}
+
+// Tracking error (TripReason::tracking_error): |x1 − x_r1| > 0.02 m for > 50 ms (defaults).
+TEST(Supervisor, TrackingErrorTripsAfterItsWindow) {
+  Supervisor s(cfg());
+  auto tick = [](std::int64_t t, double err) {
+    auto in = good(t);
+    in.sample.position_m += 1e-6 * static_cast<double>(t % 2);  // live sensor
+    in.ref.x1 = 0.0;
+    in.x.x1 = err;
+    return in;
+  };
+  // 40 ticks out of bound, one back inside (restarts the window), then out again from t = 42.
+  for (std::int64_t t = 1; t <= 40; ++t) ASSERT_FALSE(s.step(tick(t, 0.0201)).newly_tripped) << t;
+  ASSERT_FALSE(s.step(tick(41, 0.0199)).newly_tripped);
+  for (std::int64_t t = 42; t <= 92; ++t) ASSERT_FALSE(s.step(tick(t, -0.0201)).newly_tripped) << t;
+  expect_trip(s, tick(93, -0.0201), TripReason::tracking_error);  // 51 ms > 50 ms after t = 42
+
+  SupervisorConfig c = cfg();
+  c.tracking_error_max_m = 0.0;  // off
+  Supervisor off(c);
+  for (std::int64_t t = 1; t <= 500; ++t) ASSERT_FALSE(off.step(tick(t, 0.04)).newly_tripped) << t;
+}
+
+TEST(Supervisor, NewReasonsHaveStableCodesAndNames) {
+  EXPECT_EQ(static_cast<int>(TripReason::sensor_stuck), 12);  // published in LCM: REASON_SENSOR_STUCK
+  EXPECT_EQ(static_cast<int>(TripReason::tracking_error), 13);  // REASON_TRACKING_ERROR
+  EXPECT_EQ(to_string(TripReason::sensor_stuck), "sensor-stuck");
+  EXPECT_EQ(to_string(TripReason::tracking_error), "tracking-error");
+  SupervisorConfig c = cfg();
+  c.tracking_window_ns = 0;
+  try {
+    Supervisor s(c);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "supervisor: tracking_window_ns must be > 0, got 0");
+  }
+  c = cfg();
+  c.stuck_command_span_Pa = -1.0;
+  EXPECT_THROW(Supervisor{c}, std::invalid_argument);
+}
+
 TEST(Supervisor, StepAndRecordAllocateNothing) {
   SupervisorConfig c = cfg();
   c.history_capacity = 512;
@@ -228,6 +338,7 @@ TEST(Supervisor, StepAndRecordAllocateNothing) {
   for (std::int64_t t = 1; t <= 100000; ++t) {
     auto in = good(t);
     in.law.u = (t % 7 == 0) ? 9e5 : 100.0;  // clamps too
+    in.sample.position_m += 1e-6 * static_cast<double>(t % 2);  // a live sensor (else: stuck under a moving command)
     const SupervisorOutput o = s.step(in);
     acc += o.cmd.pressure_Pa;
     pmilc::runtime::TickRecord r;

@@ -4,7 +4,7 @@
 // After start-up the thread allocates nothing, takes no lock and makes no syscall
 // but the backend's I/O and the clock: everything it hands out goes through
 // preallocated SPSC rings (ticks, trial summaries, trip events) or atomics
-// (the trial-boundary seqlock the persistence thread reads).
+// (the trial-boundary snapshot hand-over to the persistence thread).
 #pragma once
 
 #include <atomic>
@@ -71,11 +71,18 @@ struct LoopSetup {
   void* probe_ctx = nullptr;
 };
 
-// What the persistence thread reads at a trial boundary (seqlock on seq).
+// The learned buffers of one trial boundary, handed to the persistence thread.
+// Race-free hand-over (no seqlock): early in the next trial the RT thread copies the
+// previous-trial buffers (read-only during that trial) into `data` a few hundred values
+// per tick, then publishes the snapshot with a release store; the worker reads it after
+// an acquire load and hands it back with a release store. While the worker holds it, a
+// boundary's snapshot is skipped (and counted); the next one, or the final read after
+// join(), carries the newer buffers.
 struct BoundarySnapshot {
-  std::uint64_t seq = 0;            // number of trial boundaries passed in this run
-  const double* data = nullptr;     // memory().previous_trial().data() after the boundary (N×C, column-major)
-  std::int64_t learned_trial = 0;   // whose buffers those are
+  std::uint64_t seq = 0;            // trial boundaries passed in this run when this was taken
+  const double* data = nullptr;     // N×C column-major (memory().previous_trial() layout)
+  std::size_t size = 0;             // N·C
+  std::int64_t learned_trial = 0;   // whose buffers those are (0: none)
   std::int64_t next_trial = 0;      // the trial that reads them
 };
 
@@ -98,12 +105,15 @@ class ControlLoop {
   bool pop_event(EventSlot*& out) noexcept { return events_.try_pop(out); }
   void release_event(EventSlot* s) noexcept { (void)free_events_.try_push(s); }
   bool push_command(LoopCommand c) noexcept { return commands_.try_push(static_cast<std::int8_t>(c)); }
-  // Seqlock read side: call boundary_seq() again after copying; equal ⇒ the copy is good.
-  [[nodiscard]] BoundarySnapshot boundary() const noexcept;
-  [[nodiscard]] std::uint64_t boundary_seq() const noexcept {
-    std::atomic_thread_fence(std::memory_order_acquire);
-    return seq_.load(std::memory_order_acquire);
-  }
+  // Snapshot hand-over: true and `out` filled if a snapshot is published; the caller
+  // owns out.data until release_snapshot(). One consumer thread.
+  bool acquire_snapshot(BoundarySnapshot& out) const noexcept;
+  void release_snapshot() noexcept { snap_state_.store(kSnapFree, std::memory_order_release); }
+  // The law's current buffers; only before start() or after join() (nothing runs then).
+  [[nodiscard]] BoundarySnapshot quiescent_snapshot() const noexcept;
+  // Next trial as of the last boundary (for event headers; approximate while running).
+  [[nodiscard]] std::int64_t next_trial() const noexcept { return next_.load(std::memory_order_relaxed); }
+  [[nodiscard]] std::uint64_t skipped_snapshots() const noexcept { return skipped_snaps_.load(std::memory_order_relaxed); }
 
   // --- after join() (or approximate while running) -----------------------------
   [[nodiscard]] std::uint64_t ticks() const noexcept { return ticks_.load(std::memory_order_relaxed); }
@@ -122,6 +132,8 @@ class ControlLoop {
   void run_ticks() noexcept;
   void handle_commands() noexcept;
   void on_trip(const runtime::TickRecord& r) noexcept;
+  void begin_snapshot(std::int64_t learned, std::int64_t next) noexcept;
+  void copy_snapshot_chunk() noexcept;
 
   LoopSetup s_;
   std::size_t N_;
@@ -138,10 +150,19 @@ class ControlLoop {
   std::atomic<bool> stop_{false};
   std::atomic<bool> finished_{false};
   std::atomic<bool> paused_{false};
+  // Snapshot hand-over (BoundarySnapshot). snap_ and its fields are written only by the
+  // RT thread while snap_state_ is kSnapFree, read only by the worker while kSnapPublished.
+  static constexpr int kSnapFree = 0, kSnapPublished = 1;
+  std::atomic<int> snap_state_{kSnapFree};
+  std::vector<double> snap_;
+  BoundarySnapshot snap_meta_;
+  std::size_t snap_pos_ = 0;        // RT: values copied so far (copying while < snap_.size())
+  bool snap_copying_ = false;       // RT only
+  std::size_t snap_chunk_ = 0;      // values per tick: the copy ends within the first N/4 ticks
+  std::uint64_t boundaries_ = 0;    // RT only
+  std::atomic<std::int64_t> learned_{0}, next_{0};
   std::atomic<std::uint64_t> seq_{0};
-  std::atomic<const double*> data_{nullptr};
-  std::atomic<std::int64_t> learned_{0};
-  std::atomic<std::int64_t> next_{0};
+  std::atomic<std::uint64_t> skipped_snaps_{0};
   std::atomic<std::uint64_t> ticks_{0}, overruns_{0}, trips_{0}, dropped_events_{0}, dropped_trials_{0};
   std::atomic<std::int64_t> trials_done_{0};
 

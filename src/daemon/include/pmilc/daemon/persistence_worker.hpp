@@ -1,7 +1,8 @@
 // Non-RT thread that persists the learning memory at every trial boundary and
-// publishes it (PMILC_BUFFERS) for the trial that reads it. It copies the
-// previous-trial buffers while the RT thread runs the next trial (they are only
-// read then), and keeps the copy only if the boundary seqlock did not move meanwhile.
+// publishes it (PMILC_BUFFERS) for the trial that reads it. It takes the snapshot the
+// RT thread hands over early in the next trial (ControlLoop::acquire_snapshot), copies
+// it and hands it back at once; a boundary whose snapshot it still held is skipped by
+// the RT thread (ControlLoop::skipped_snapshots) and the next boundary carries newer buffers.
 #pragma once
 
 #include <atomic>
@@ -35,7 +36,6 @@ class PersistenceWorker {
 
   [[nodiscard]] std::uint64_t saves() const noexcept { return saves_.load(); }
   [[nodiscard]] std::uint64_t save_failures() const noexcept { return failures_.load(); }
-  [[nodiscard]] std::uint64_t discarded_copies() const noexcept { return discarded_.load(); }
   [[nodiscard]] std::int64_t last_saved_trial() const noexcept { return last_saved_.load(); }
   [[nodiscard]] std::filesystem::path file() const { return dir_ / file_; }
 
@@ -56,7 +56,7 @@ class PersistenceWorker {
   std::uint64_t handled_seq_ = ~0ull;
   std::atomic<bool> running_{false};
   std::atomic<bool> save_requested_{false};
-  std::atomic<std::uint64_t> saves_{0}, failures_{0}, discarded_{0};
+  std::atomic<std::uint64_t> saves_{0}, failures_{0};
   std::atomic<std::int64_t> last_saved_{-1};
   std::int64_t copy_trial_ = -1;
   std::thread thread_;

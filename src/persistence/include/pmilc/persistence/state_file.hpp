@@ -50,6 +50,7 @@ enum class LoadError {
   bad_version,
   bad_length,       // length field inconsistent with N·C, trailing bytes, or beyond kMaxStateValues
   checksum,         // a flipped bit anywhere
+  non_finite,       // intact checksum but a NaN/±inf value in the payload (never a learned buffer)
   // Mismatches: an intact file written for other settings (the daemon refuses or ignores it as configured).
   mismatch_trial_length,
   mismatch_channels,
@@ -64,7 +65,7 @@ enum class LoadError {
   return e >= LoadError::mismatch_trial_length;
 }
 [[nodiscard]] constexpr bool is_corruption(LoadError e) noexcept {
-  return e >= LoadError::zero_length && e <= LoadError::checksum;
+  return e >= LoadError::zero_length && e <= LoadError::non_finite;
 }
 
 struct LoadResult {

@@ -30,6 +30,8 @@ enum class TripReason : std::int16_t {
   command_non_finite = 9,   // the law produced NaN/inf
   overrun_run = 10,         // consecutive overruns ≥ overrun_run_limit
   external = 11,            // trip() called by the daemon (e.g. operator stop)
+  sensor_stuck = 12,        // new samples, bit-identical position for > stuck_after while command or reference moves
+  tracking_error = 13,      // |x1 − x_r1| > tracking_error_max for longer than tracking_window (e.g. stuck valve)
 };
 [[nodiscard]] std::string_view to_string(TripReason r) noexcept;
 
@@ -49,6 +51,20 @@ struct SupervisorConfig {
   double valve_max_Pa = 6.0e5;
   RangePolicy command_policy = RangePolicy::clamp;
   std::uint32_t overrun_run_limit = 5;
+  // Stuck sensor: the raw position is bit-identical over ≥ 2 new samples for longer than
+  // stuck_after_ns while, over that time, the command P (or, if enabled, the reference
+  // x_r1) has moved by more than the given span (a real sensor flickers by noise/quantisation; a still
+  // muscle under a constant command must not trip). A span of 0 disables that criterion.
+  std::int64_t stuck_after_ns = 50'000'000;       // 50 ms
+  double stuck_command_span_Pa = 2.0e4;           // 0.2 bar ≈ 2 mm of static stroke at K̄/g_min
+  // Off by default: a law without feedback in the trial (PD-ILC's first trial) holds the
+  // muscle still under a constant command while the reference moves (measured: a false
+  // trip at k = 52 of trial 1 with 1 mm).
+  double stuck_reference_span_m = 0.0;
+  // Tracking error (stuck valve, lost air): |x1 − x_r1| > tracking_error_max_m for longer
+  // than tracking_window_ns. 0 disables.
+  double tracking_error_max_m = 0.02;             // 2·kb1 of Section V.B
+  std::int64_t tracking_window_ns = 50'000'000;   // 50 ms
   double safe_pressure_Pa = 1.8e5;  // P0: holds the load at its equilibrium x0 (2)
   std::size_t history_capacity = 512;
 };
@@ -59,6 +75,7 @@ struct SupervisorInput {
   core::MeasuredState x;                  // estimated state the law used
   core::TickOutput law;                   // what the law asked for
   double p0_Pa = 1.8e5;                   // nominal pressure: P = P0 + u
+  core::RefSample ref;                    // reference of this tick (tracking and stuck checks)
   std::uint32_t consecutive_overruns = 0; // from the periodic clock
 };
 
@@ -98,6 +115,8 @@ class Supervisor {
 
  private:
   SupervisorOutput latch(TripReason r) noexcept;
+  [[nodiscard]] bool stuck(const SupervisorInput& in, double p_Pa) noexcept;
+  [[nodiscard]] bool tracking_lost(const SupervisorInput& in) noexcept;
   SupervisorConfig cfg_;
   SupervisorState state_ = SupervisorState::ok;
   TripReason reason_ = TripReason::none;
@@ -105,6 +124,13 @@ class Supervisor {
   bool have_sample_ = false;
   std::uint64_t last_seq_ = 0;
   std::int64_t last_new_ns_ = 0;
+  // Stuck sensor: since the raw position last changed (between new samples).
+  std::uint64_t stuck_bits_ = 0;
+  std::uint32_t stuck_samples_ = 0;  // new samples equal to stuck_bits_ (0: none yet)
+  std::int64_t stuck_since_ns_ = 0;
+  double p_lo_ = 0, p_hi_ = 0, r_lo_ = 0, r_hi_ = 0;  // command [Pa] and reference [m] spans since then
+  bool tracking_out_ = false;        // |z1| above the bound since tracking_out_since_ns_
+  std::int64_t tracking_out_since_ns_ = 0;
   std::uint64_t clamps_ = 0, breaches_ = 0, trips_ = 0;
   std::vector<runtime::TickRecord> ring_;
   std::size_t head_ = 0, size_ = 0;
