@@ -55,13 +55,12 @@ DEFAULT_U_RANGE = (-1.8e5, 4.2e5)  # [Pa]: valve 0–6 bar around P0 = 1.8 bar
 # ---------------------------------------------------------------- goals of issue 9, per scenario
 @dataclass(frozen=True)
 class ErrorGoal:
-    """max|z1| ≤ bound_m at trial `first` (mode "at") or in every trial first..last (mode "every").
-    Drawn as a line over trials first..last."""
+    """max|z1| ≤ bound_m in every trial first..last: issue 9's "by trial n" read as "from trial n on"
+    (a transient after trial n, a known ILC failure, fails it). Drawn as a line over those trials."""
     label: str
     bound_m: float
     first: int
     last: int
-    mode: str
 
 
 @dataclass(frozen=True)
@@ -73,12 +72,12 @@ class Goals:
 
 
 GOALS = {
-    "rig-realistic": Goals("target", (ErrorGoal("z1 t5 ≤ 0.5 mm", 5e-4, 5, 19, "at"),
-                                      ErrorGoal("z1 t20–100 ≤ 0.15 mm", 1.5e-4, 20, 100, "every")),
+    "rig-realistic": Goals("target", (ErrorGoal("z1 t5–100 ≤ 0.5 mm", 5e-4, 5, 100),
+                                      ErrorGoal("z1 t20–100 ≤ 0.15 mm", 1.5e-4, 20, 100)),
                            breaches=True, tv=True),
-    "rig-realistic-10kg": Goals("Fig. 9 load", (ErrorGoal("z1 t10 ≤ 0.3 mm", 3e-4, 10, 100, "at"),)),
-    "rig-realistic-noload": Goals("Fig. 9 load", (ErrorGoal("z1 t10 ≤ 0.3 mm", 3e-4, 10, 100, "at"),)),
-    "rig-realistic-model-error": Goals("model error", (ErrorGoal("z1 t20–100 ≤ 0.3 mm", 3e-4, 20, 100, "every"),)),
+    "rig-realistic-10kg": Goals("Fig. 9 load", (ErrorGoal("z1 t10–100 ≤ 0.3 mm", 3e-4, 10, 100),)),
+    "rig-realistic-noload": Goals("Fig. 9 load", (ErrorGoal("z1 t10–100 ≤ 0.3 mm", 3e-4, 10, 100),)),
+    "rig-realistic-model-error": Goals("model error", (ErrorGoal("z1 t20–100 ≤ 0.3 mm", 3e-4, 20, 100),)),
 }
 NO_GOALS = Goals("other", ())  # unknown scenario: only the zero-violation goal
 
@@ -230,8 +229,7 @@ def summarise(study: Study, tv_exact: float | None) -> RunSummary:
     if g.breaches:
         s.verdicts.append(("breaches ≥ 2", s.breaches_from_2 == 0))
     for e in g.errors:
-        value = _at(study, "max_abs_z1", e.first) if e.mode == "at" else _window_max(study, e.first, e.last)
-        s.verdicts.append((e.label, _le(value, e.bound_m)))
+        s.verdicts.append((e.label, _le(_window_max(study, e.first, e.last), e.bound_m)))
     if g.tv:
         s.verdicts.append((f"TV ≤ {TV_RATIO_MAX:g}×", _le(s.tv_ratio, TV_RATIO_MAX)))
     return s
@@ -336,7 +334,7 @@ def plot_error(scenario: str, laws: dict[str, dict[int, RunSummary]], kb1: float
     fig, ax = plt.subplots(figsize=(8, 4.5))
     _bands(ax, laws, "max_abs_z1", 1e3, 1e-4)
     for e in goals_for(scenario).errors:
-        ax.hlines(e.bound_m * 1e3, e.first, e.last, colors="black", linestyles="--" if e.mode == "at" else "-",
+        ax.hlines(e.bound_m * 1e3, e.first, e.last, colors="black", linestyles="-" if e.first == LATE[0] else "--",
                   linewidth=1.4, label=f"goal {e.label}")
     if kb1:
         ax.axhline(kb1 * 1e3, color="red", linestyle=":", linewidth=1.0, label=f"$k_{{b1}}$ = {kb1 * 1e3:g} mm")
@@ -495,9 +493,10 @@ def write_doc(doc: Path, runs: Runs, figures: dict[str, list[Path]], notes: dict
          "trials 20..100, TV ratio = TV(u commanded, trial 100) / TV(exact u_r) over one trial, exact u_r = P − P0 with",
          "which the controller's nominal model (1)/(44) follows x_r exactly (no model error). \"—\" = the run has no",
          "such trial; \"n/a\" = the goal needs a trial the run does not have.", "",
-         "Goals (issue 9): every scenario — zero violations in every trial; rig-realistic — zero breaches from",
-         "trial 2, max|z1| ≤ 0.5 mm at trial 5, ≤ 0.15 mm in every trial 20–100, TV ratio ≤ 2.5; 10 kg / no load —",
-         "≤ 0.3 mm at trial 10; model error — ≤ 0.3 mm in every trial 20–100. The tracking figures show rcilc",
+         "Goals (issue 9; \"by trial n\" is checked as \"in every trial from n to 100\", so a later transient fails):",
+         "every scenario — zero violations in every trial; rig-realistic — zero breaches from trial 2, max|z1| ≤ 0.5 mm",
+         "in trials 5–100 and ≤ 0.15 mm in trials 20–100, TV ratio ≤ 2.5; 10 kg / no load — ≤ 0.3 mm in trials",
+         "10–100; model error — ≤ 0.3 mm in trials 20–100. The tracking figures show rcilc",
          "against the best baseline (fewest violations, then smallest max|z1| over trials 20–100) on the CSV seed.", ""]
     if command:
         L += ["Produced by:", "", "```", command, "```", ""]

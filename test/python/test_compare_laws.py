@@ -68,8 +68,9 @@ def synthetic(tmp_path_factory):
     breach_t2 = [0, 1] + [0] * 98
     slow = [30.0] * 4 + [0.6] + [0.1] * 95
     files.append(run_json(d / "inv.json", "rig-realistic", "inverse-ilc", 1, slow, breaches=breach_t2))
-    files.append(run_json(d / "kg-ok.json", "rig-realistic-10kg", "rcilc", 1, [1.0] * 9 + [0.29] + [2.0] * 90))
-    files.append(run_json(d / "kg-bad.json", "rig-realistic-10kg", "pd-ilc", 1, [1.0] * 9 + [0.31] + [0.1] * 90))
+    files.append(run_json(d / "kg-ok.json", "rig-realistic-10kg", "rcilc", 1, [1.0] * 9 + [0.29] * 91))
+    late_transient = [1.0] * 9 + [0.1] * 60 + [0.31] + [0.1] * 30  # "by trial 10" = every trial 10..100
+    files.append(run_json(d / "kg-bad.json", "rig-realistic-10kg", "pd-ilc", 1, late_transient))
     out = tmp_path / "out"
     rc = compare_laws.main(["--json", *map(str, files), "--config", str(RIG), "--out", str(out),
                             "--doc", str(tmp_path / "page.md"), "--command", "the command"])
@@ -91,11 +92,11 @@ def test_verdicts_follow_the_goals(synthetic):
     assert paper["z1 t20–100 ≤ 0.15 mm"] == "FAIL"  # one trial at 0.2 mm in 20..100 is enough
     assert paper["TV ≤ 2.5×"] == "FAIL"
     inv = verdicts(rows[("inverse-ilc", 1)])
-    assert inv["breaches ≥ 2"] == "FAIL" and inv["z1 t5 ≤ 0.5 mm"] == "FAIL"
+    assert inv["breaches ≥ 2"] == "FAIL" and inv["z1 t5–100 ≤ 0.5 mm"] == "FAIL"
     assert inv["z1 t20–100 ≤ 0.15 mm"] == "PASS" and inv["violations"] == "PASS"
     kg = table_rows(doc, "rig-realistic-10kg")
-    assert verdicts(kg[("rcilc", 1)]) == {"violations": "PASS", "z1 t10 ≤ 0.3 mm": "PASS"}
-    assert verdicts(kg[("pd-ilc", 1)])["z1 t10 ≤ 0.3 mm"] == "FAIL"
+    assert verdicts(kg[("rcilc", 1)]) == {"violations": "PASS", "z1 t10–100 ≤ 0.3 mm": "PASS"}
+    assert verdicts(kg[("pd-ilc", 1)])["z1 t10–100 ≤ 0.3 mm"] == "FAIL"
     assert "not run: noilc" in doc
     assert "| rcilc | 3/3 seeds |" in doc  # summary: all verdicts of all three seeds pass
 
