@@ -35,12 +35,10 @@ run_asan() {
   # -O1: Debug -O0 makes the Eigen-heavy tests 5-10x slower under ASan (SampledRcilc: minutes).
   configure "$b" address,undefined -O1
   cmake --build "$b" -j "$jobs"
-  # Excluded (OPEN, docs/safety.md): UBSan reports inside lcm-cpp's subscription callback
-  # (lcm/lcm-cpp-impl.hpp cb_func: "invalid vptr" / "null pointer of type LCMMHSubscription")
-  # for C++-subscribed LCM handlers; not understood yet. They pass in the release build
-  # and test_telemetry passes under TSan.
-  (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 \
-    -E '^(python_tests|Telemetry\.(PublishSubscribeDecodeRoundTrip|DecimationKeepsEveryNth|BackgroundThreadPublishesEverything)|pmilcd_fault_lcm_garbage)$')
+  # The lcm-cpp cb_func "invalid vptr" reports were GCC 12's -fsanitize=vptr miscompiling a
+  # pointer-to-member call; the two sources that subscribe a member function build without the
+  # vptr check only (pmilc_gcc_vptr_pmf_workaround, cmake/PmilcWarnings.cmake), so every test runs.
+  (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 -E '^python_tests$')
   echo "sanitize: asan+ubsan build and tests took $((SECONDS - t0)) s"
 }
 

@@ -13,6 +13,7 @@ if(TARGET pmilc_supervisor)
 endif()
 if(TARGET pmilc_telemetry)
   pmilc_add_gtest(test_telemetry SOURCES test_telemetry.cpp LIBS pmilc_telemetry pmilc_test_support)
+  pmilc_gcc_vptr_pmf_workaround(test_telemetry.cpp)  # lcm-cpp member subscribe (cmake/PmilcWarnings.cmake)
   # Multi-process LCM test: C++ publisher → Python subscriber, in a private network namespace.
   add_executable(pmilc_telemetry_publish_demo telemetry_publish_demo.cpp)
   target_link_libraries(pmilc_telemetry_publish_demo PRIVATE pmilc_telemetry pmilc_warnings)
