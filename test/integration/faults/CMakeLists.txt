@@ -1,6 +1,13 @@
 # Fault campaign of issue 7 through the real pmilcd (fault_campaign.py; docs/safety.md §5).
 # Included from test/integration/CMakeLists.txt, where pmilcd exists. Every case runs in a
 # private network + mount namespace and is skipped (77) where unshare is refused.
+# The RT → persistence snapshot hand-over (ControlLoop::acquire_snapshot), in-process.
+if(TARGET pmilc_daemon)
+  pmilc_add_gtest(test_snapshot_handover SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_snapshot_handover.cpp
+                  LIBS pmilc_daemon pmilc::study)
+  target_compile_definitions(test_snapshot_handover PRIVATE
+                             PMILC_TEST_CONFIG="${CMAKE_CURRENT_LIST_DIR}/../short-trial.toml")
+endif()
 if(NOT DEFINED PMILC_LCM_PYTHON_DIR)
   message(STATUS "fault campaign: skipped (generated LCM Python package not available)")
   return()
