@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <complex>
 #include <stdexcept>
 #include <string>
 
@@ -175,6 +176,64 @@ struct GainLimit {
   }
   g.kv_max = lo;
   return g;
+}
+
+// Feed-forward input of the loop above: ξ[k+1] = Φ ξ[k] + Γ u_ff[k], u = u_ff − kv(x̂2 + r x̂1)
+// (u_ff enters the valve like u and the u[k−1] register the Kalman filter reads).
+[[nodiscard]] inline Eigen::VectorXd closed_loop_input(const LoopPlant& pl, const LoopTiming& t, const LoopEstimator& est) {
+  Eigen::MatrixXd Ad;
+  Eigen::VectorXd Bd;
+  detail::plant_zoh(pl, t, Ad, Bd);
+  const Eigen::Index ne = est.kind == LoopEstimatorKind::plant_state ? 0 : 2;
+  const Eigen::Index n = Ad.rows() + t.sensor_delay_ticks + ne + 1;
+  Eigen::VectorXd G = Eigen::VectorXd::Zero(n);
+  G.head(Ad.rows()) = Bd;
+  G(n - 1) = 1.0;
+  return G;
+}
+
+// Frozen-phase check of the inverse-model learning of rcilc_sampled.hpp (docs/control.md,
+// "Learning gain per phase"). At one phase the law learns u_{i+1} = u_i − γ·Q·Ĝ⁻¹e_i with
+// Ĝ⁻¹(s) = (1 + τ̂s)(s² + B̄̂s + K̄̂)/ĉ (its model `model`, lag τ̂, input gain c_hat) and
+// Q(ω) = exp(−ω²σ²/2). Frozen there, e_{i+1}(ω) = [1 − γQ(ω)·ρe^{jφ}]·e_i(ω), ρe^{jφ} =
+// T(e^{jωdt})·Ĝ⁻¹(jω), T = the sampled closed loop above (the TRUE plant `pl` with ITS lag in t,
+// feedback −kv(x̂2 + r x̂1) through the estimator) from u_ff to the true x1. Every component
+// decays iff γQρ < 2cos φ. Configure-time only (allocates).
+struct LearningCheck {
+  double worst_factor = 0.0;  // max over ω ∈ (0, π/dt] of |1 − γQρe^{jφ}|
+  double dc_factor = 0.0;     // the same at ω → 0 (per-trial decay of a constant error)
+  double gamma_max = 0.0;     // min over ω with Q ≥ 1e-6 of 2cos φ/(Qρ): the largest γ that decays there
+};
+[[nodiscard]] inline LearningCheck learning_convergence(const LoopPlant& pl, const LoopTiming& t, const LoopEstimator& est,
+                                                        double kv, double r, const LoopPlant& model, double model_lag_s,
+                                                        double c_hat, double gamma, double q_sigma_s, int n_freq = 600) {
+  if (!(c_hat > 0.0) || !(q_sigma_s > 0.0) || n_freq < 2)
+    throw std::invalid_argument("learning check: need c_hat > 0, q_sigma > 0 and >= 2 frequencies");
+  const Eigen::MatrixXd Phi = closed_loop_matrix(pl, t, est, kv, r);
+  const Eigen::VectorXcd G = closed_loop_input(pl, t, est).cast<std::complex<double>>();
+  const Eigen::Index n = Phi.rows();
+  auto factor = [&](double w, double& rho, double& phi) {
+    const std::complex<double> z = std::exp(std::complex<double>(0.0, w * t.dt_s)), s(0.0, w);
+    const Eigen::MatrixXcd A = z * Eigen::MatrixXcd::Identity(n, n) - Phi.cast<std::complex<double>>();
+    const std::complex<double> T = A.partialPivLu().solve(G)(0);
+    const std::complex<double> inv = (1.0 + model_lag_s * s) * (s * s + model.Bbar * s + model.Kbar) / c_hat;
+    rho = std::abs(T * inv);
+    phi = std::arg(T * inv);
+  };
+  LearningCheck c;
+  c.gamma_max = INFINITY;
+  double rho = 0.0, phi = 0.0;
+  factor(1e-6, rho, phi);
+  c.dc_factor = std::abs(1.0 - gamma * rho * std::polar(1.0, phi));
+  const double w_lo = 1e-2, w_hi = 3.14159265358979 / t.dt_s;
+  for (int i = 0; i < n_freq; ++i) {
+    const double w = w_lo * std::pow(w_hi / w_lo, static_cast<double>(i) / (n_freq - 1));
+    factor(w, rho, phi);
+    const double q = std::exp(-0.5 * w * w * q_sigma_s * q_sigma_s);
+    c.worst_factor = std::max(c.worst_factor, std::abs(1.0 - gamma * q * rho * std::polar(1.0, phi)));
+    if (q >= 1e-6) c.gamma_max = std::min(c.gamma_max, 2.0 * std::cos(phi) / (q * rho));
+  }
+  return c;
 }
 
 }  // namespace pmilc::core

@@ -52,7 +52,7 @@ struct SampledRcilcSettings {
   double boundary_layer_mps = 5e-3;  // w [m/s]
   double gain_margin = 0.5;    // η: kv_eff ≤ η·kv*_k in every tick
   // Learning (row by row from the previous trial's buffers).
-  double learning_gain = 0.5;  // γ: u_ilc,i = u_ilc,i−1 − γ·(Q·Ĝ_k⁻¹ e_{i−1})[k + lead]
+  double learning_gain = 0.5;  // γ: u_ilc,i = u_ilc,i−1 − γ_k·(Q·Ĝ_k⁻¹ e_{i−1})[k + lead], γ_k ≤ η·γ*_k
   double q_sigma_s = 0.01;     // Gaussian zero-phase Q-filter σ [s] (support ±6σ)
   int lead_ticks = 0;          // extra learning lead [ticks]
   int measurement_delay_ticks = 0;  // d: x[k] describes the plant at k − d
@@ -140,6 +140,7 @@ class SampledRcilc final : public Controller {
     kvs[nS] = kvs[0];  // periodic
     for (std::size_t k = 0; k < N; ++k) kv_limit_[k] = std::min(kvs[k / S], kvs[k / S + 1]);
     schedule_learning(model, tr, timing.dt_s);
+    bound_learning_gain(tr, timing, estimator);
     // Warm start: u_ilc,0 = P_k + τ̂·dP/dt − P0 (central difference, periodic), in the valve range.
     u_lo_ = s.valve_min_Pa - s.P0_Pa;
     u_hi_ = s.valve_max_Pa - s.P0_Pa;
@@ -230,6 +231,8 @@ class SampledRcilc final : public Controller {
   // c̃_k the learning inverse divides by, and γ_k = γ·(switch guard weight) at phase k.
   [[nodiscard]] double learning_input_gain(std::size_t k) const noexcept { return c_learn_[k % c_learn_.size()]; }
   [[nodiscard]] double learning_gain(std::size_t k) const noexcept { return gamma_[k % gamma_.size()]; }
+  // γ*_k: the frozen-phase learning limit at phase k (γ_k ≤ gain_margin·γ*_k).
+  [[nodiscard]] double learning_gain_limit(std::size_t k) const noexcept { return learning_limit_[k % learning_limit_.size()]; }
   [[nodiscard]] const GaussianKernels& q_filter() const noexcept { return q_; }
 
   // (Q·Ĝ_k⁻¹ e_{i−1})[k + lead] [Pa]: the local inverse of (1) with the valve lag,
@@ -334,6 +337,31 @@ class SampledRcilc final : public Controller {
     }
   }
 
+  // γ_k ≤ η·γ*_k: γ*_k = the largest learning gain for which the frozen-phase model at phase k
+  // decays every frequency (learning_convergence, gain_limit.hpp: nominal plant, the law's own
+  // feedback κ2/c_k, estimator, lag and delay), sampled every kLearningCheckStride ticks, each
+  // phase taking the smaller neighbour; η = gain_margin, the same 6 dB as the feedback cap.
+  static constexpr std::size_t kLearningCheckStride = 50;
+  void bound_learning_gain(const InverseTrace& tr, const LoopTiming& timing, const LoopEstimator& estimator) {
+    const std::size_t N = c_.size(), S = kLearningCheckStride, nS = (N + S - 1) / S;
+    std::vector<double> gs(nS + 1);
+    for (std::size_t j = 0; j < nS; ++j) {
+      const LoopPlant& m = tr.local[j * S];
+      gs[j] = learning_convergence(m, timing, estimator, s_.kappa2 / m.c, s_.kappa1 + s_.position_ratio, m,
+                                   s_.model_valve_lag_s, c_learn_[j * S], s_.learning_gain, s_.q_sigma_s)
+                  .gamma_max;
+    }
+    gs[nS] = gs[0];  // periodic
+    learning_limit_.resize(N);
+    for (std::size_t k = 0; k < N; ++k) {
+      learning_limit_[k] = std::min(gs[k / S], gs[k / S + 1]);
+      if (gamma_[k] > 0.0 && !(learning_limit_[k] > 0.0))
+        throw std::invalid_argument("rcilc: no learning gain decays every frequency at tick " + std::to_string(k) +
+                                    " (frozen-phase check; q_sigma too small for the tick?)");
+      gamma_[k] = std::min(gamma_[k], s_.gain_margin * learning_limit_[k]);
+    }
+  }
+
   static const SampledRcilcSettings& checked(const SampledRcilcSettings& s, const LoopTiming& t) {
     auto bad = [](const std::string& what) { throw std::invalid_argument("rcilc: " + what); };
     if (!(s.kb1 > 0.0) || !(s.kb2 > 0.0)) bad("kb1 and kb2 must be > 0");
@@ -358,6 +386,7 @@ class SampledRcilc final : public Controller {
   LearningMemory memory_;
   std::vector<double> c_, Kbar_, Bbar_, kv_limit_;
   std::vector<double> c_learn_, gamma_;  // c̃_k and γ_k of the learning row (schedule_learning)
+  std::vector<double> learning_limit_;   // γ*_k of the frozen-phase check (bound_learning_gain)
   std::vector<double> qa_, qb_, qg_;  // combined, reversed Q-filter kernels (see inverse_of_error)
   double u_lo_ = 0.0, u_hi_ = 0.0;
   double c_max_ = 0.0;  // largest local input gain along the reference [(m/s²)/Pa]

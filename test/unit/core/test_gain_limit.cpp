@@ -152,3 +152,35 @@ TEST(GainLimit, RefusesBadInputWithOneLine) {
   EXPECT_THROW((void)pc::velocity_gain_limit({1265, 561, 2.9e-4}, {0.0, 0.0, 0}, {}, 0.0), std::invalid_argument);
   EXPECT_THROW((void)pc::velocity_gain_limit({1265, 561, 2.9e-4}, {1e-3, 0.0, -1}, {}, 0.0), std::invalid_argument);
 }
+
+// learning_convergence (the frozen-phase learning check): exact at DC, where the ZOH loop without
+// feedback has T(1) = c/K̄ and Ĝ⁻¹(0) = K̄/ĉ, so the factor is 1 − γ·c/ĉ (1e-6: the check evaluates
+// ω = 1e-6 rad/s, where the phase is ~1e-9); γ* ≈ 2 for a matched model (ρ ≈ 1, φ ≈ ω·dt/2 over
+// the band Q passes: 2cos φ/(Qρ) ≥ 2·cos(0.05) at ω ≤ 100 rad/s); and on the rig's loop (FD
+// estimator, 10 ms lag, 1 tick, κ2 = 8) γ* stays near 2 on both branches, so γ = 0.3 has a ~6×
+// margin (computed: φ ≈ −ω·dt/2, the ZOH's half tick, ρ within 2 % of 1 up to 300 rad/s); a Q of
+// σ = 1 ms passes ω ≈ 3000 rad/s, where that half tick turns φ past −90°, and γ* collapses.
+TEST(GainLimit, LearningCheckExactAtDcAndNearTwoForAMatchedModel) {
+  const pc::LoopPlant hb = high_branch(), lb = low_branch();
+  const pc::LoopTiming bare{1e-3, 0.0, 0};
+  const pc::LoopEstimator ps;  // plant state
+  for (const double c_ratio : {1.0, 2.0}) {
+    const pc::LearningCheck c = pc::learning_convergence(hb, bare, ps, 0.0, 0.0, hb, 0.0, c_ratio * hb.c, 0.3, 0.05);
+    EXPECT_NEAR(c.dc_factor, 1.0 - 0.3 / c_ratio, 1e-6);
+    EXPECT_LE(c.worst_factor, 1.0 + 1e-12);
+    EXPECT_NEAR(c.gamma_max, 2.0 * c_ratio, 0.1 * c_ratio);
+  }
+  pc::LoopEstimator fd;
+  fd.kind = pc::LoopEstimatorKind::filtered_difference;
+  fd.fd_alpha = pc::FilteredDifference(1e-3, 20.0).alpha();
+  const pc::LoopTiming rig{1e-3, 0.01, 1};
+  for (const pc::LoopPlant& pl : {hb, lb}) {
+    const pc::LearningCheck c = pc::learning_convergence(pl, rig, fd, 8.0 / pl.c, 3.0, pl, 0.01, pl.c, 0.3, 0.05);
+    EXPECT_GT(c.gamma_max, 1.8);
+    EXPECT_LT(c.gamma_max, 2.3);
+    EXPECT_LE(c.worst_factor, 1.0 + 1e-12);
+    EXPECT_NEAR(c.dc_factor, 0.7, 0.02);  // S(0) = 1/(1 + κ2κ1/K̄) ≈ 0.98 on the high branch
+    const pc::LearningCheck narrow = pc::learning_convergence(pl, rig, fd, 8.0 / pl.c, 3.0, pl, 0.01, pl.c, 0.3, 0.001);
+    EXPECT_LT(narrow.gamma_max, 0.5 * c.gamma_max);
+  }
+}

@@ -124,6 +124,28 @@ TEST(SampledRcilc, LearningScheduleWindowMaxAndSwitchGuard) {
   }
 }
 
+// γ_k ≤ η·γ*_k (the frozen-phase learning check at construction): on the target loop γ*_k is near 2
+// at every phase (measured 2.02–2.04), so γ = 0.3 is untouched; γ = 1.5 is cut to η·γ* ≈ 1.0
+// outside the switch guard (and stays 0 inside it).
+TEST(SampledRcilc, LearningGainBoundedByTheFrozenPhaseCheck) {
+  const pc::SampledRcilc law = make_law();
+  pc::SampledRcilcSettings s = settings();
+  s.learning_gain = 1.5;
+  const pc::SampledRcilc fast = make_law(s);
+  std::size_t cut = 0;
+  for (std::size_t k = 0; k < target_reference().size(); ++k) {
+    ASSERT_GT(law.learning_gain_limit(k), 1.8) << "k = " << k;
+    ASSERT_LT(law.learning_gain_limit(k), 2.3) << "k = " << k;
+    ASSERT_LE(law.learning_gain(k), 0.3);
+    ASSERT_LE(fast.learning_gain(k), 0.5 * fast.learning_gain_limit(k) * (1 + 1e-12)) << "k = " << k;
+    if (law.learning_gain(k) == 0.3) {  // outside the guard
+      ASSERT_LT(fast.learning_gain(k), 1.2);
+      ++cut;
+    }
+  }
+  EXPECT_GT(cut, 1500u);
+}
+
 // In every tick the barrier gain stays at or below η·kv*_k, also when the state is driven next
 // to (and past) the barriers, where the paper's cos⁻² factor is unbounded. The test also
 // requires the cap to have been reached, so it cannot pass on a run that never came near.
@@ -200,6 +222,9 @@ TEST(SampledRcilc, RefusesBadSettings) {
   EXPECT_THROW((void)make_law(s), std::invalid_argument);
   s = settings();
   s.switch_guard_s = -0.01;
+  EXPECT_THROW((void)make_law(s), std::invalid_argument);
+  s = settings();
+  s.q_sigma_s = 0.001;  // passes ω near Nyquist, where the ZOH's half tick turns the phase past 90°
   EXPECT_THROW((void)make_law(s), std::invalid_argument);
 }
 
