@@ -15,7 +15,6 @@ Scenario: daemon-hw.toml (PD-ILC, T = 0.5 s, 0-10 mm at 2 Hz; emulator plant (1)
 import os
 import re
 import select
-import shutil
 import signal
 import statistics
 import subprocess
@@ -24,6 +23,7 @@ import threading
 import time
 
 import lcm
+from hw_case_common import Checks, prepare, start_emulator
 from pmilc_lcm import pmilc_event_t, pmilc_state_t, pmilc_trial_t
 
 LINK, CASE, PMILCD, PY, CONFIG, WORK = sys.argv[1:7]
@@ -32,26 +32,9 @@ TRIALS, N = 5, 500
 STALE_AFTER_S, MAX_AGE_S, HEARTBEAT_S, SAFE_PA = 0.2, 0.1, 0.35, 1.8e5  # as in daemon-hw.toml
 FAULT_AT_S = 0.9
 ROW = re.compile(r"^\s*(\d+)\s+(\S+)\s+(\S+)\s+(\d+)\s+(\d+)\s+(\S+)(.*)$")
-ok = True
-
-
-def check(cond, msg):
-    global ok
-    print(("ok   " if cond else "FAIL ") + msg, flush=True)
-    ok = ok and bool(cond)
-
-
-shutil.rmtree(WORK, ignore_errors=True)
-os.makedirs(WORK)
-sock = os.path.join(WORK, "rig.sock")
-link_line = 'link = "lcm"' if LINK == "lcm" else f'link = "unix:{sock}"'
-with open(CONFIG) as f:
-    text = f.read()
-text = re.sub(r'^link = .*$', link_line, text, flags=re.M)
-text = re.sub(r'^kind = "hw" .*$', 'kind = "sim"', text, flags=re.M)  # --backend hw overrides it
-cfg = os.path.join(WORK, "daemon-hw.toml")
-with open(cfg, "w") as f:
-    f.write(text)
+check = Checks()
+# --backend hw must override the config's kind = "sim".
+cfg, sock = prepare(CONFIG, WORK, LINK, edits=[(r'^kind = "hw" .*$', 'kind = "sim"')])
 
 # --- subscriber (a thread of this process) -------------------------------------------
 states, trials, events, setpoints = [], [], [], []
@@ -76,13 +59,8 @@ th = threading.Thread(target=pump, daemon=True)
 th.start()
 
 # --- emulator, then the daemon ------------------------------------------------------
-emu = [PY, "-m", "pmilc_tools.rig_emulator", "--rate-hz", "1000", "--duration", "60"]
-emu += ["--lcm", URL] if LINK == "lcm" else ["--can", f"pmilc_unix:{sock}", "--exit-when-host-leaves"]
-if CASE == "freeze":
-    emu += ["--fault", f"freeze@{FAULT_AT_S}+0.3"]
-elif CASE == "heartbeat":
-    emu += ["--fault", f"heartbeat-stop@{FAULT_AT_S}"]
-emu_p = subprocess.Popen(emu, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+faults = {"freeze": [f"freeze@{FAULT_AT_S}+0.3"], "heartbeat": [f"heartbeat-stop@{FAULT_AT_S}"]}.get(CASE, [])
+emu_p = start_emulator(PY, LINK, sock, URL, faults)
 d = subprocess.run([PMILCD, "--config", cfg, "--backend", "hw", "--trials", str(TRIALS), "--lcm-url", URL,
                     "--state-dir", os.path.join(WORK, "state")], capture_output=True, text=True, timeout=60)
 if LINK == "lcm":
@@ -170,4 +148,4 @@ else:
             check(abs(states[-1].x1_measured) < 1e-3,
                   f"the emulated load went back to x0 under the safe pressure: x = {states[-1].x1_measured:.2e} m")
         check(all(v[2] for t, v in rows.items() if t > first.trial), "later trials reported TRIPPED (no learning)")
-sys.exit(0 if ok else 1)
+sys.exit(0 if check.ok else 1)

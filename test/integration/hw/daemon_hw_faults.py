@@ -30,7 +30,6 @@ import os
 import random
 import re
 import select
-import shutil
 import subprocess
 import sys
 import threading
@@ -45,8 +44,11 @@ if os.environ.get("PMILC_HWF_NS") != "1":
     os.execvpe("unshare", ["unshare", "-n", sys.executable] + sys.argv, dict(os.environ, PMILC_HWF_NS="1"))
 for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 224.0.0.0/4 dev lo"):
     subprocess.run(cmd.split(), check=True)
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "faults"))
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "faults"))
+sys.path.insert(0, HERE)
 import lcm  # noqa: E402
+from hw_case_common import Checks, prepare, start_emulator  # noqa: E402
 import state_reader  # noqa: E402  (independent reader of the state file format)
 from pmilc_lcm import pmilc_buffers_t, pmilc_event_t, pmilc_state_t, pmilc_trial_t  # noqa: E402
 
@@ -61,22 +63,8 @@ CASES = {  # emulator faults, link, expected trip reason (None: no trip), trip t
     "lcm_garbage": (["drop@1.75"], "lcm", pmilc_event_t.REASON_SENSOR_STALE),
 }
 FAULTS, LINK, REASON = CASES[CASE]
-ok = True
-
-
-def check(cond, msg):
-    global ok
-    print(("ok   " if cond else "FAIL ") + msg, flush=True)
-    ok = ok and bool(cond)
-
-
-shutil.rmtree(WORK, ignore_errors=True)
-os.makedirs(WORK)
-sock = os.path.join(WORK, "rig.sock")
-text = open(CONFIG).read()
-text = re.sub(r'^link = .*$', 'link = "lcm"' if LINK == "lcm" else f'link = "unix:{sock}"', text, flags=re.M)
-cfg = os.path.join(WORK, "daemon-hw.toml")
-open(cfg, "w").write(text)
+check = Checks()
+cfg, sock = prepare(CONFIG, WORK, LINK)
 state_dir = os.path.join(WORK, "state")
 
 # --- telemetry subscriber (a thread; raw bytes, decoded after the run) ------------------
@@ -142,11 +130,7 @@ def spray(done: threading.Event):
 
 
 # --- emulator, then the daemon ------------------------------------------------------------
-emu = [PY, "-m", "pmilc_tools.rig_emulator", "--rate-hz", "1000", "--duration", "60"]
-emu += ["--lcm", URL] if LINK == "lcm" else ["--can", f"pmilc_unix:{sock}", "--exit-when-host-leaves"]
-for f in FAULTS:
-    emu += ["--fault", f]
-emu_p = subprocess.Popen(emu, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+emu_p = start_emulator(PY, LINK, sock, URL, FAULTS)
 daemon_done = threading.Event()
 sprayer = threading.Thread(target=spray, args=(daemon_done,), daemon=True) if CASE == "lcm_garbage" else None
 if sprayer:
@@ -287,4 +271,4 @@ if CASE == "lcm_garbage":
     late = [pmilc_io_setpoint_t.decode(x) for x in raw["PMILC_IO_SETPOINT"][-50:]]
     check(bool(late) and all(s.setpoint_mV == 3000 and s.enable for s in late),
           "the node's last setpoints are the safe pressure (3000 mV, hold)")
-sys.exit(0 if ok else 1)
+sys.exit(0 if check.ok else 1)
