@@ -15,7 +15,6 @@ Scenario: daemon-hw.toml (PD-ILC, T = 0.5 s, 0-10 mm at 2 Hz; emulator plant (1)
 import os
 import re
 import select
-import signal
 import statistics
 import subprocess
 import sys
@@ -23,7 +22,7 @@ import threading
 import time
 
 import lcm
-from hw_case_common import Checks, prepare, start_emulator
+from hw_case_common import Checks, prepare, start_emulator, stop_emulator
 from pmilc_lcm import pmilc_event_t, pmilc_state_t, pmilc_trial_t
 
 LINK, CASE, PMILCD, PY, CONFIG, WORK = sys.argv[1:7]
@@ -63,13 +62,7 @@ faults = {"freeze": [f"freeze@{FAULT_AT_S}+0.3"], "heartbeat": [f"heartbeat-stop
 emu_p = start_emulator(PY, LINK, sock, URL, faults)
 d = subprocess.run([PMILCD, "--config", cfg, "--backend", "hw", "--trials", str(TRIALS), "--lcm-url", URL,
                     "--state-dir", os.path.join(WORK, "state")], capture_output=True, text=True, timeout=60)
-if LINK == "lcm":
-    emu_p.send_signal(signal.SIGTERM)  # the unix node leaves by itself when the host hangs up
-try:
-    emu_out, _ = emu_p.communicate(timeout=10)
-except subprocess.TimeoutExpired:
-    emu_p.kill()
-    emu_out, _ = emu_p.communicate()
+emu_out = stop_emulator(emu_p, LINK)
 time.sleep(0.3)  # the last datagrams
 stop.set()
 th.join()

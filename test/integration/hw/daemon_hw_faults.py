@@ -48,7 +48,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "faults"))
 sys.path.insert(0, HERE)
 import lcm  # noqa: E402
-from hw_case_common import Checks, prepare, start_emulator  # noqa: E402
+from hw_case_common import Checks, prepare, start_emulator, stop_emulator  # noqa: E402
 import state_reader  # noqa: E402  (independent reader of the state file format)
 from pmilc_lcm import pmilc_buffers_t, pmilc_event_t, pmilc_state_t, pmilc_trial_t  # noqa: E402
 
@@ -140,13 +140,7 @@ d = subprocess.run([PMILCD, "--config", cfg, "--backend", "hw", "--trials", str(
 daemon_done.set()
 if sprayer:
     sprayer.join()
-if LINK == "lcm":
-    emu_p.terminate()  # the unix node leaves by itself when the host hangs up
-try:
-    emu_out, _ = emu_p.communicate(timeout=10)
-except subprocess.TimeoutExpired:
-    emu_p.kill()
-    emu_out, _ = emu_p.communicate()
+emu_out = stop_emulator(emu_p, LINK)
 time.sleep(0.3)  # the last datagrams
 stop.set()
 print(d.stdout + d.stderr + emu_out)

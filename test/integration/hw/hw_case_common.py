@@ -39,3 +39,15 @@ def start_emulator(py, link, sock, url, faults=()):
     for f in faults:
         cmd += ["--fault", f]
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def stop_emulator(p, link):
+    """-> its output. The unix node leaves by itself when the host hangs up; the LCM node is told to."""
+    if link == "lcm":
+        p.terminate()
+    try:
+        out, _ = p.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, _ = p.communicate()
+    return out
