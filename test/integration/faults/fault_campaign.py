@@ -134,6 +134,20 @@ def same_buffers(state_file, msg, what):
     return st
 
 
+def commands_config(name, faults=()):
+    """Config with PMILC_COMMAND enabled and its token file (0600, ours): (path, dir, token)."""
+    tokfile = os.path.join(WORK, name + ".token")
+    os.makedirs(WORK, exist_ok=True)
+    token = "k3y-for-the-fault-campaign-0123456789"
+    fd = os.open(tokfile, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    os.write(fd, token.encode())
+    os.close(fd)
+    os.chmod(tokfile, 0o600)
+    cfg, d = config(name, [("enabled = false             # off by default", "enabled = true  # off by default"),
+                           ('# token_file = "/etc/pmilc/command.token"', f'token_file = "{tokfile}"')], faults)
+    return cfg, d, token
+
+
 # ------------------------------------------------------------------ sensor / valve faults
 # Each: 4 trials; the fault starts in trial 3 at k0 = 200 (0.2 s), so trials 1 and 2 are
 # good and trial 2's learned buffers (PMILC_BUFFERS of trial 3) are the last good ones.
@@ -326,16 +340,7 @@ def case_trip_reset_not_learned():
     # A trip mid-trial 3 (1 tick of NaN at k0), then an operator reset (PMILC_COMMAND) while
     # trial 3 still runs: the rest of trial 3 runs un-tripped, yet trial 3 must NOT be learned
     # (it was tripped at some tick); trial 4 reads trial 2's buffers and is learned again.
-    tokfile = os.path.join(WORK, "reset.token")
-    os.makedirs(WORK, exist_ok=True)
-    token = "k3y-for-the-reset-case-0123456789"
-    fd = os.open(tokfile, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    os.write(fd, token.encode())
-    os.close(fd)
-    os.chmod(tokfile, 0o600)
-    cfg, d = config("tripreset", [("enabled = false             # off by default", "enabled = true  # off by default"),
-                                  ('# token_file = "/etc/pmilc/command.token"', f'token_file = "{tokfile}"')],
-                    [("sensor-nan", 3, 0.2, 0.001, 0.0)])
+    cfg, d, token = commands_config("tripreset", [("sensor-nan", 3, 0.2, 0.001, 0.0)])
     state = os.path.join(d, "state")
     bus = Bus()
     p = start_daemon(cfg, state, ["--trials", "5", "--quiet"])
@@ -572,15 +577,7 @@ def case_lcm_garbage():
     # subscribes to) gets random bytes, wrong type hashes, every truncation of a valid
     # message, hostile token lengths, a wrong token and an unknown code; then one valid
     # "save now". Sent 3 ms apart: loopback in the namespace loses nothing at that rate.
-    tokfile = os.path.join(WORK, "garbage.token")
-    os.makedirs(WORK, exist_ok=True)
-    token = "k3y-for-the-fault-campaign-0123456789"
-    fd = os.open(tokfile, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    os.write(fd, token.encode())
-    os.close(fd)
-    os.chmod(tokfile, 0o600)
-    cfg, d = config("garbage", [("enabled = false             # off by default", "enabled = true  # off by default"),
-                                ('# token_file = "/etc/pmilc/command.token"', f'token_file = "{tokfile}"')])
+    cfg, d, token = commands_config("garbage")
     state = os.path.join(d, "state")
     bus = Bus()
     p = start_daemon(cfg, state, ["--trials", "5", "--quiet"])

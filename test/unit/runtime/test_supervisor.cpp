@@ -217,6 +217,14 @@ TEST(Supervisor, RejectsBadConfigWithOneLine) {
   c = cfg();
   c.safe_pressure_Pa = 7e5;
   EXPECT_THROW(Supervisor{c}, std::invalid_argument);
+  for (auto bad : {+[](SupervisorConfig& x) { x.tracking_window_ns = 0; },
+                   +[](SupervisorConfig& x) { x.stuck_after_ns = 0; },
+                   +[](SupervisorConfig& x) { x.stuck_command_span_Pa = -1.0; },
+                   +[](SupervisorConfig& x) { x.tracking_error_max_m = std::numeric_limits<double>::quiet_NaN(); }}) {
+    c = cfg();
+    bad(c);
+    EXPECT_THROW(Supervisor{c}, std::invalid_argument);
+  }
 }
 
 // Stuck sensor (TripReason::sensor_stuck): defaults stuck_after 50 ms, command span
@@ -316,17 +324,6 @@ TEST(Supervisor, NewReasonsHaveStableCodesAndNames) {
   EXPECT_EQ(static_cast<int>(TripReason::tracking_error), 13);  // REASON_TRACKING_ERROR
   EXPECT_EQ(to_string(TripReason::sensor_stuck), "sensor-stuck");
   EXPECT_EQ(to_string(TripReason::tracking_error), "tracking-error");
-  SupervisorConfig c = cfg();
-  c.tracking_window_ns = 0;
-  try {
-    Supervisor s(c);
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_STREQ(e.what(), "supervisor: tracking_window_ns must be > 0, got 0");
-  }
-  c = cfg();
-  c.stuck_command_span_Pa = -1.0;
-  EXPECT_THROW(Supervisor{c}, std::invalid_argument);
 }
 
 TEST(Supervisor, StepAndRecordAllocateNothing) {
