@@ -45,13 +45,13 @@ run_asan() {
 run_tsan() {
   local b="$broot/tsan" t0=$SECONDS
   local tests=(test_spsc_ring test_telemetry test_state_file)
-  # gcc 12 warns that TSan does not model std::atomic_thread_fence (the daemon's seqlock
-  # reader uses one); the accesses around it are still checked, so keep building.
+  # gcc 12 warns that TSan does not model std::atomic_thread_fence; the accesses around
+  # any fence are still checked, so keep building.
   configure "$b" thread -Wno-tsan
   # The daemon's threads too, when the daemon is part of the build.
   local daemon=0
   local targets; targets="$(ninja -C "$b" -t targets all 2>/dev/null || true)"
-  if grep -q '^bin/pmilcd:' <<<"$targets"; then daemon=1; tests+=(test_daemon_rt); fi
+  if grep -q '^bin/pmilcd:' <<<"$targets"; then daemon=1; tests+=(test_daemon_rt test_snapshot_handover); fi
   cmake --build "$b" -j "$jobs" --target "${tests[@]}" $( ((daemon)) && echo pmilcd)
   # gcc 12's TSan cannot map its shadow with 28+ bits of mmap ASLR (Debian 12 default):
   # run without address randomisation (setarch -R, inherited by children); nothing else changes.
