@@ -10,6 +10,8 @@
 #include "bench_setup.hpp"
 #include "pmilc/core/discretize.hpp"
 #include "pmilc/core/estimator.hpp"
+#include "pmilc/core/q_filter_rows.hpp"
+#include "pmilc/core/rcilc_sampled.hpp"
 #include "pmilc/study/factory.hpp"
 #include "pmilc/supervisor/supervisor.hpp"
 
@@ -38,6 +40,33 @@ LawUnderTest& law_of(ControllerKind kind) {
     }
     return l;
   });
+}
+
+// The product law's learning row alone, side by side: the current 3 × (2W+1)-tap pass
+// (SampledRcilc::inverse_of_error) and QFilterRows (coarse grid, cubic interpolation) on the
+// same previous-trial column and per-phase coefficients, k in order over whole trials.
+void BM_LearningRow(benchmark::State& st, bool grid) {
+  LawUnderTest& l = law_of(ControllerKind::rcilc);
+  const auto* law = dynamic_cast<const pmilc::core::SampledRcilc*>(l.law.get());
+  if (!law) {
+    st.SkipWithError("the rcilc law is not a SampledRcilc");
+    return;
+  }
+  const pmilc::core::SampledRcilcSettings& ss = law->settings();
+  const double sigma_ticks = ss.q_sigma_s / pmilc::bench::scenario(ControllerKind::rcilc, kN).controller.dt_s;
+  pmilc::core::QFilterRows rows = pmilc::core::QFilterRows::from_gaussian(
+      law->q_filter(), ss.model_valve_lag_s, kN, ss.lead_ticks, pmilc::core::QFilterRows::grid_step_for(sigma_ticks));
+  const double* e = law->memory().previous_trial().col(pmilc::core::SampledRcilc::kChannelZ1).data();
+  // Per-phase K̄_k, B̄_k are private to the law; nominal constants stand in (same cost).
+  const double Kbar = 1264.0, Bbar = 560.0, inv_c = 1.0 / law->learning_input_gain(0);
+  std::size_t k = 0;
+  for (auto _ : st) {
+    const double r = grid ? rows.evaluate(k, e, Kbar, Bbar, inv_c) : law->inverse_of_error(k);
+    benchmark::DoNotOptimize(r);
+    if (++k == kN) k = 0;
+  }
+  st.counters["taps"] = static_cast<double>(law->q_filter().h0.size());
+  st.counters["grid_step"] = grid ? rows.grid_step() : 1;
 }
 
 void BM_LawStep(benchmark::State& st, ControllerKind kind) {
@@ -123,6 +152,8 @@ void register_all() {
 
 }  // namespace
 
+BENCHMARK_CAPTURE(BM_LearningRow, plain_3x601, false);
+BENCHMARK_CAPTURE(BM_LearningRow, q_filter_rows, true);
 BENCHMARK(BM_FilteredDifference);
 BENCHMARK(BM_SteadyStateKalman);
 BENCHMARK(BM_SupervisorStep);
