@@ -39,6 +39,10 @@ supervisor::SupervisorConfig read_supervisor(const TableReader& t, const config:
   c.tracking_error_max_m = t.number("tracking_error_max_m", c.tracking_error_max_m, Range::closed(0.0, 1.0), "m");
   c.tracking_window_ns =
       static_cast<std::int64_t>(t.number("tracking_window_s", 0.05, Range::open_closed(0.0, 10.0), "s") * 1e9);
+  c.valve_follow_error_Pa = t.number("valve_follow_error_Pa", c.valve_follow_error_Pa,
+                                     Range::closed(0.0, s.valve.max_Pa - s.valve.min_Pa), "Pa");
+  c.valve_follow_window_ns =
+      static_cast<std::int64_t>(t.number("valve_follow_window_s", 0.05, Range::open_closed(0.0, 10.0), "s") * 1e9);
   c.safe_pressure_Pa = t.number("safe_pressure_Pa", s.plant.P0_Pa, Range::closed(s.valve.min_Pa, s.valve.max_Pa), "Pa");
   c.history_capacity = static_cast<std::size_t>(t.integer("history_ticks", 512, 1, 100000));
   return c;

@@ -23,6 +23,7 @@ std::string_view to_string(TripReason r) noexcept {
     case TripReason::external: return "external";
     case TripReason::sensor_stuck: return "sensor-stuck";
     case TripReason::tracking_error: return "tracking-error";
+    case TripReason::valve_not_following: return "valve-not-following";
   }
   return "unknown";
 }
@@ -52,6 +53,10 @@ Supervisor::Supervisor(const SupervisorConfig& cfg) : cfg_(cfg) {
   require(cfg.tracking_error_max_m >= 0 && std::isfinite(cfg.tracking_error_max_m),
           "tracking_error_max_m must be >= 0 (0: off), got " + std::to_string(cfg.tracking_error_max_m));
   require(cfg.tracking_window_ns > 0, "tracking_window_ns must be > 0, got " + std::to_string(cfg.tracking_window_ns));
+  require(cfg.valve_follow_error_Pa >= 0 && std::isfinite(cfg.valve_follow_error_Pa),
+          "valve_follow_error_Pa must be >= 0 (0: off), got " + std::to_string(cfg.valve_follow_error_Pa));
+  require(cfg.valve_follow_window_ns > 0,
+          "valve_follow_window_ns must be > 0, got " + std::to_string(cfg.valve_follow_window_ns));
   require(cfg.history_capacity >= 1, "history_capacity must be >= 1");
   ring_.resize(cfg.history_capacity);
 }
@@ -80,6 +85,8 @@ void Supervisor::reset() noexcept {
   have_sample_ = false;
   stuck_samples_ = 0;
   tracking_out_ = false;
+  have_cmd_ = false;
+  valve_out_ = false;
 }
 
 // Stuck sensor. Only new samples are evidence (no new sample at all is sensor_stale's case).
@@ -107,17 +114,33 @@ bool Supervisor::stuck(const SupervisorInput& in, double p_Pa) noexcept {
   return moved && in.now_ns - stuck_since_ns_ > cfg_.stuck_after_ns;
 }
 
-bool Supervisor::tracking_lost(const SupervisorInput& in) noexcept {
-  if (!(cfg_.tracking_error_max_m > 0)) return false;
-  if (!(std::fabs(in.x.x1 - in.ref.x1) > cfg_.tracking_error_max_m)) {
-    tracking_out_ = false;
+// A window timer shared by the tracking and valve checks: true once `out` has held
+// continuously for longer than window_ns.
+namespace {
+bool held_longer(bool out, bool& was_out, std::int64_t& since_ns, std::int64_t now_ns, std::int64_t window_ns) noexcept {
+  if (!out) {
+    was_out = false;
     return false;
   }
-  if (!tracking_out_) {
-    tracking_out_ = true;
-    tracking_out_since_ns_ = in.now_ns;
+  if (!was_out) {
+    was_out = true;
+    since_ns = now_ns;
   }
-  return in.now_ns - tracking_out_since_ns_ > cfg_.tracking_window_ns;
+  return now_ns - since_ns > window_ns;
+}
+}  // namespace
+
+bool Supervisor::valve_lost(const SupervisorInput& in) noexcept {
+  if (!(cfg_.valve_follow_error_Pa > 0) || !in.sample.has_pressure || !have_cmd_) return false;
+  if (have_sample_ && in.sample.sequence == last_seq_) return false;  // old sample: no new evidence
+  const bool out = !(std::fabs(in.sample.pressure_Pa - last_cmd_Pa_) <= cfg_.valve_follow_error_Pa);
+  return held_longer(out, valve_out_, valve_out_since_ns_, in.now_ns, cfg_.valve_follow_window_ns);
+}
+
+bool Supervisor::tracking_lost(const SupervisorInput& in) noexcept {
+  if (!(cfg_.tracking_error_max_m > 0)) return false;
+  const bool out = std::fabs(in.x.x1 - in.ref.x1) > cfg_.tracking_error_max_m;
+  return held_longer(out, tracking_out_, tracking_out_since_ns_, in.now_ns, cfg_.tracking_window_ns);
 }
 
 SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
@@ -133,6 +156,7 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
   // Command: P = P0 + u (3); checked below, needed here for the stuck-sensor spans.
   const double p = in.p0_Pa + in.law.u;
   if (stuck(in, p)) return latch(TripReason::sensor_stuck);
+  if (valve_lost(in)) return latch(TripReason::valve_not_following);
   if (!have_sample_ || s.sequence != last_seq_) {
     have_sample_ = true;
     last_seq_ = s.sequence;
@@ -165,6 +189,8 @@ SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
     o.clamped = true;
     ++clamps_;
   }
+  have_cmd_ = true;
+  last_cmd_Pa_ = o.cmd.pressure_Pa;  // what the valve is asked for until the next tick
   return o;
 }
 

@@ -190,7 +190,14 @@ FAULTS = {
     "valve_stuck": dict(faults=[("valve-stuck", 3, 0.2, 0.25, 0.0)], reason=13, ticks=(200, 245),
                         edits=[("overrun_run_limit = 1000", "overrun_run_limit = 1000\ntracking_error_max_m = 0.012\n"
                                 "tracking_window_s = 0.02")]),
-    # The same stuck valve under the defaults: the documented gap that remains (no trip).
+    # With a pressure reading (sensor.pressure_sensor = true) and the defaults: the applied
+    # pressure stays at ≈ 3.04e5 Pa while the command falls; |P − P_cmd| passes 1 bar at
+    # k ≈ 264 (deterministic: the model alone), then 50 ms of window: valve-not-following
+    # 115 ticks after k0 (measured); jitter or a late tick moves it a few ticks (bound 66..130).
+    # Without a fault, with a 20 ms valve lag, 4 trials ran without this trip (measured).
+    "valve_stuck_pressure": dict(faults=[("valve-stuck", 3, 0.2, 0.25, 0.0)], reason=14, ticks=(66, 130),
+                                 edits=[("pressure_sensor = false", "pressure_sensor = true")]),
+    # The same stuck valve under the defaults, no pressure reading: the gap that remains (no trip).
     "valve_stuck_default": dict(faults=[("valve-stuck", 3, 0.2, 0.25, 0.0)], reason=None),
 }
 

@@ -219,6 +219,8 @@ TEST(Supervisor, RejectsBadConfigWithOneLine) {
   EXPECT_THROW(Supervisor{c}, std::invalid_argument);
   for (auto bad : {+[](SupervisorConfig& x) { x.tracking_window_ns = 0; },
                    +[](SupervisorConfig& x) { x.stuck_after_ns = 0; },
+                   +[](SupervisorConfig& x) { x.valve_follow_window_ns = -1; },
+                   +[](SupervisorConfig& x) { x.valve_follow_error_Pa = -1.0; },
                    +[](SupervisorConfig& x) { x.stuck_command_span_Pa = -1.0; },
                    +[](SupervisorConfig& x) { x.tracking_error_max_m = std::numeric_limits<double>::quiet_NaN(); }}) {
     c = cfg();
@@ -319,11 +321,32 @@ TEST(Supervisor, TrackingErrorTripsAfterItsWindow) {
   for (std::int64_t t = 1; t <= 500; ++t) ASSERT_FALSE(off.step(tick(t, 0.04)).newly_tripped) << t;
 }
 
+// Valve not following (TripReason::valve_not_following): only with a pressure in the
+// sample; |P_meas − previous command| > 1e5 Pa for > 50 ms (defaults).
+TEST(Supervisor, ValveNotFollowingTripsOnlyWithAPressureReading) {
+  auto tick = [](std::int64_t t, double measured_Pa, bool has) {
+    auto in = good(t);  // command P = 1.8e5 + 1000 Pa every tick
+    in.sample.position_m += 1e-6 * static_cast<double>(t % 2);
+    in.sample.has_pressure = has;
+    in.sample.pressure_Pa = measured_Pa;
+    return in;
+  };
+  Supervisor s(cfg());
+  for (std::int64_t t = 1; t <= 10; ++t) ASSERT_FALSE(s.step(tick(t, 1.81e5 + 9.9e4, true)).newly_tripped) << t;  // within 1 bar
+  for (std::int64_t t = 11; t <= 61; ++t) ASSERT_FALSE(s.step(tick(t, 3.0e5, true)).newly_tripped) << t;  // 1.19 bar off
+  expect_trip(s, tick(62, 3.0e5, true), TripReason::valve_not_following);  // 51 ms > 50 ms after t = 11
+
+  Supervisor blind(cfg());  // the same readings flagged "no pressure sensor": nothing to compare
+  for (std::int64_t t = 1; t <= 500; ++t) ASSERT_FALSE(blind.step(tick(t, 3.0e5, false)).newly_tripped) << t;
+}
+
 TEST(Supervisor, NewReasonsHaveStableCodesAndNames) {
   EXPECT_EQ(static_cast<int>(TripReason::sensor_stuck), 12);  // published in LCM: REASON_SENSOR_STUCK
   EXPECT_EQ(static_cast<int>(TripReason::tracking_error), 13);  // REASON_TRACKING_ERROR
   EXPECT_EQ(to_string(TripReason::sensor_stuck), "sensor-stuck");
   EXPECT_EQ(to_string(TripReason::tracking_error), "tracking-error");
+  EXPECT_EQ(static_cast<int>(TripReason::valve_not_following), 14);  // REASON_VALVE_NOT_FOLLOWING
+  EXPECT_EQ(to_string(TripReason::valve_not_following), "valve-not-following");
 }
 
 TEST(Supervisor, StepAndRecordAllocateNothing) {

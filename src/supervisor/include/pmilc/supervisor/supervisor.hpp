@@ -32,6 +32,7 @@ enum class TripReason : std::int16_t {
   external = 11,            // trip() called by the daemon (e.g. operator stop)
   sensor_stuck = 12,        // new samples, bit-identical position for > stuck_after while command or reference moves
   tracking_error = 13,      // |x1 − x_r1| > tracking_error_max for longer than tracking_window (e.g. stuck valve)
+  valve_not_following = 14, // measured pressure ≠ last command by > valve_follow_error for longer than valve_follow_window
 };
 [[nodiscard]] std::string_view to_string(TripReason r) noexcept;
 
@@ -65,6 +66,11 @@ struct SupervisorConfig {
   // than tracking_window_ns. 0 disables.
   double tracking_error_max_m = 0.02;             // 2·kb1 of Section V.B
   std::int64_t tracking_window_ns = 50'000'000;   // 50 ms
+  // Valve not following (stuck valve, air supply lost), only where the sample carries a
+  // pressure (has_pressure): |P_measured − P_commanded one tick earlier| > valve_follow_error_Pa
+  // for longer than valve_follow_window_ns. 0 disables. Valve lag τ costs ≈ τ·|dP/dt|.
+  double valve_follow_error_Pa = 1.0e5;           // 1 bar
+  std::int64_t valve_follow_window_ns = 50'000'000;  // 50 ms
   double safe_pressure_Pa = 1.8e5;  // P0: holds the load at its equilibrium x0 (2)
   std::size_t history_capacity = 512;
 };
@@ -117,6 +123,7 @@ class Supervisor {
   SupervisorOutput latch(TripReason r) noexcept;
   [[nodiscard]] bool stuck(const SupervisorInput& in, double p_Pa) noexcept;
   [[nodiscard]] bool tracking_lost(const SupervisorInput& in) noexcept;
+  [[nodiscard]] bool valve_lost(const SupervisorInput& in) noexcept;
   SupervisorConfig cfg_;
   SupervisorState state_ = SupervisorState::ok;
   TripReason reason_ = TripReason::none;
@@ -131,6 +138,10 @@ class Supervisor {
   double p_lo_ = 0, p_hi_ = 0, r_lo_ = 0, r_hi_ = 0;  // command [Pa] and reference [m] spans since then
   bool tracking_out_ = false;        // |z1| above the bound since tracking_out_since_ns_
   std::int64_t tracking_out_since_ns_ = 0;
+  bool have_cmd_ = false;            // last_cmd_Pa_ holds the previous tick's command
+  double last_cmd_Pa_ = 0.0;
+  bool valve_out_ = false;           // pressure off the command since valve_out_since_ns_
+  std::int64_t valve_out_since_ns_ = 0;
   std::uint64_t clamps_ = 0, breaches_ = 0, trips_ = 0;
   std::vector<runtime::TickRecord> ring_;
   std::size_t head_ = 0, size_ = 0;
