@@ -87,6 +87,19 @@ class LiftedModel {
     for (Eigen::Index c = 0; c < N; ++c) G.col(c).tail(N - c) = markov_.head(N - c);
     return G;
   }
+  // GᵀG [N×N] in O(N²) (a dense product is O(N³)): G is lower-triangular Toeplitz, so
+  // (GᵀG)(i, j) = Σ_{r ≥ max(i,j)} h[r−i]·h[r−j] = (GᵀG)(i+1, j+1) + h[N−1−i]·h[N−1−j]: the
+  // same terms as the direct sum, accumulated from r = N−1 down (test_noilc checks it).
+  [[nodiscard]] Eigen::MatrixXd gram() const {
+    const auto N = static_cast<Eigen::Index>(n_);
+    Eigen::MatrixXd T(N, N);
+    for (Eigen::Index j = 0; j < N; ++j) T(N - 1, j) = markov_(0) * markov_(N - 1 - j);
+    for (Eigen::Index i = N - 2; i >= 0; --i) {
+      T(i, N - 1) = markov_(N - 1 - i) * markov_(0);
+      for (Eigen::Index j = 0; j < N - 1; ++j) T(i, j) = T(i + 1, j + 1) + markov_(N - 1 - i) * markov_(N - 1 - j);
+    }
+    return T;
+  }
   // G·u by causal convolution, O(N²).
   [[nodiscard]] Eigen::VectorXd apply(const Eigen::VectorXd& u) const {
     check_length(u.size(), "apply: u");

@@ -38,7 +38,7 @@ class Noilc final : public FeedforwardIlcBase {
       throw std::invalid_argument("NOILC: weights must be finite, ρ ≥ 0, λ ≥ 0 and ρ + λ > 0");
     const auto N = static_cast<Eigen::Index>(n_);
     const Eigen::MatrixXd G = model.dense();
-    Eigen::MatrixXd H = G.transpose() * G;
+    Eigen::MatrixXd H = model.gram();  // GᵀG in O(N²)
     H.diagonal().array() += w.rho + w.lambda;
     const Eigen::LLT<Eigen::MatrixXd> llt(H);
     if (llt.info() != Eigen::Success)

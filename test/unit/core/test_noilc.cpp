@@ -2,6 +2,8 @@
 // cost, the size limit, no allocation per tick.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <Eigen/QR>
 #include <cmath>
 
@@ -38,6 +40,19 @@ TEST(Noilc, PerTickRowsEqualDenseSolution) {
   H.diagonal().array() += w.rho + w.lambda;
   const Eigen::VectorXd du = H.colPivHouseholderQr().solve(G.transpose() * t2.e - w.rho * t2.u);
   EXPECT_LE((t3.u - t2.u - du).norm(), 1e-9 * du.norm());
+}
+
+// LiftedModel::gram() (O(N²) recurrence) against the dense product GᵀG: the same terms in
+// another order, so rounding only: 1e-13 of the largest entry (measured 4e-15).
+TEST(Noilc, ToeplitzGramEqualsTheDenseProduct) {
+  const LiftedModel L(pm_model(), 2000);
+  const Eigen::MatrixXd G = L.dense();
+  const Eigen::MatrixXd dense = G.transpose() * G;
+  const Eigen::MatrixXd fast = L.gram();
+  const double rel = (fast - dense).cwiseAbs().maxCoeff() / dense.cwiseAbs().maxCoeff();
+  std::printf("[measure] gram vs dense GᵀG, N = 2000: max relative difference %.3e\n", rel);
+  EXPECT_LT(rel, 1e-13);
+  EXPECT_TRUE(fast.isApprox(fast.transpose(), 0.0)) << "exactly symmetric";
 }
 
 // ρ = 0, i.i.c.: e_{i+1} = (I − G(GᵀG+λI)⁻¹Gᵀ) e_i, eigenvalues in (0, 1]: ‖e‖ never grows.
