@@ -5,7 +5,9 @@
 The C++ codec decodes the same bytes: every "valid" frame must decode to its raw and
 physical values (physical = raw · scale + offset, in double), every "malformed" frame
 must be rejected with its reason. Frames carrying "prev_seq" are checked against a
-sequence tracker whose last accepted SEQ for that message is prev_seq.
+sequence tracker whose last accepted SEQ for that message is prev_seq. Every "sequences"
+case feeds its frames in order to one fresh tracker: each frame's verdict (a reason, or
+"none" with seq_missed and seq_restart) must come out the same in both codecs.
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ import json
 import sys
 from pathlib import Path
 
-from pmilc_tools.io_codec import (NODE_HEARTBEAT, REASONS, SENSOR, VALVE_SETPOINT, IoCodec, crc8_sae_j1850)
+from pmilc_tools.io_codec import (NODE_HEARTBEAT, REASONS, RETIRED_REASONS, SENSOR, SEQ_RESTART_RUN, VALVE_SETPOINT,
+                                  FrameError, IoCodec, SequenceTracker, crc8_sae_j1850)
 
 FORMAT = "pmilc-can-vectors/1"
 
@@ -108,9 +111,8 @@ def build_vectors(codec: IoCodec) -> dict:
         ("range checked before sequence", sp, _raw_frame(10001 | 1 << 16 | 7 << 48), 7, "out_of_range"),
         ("setpoint SEQ repeats", sp, good_sp, 7, "sequence_repeat"),
         ("sensor SEQ repeats", sn, good_sn, 7, "sequence_repeat"),
-        ("setpoint SEQ skips one", sp, good_sp, 5, "sequence_gap"),
-        ("sensor SEQ goes backwards (reordered)", sn, good_sn, 8, "sequence_gap"),
-        ("heartbeat SEQ after 255 must be 0", hb, good_hb, 255, "sequence_gap"),
+        ("sensor SEQ one behind (reordered)", sn, good_sn, 8, "sequence_old"),
+        ("heartbeat SEQ 127 behind is old", hb, good_hb, 134, "sequence_old"),
     ]
     bad = []
     for name, fid, data, prev, reason in malformed:
@@ -130,8 +132,12 @@ def build_vectors(codec: IoCodec) -> dict:
         "crc": {"name": "CRC-8/SAE-J1850", "poly": "0x1D", "init": "0xFF", "refin": False, "refout": False,
                 "xorout": "0xFF", "check_123456789": "0x4B", "over": "data bytes 0..6", "at": "byte 7"},
         "reasons_in_check_order": list(REASONS),
-        "sequence": ("per message; prev_seq = last SEQ seen; SEQ == prev_seq -> sequence_repeat (tracker unchanged); "
-                     "SEQ != prev_seq+1 mod 256 -> sequence_gap (tracker resyncs to SEQ); no prev_seq -> any SEQ"),
+        "retired_reasons": list(RETIRED_REASONS),
+        "sequence": ("per message; prev_seq = last SEQ accepted; d = (SEQ - prev_seq) mod 256: d == 0 -> sequence_repeat "
+                     "(tracker unchanged); d == 1 -> in order; 2 <= d <= 128 -> accepted, seq_missed = d - 1; "
+                     f"d >= 129 -> sequence_old (tracker unchanged), except the {SEQ_RESTART_RUN}th consecutive old frame "
+                     "with SEQ +1 each, accepted with seq_restart (tracker resyncs); no prev_seq -> any SEQ"),
+        "seq_restart_run": SEQ_RESTART_RUN,
         "messages": {m.name: {"id": m.frame_id, "dlc": m.length,
                               "signals": {s.name: {"start_bit": s.start, "length": s.length, "scale": s.scale,
                                                    "offset": s.offset, "min": s.minimum, "max": s.maximum,
@@ -139,7 +145,49 @@ def build_vectors(codec: IoCodec) -> dict:
                      for m in codec.db.messages},
         "valid": valid,
         "malformed": bad,
+        "sequences": _sequence_cases(codec, sensor_zero),
     }
+
+
+def _sequence_cases(codec: IoCodec, sensor_zero: dict) -> list[dict]:
+    """SEQ streams through one tracker; the verdicts are what this codec says (the C++ twin must agree)."""
+    swap = [10, 11, 13, 12, 14, 16, 15, 17]  # two swapped pairs: one gap + one old frame each
+    streams = [
+        ("one swapped pair: gap, old, in order", SENSOR, None, [10, 11, 13, 12, 14]),
+        ("sustained pairwise reorder never starves", SENSOR, None, swap + [19, 18, 21, 20, 22]),
+        ("frame overtaken by three: old frames never resync", SENSOR, None, [50, 54, 51, 52, 53, 55]),
+        ("duplicate then in order", SENSOR, None, [7, 7, 8, 8, 9]),
+        ("gap of 128 is ahead, 127 behind is old", SENSOR, 0, [128, 1, 129]),
+        ("wrap 255 -> 0, gap across the wrap", VALVE_SETPOINT, 254, [255, 0, 3, 2, 4]),
+        ("node restart: SEQ from 0 after 100", SENSOR, 100, list(range(0, SEQ_RESTART_RUN + 2))),
+        ("restart run broken by an accepted frame", SENSOR, 100,
+         list(range(0, SEQ_RESTART_RUN - 1)) + [101] + list(range(SEQ_RESTART_RUN - 1, SEQ_RESTART_RUN + 1))),
+        ("restart run must be consecutive", NODE_HEARTBEAT, 50, [0, 1, 3, 4, 5, 6, 7, 8, 9, 10, 11]),
+        ("a duplicate inside a restart run starts the count again", NODE_HEARTBEAT, 50,
+         [0, 1, 1, 2, 3, 4, 5, 6, 7, 8, 9]),
+    ]
+    cases = []
+    for name, msg, prev, seqs in streams:
+        tracker = SequenceTracker()
+        if prev is not None:
+            tracker.accept(msg, prev)
+        frames = []
+        for i, seq in enumerate(seqs):
+            phys = {VALVE_SETPOINT: {"SETPOINT_V": 3.0, "ENABLE": 1, "SEQ": seq},
+                    SENSOR: {**sensor_zero, "POSITION_ADC": 1000 + i, "SEQ": seq},
+                    NODE_HEARTBEAT: {"NODE_STATE": 2, "UPTIME_MS": i, "SEQ": seq}}[msg]
+            fid, data = codec.encode(msg, phys)
+            try:
+                d = codec.decode(fid, data, tracker)
+                frames.append({"data": data.hex(), "seq": seq, "verdict": "none", "seq_missed": d.seq_missed,
+                               "seq_restart": d.seq_restart})
+            except FrameError as e:
+                frames.append({"data": data.hex(), "seq": seq, "verdict": e.reason})
+        entry = {"name": name, "message": msg, "id": codec.frame_id(msg), "frames": frames}
+        if prev is not None:
+            entry["prev_seq"] = prev
+        cases.append(entry)
+    return cases
 
 
 def render(vectors: dict) -> str:

@@ -6,7 +6,9 @@ DBC cannot say: the CRC-8 byte, reserved bits that must be zero, range checks on
 decode, and per-message sequence tracking. Rejection reasons are stable strings
 shared with the C++ codec (test/vectors/can_frames.json), checked in this order:
     unknown_id, wrong_dlc, bad_checksum, reserved_bits_set, out_of_range,
-    sequence_repeat, sequence_gap
+    sequence_repeat, sequence_old
+(sequence_gap keeps its place in REASONS, the C++ enum's order, but is no rejection since
+issue #7: a frame after a gap is accepted, Decoded.seq_missed says how many were skipped.)
 """
 
 from __future__ import annotations
@@ -26,7 +28,12 @@ SENSOR = "SENSOR"
 NODE_HEARTBEAT = "NODE_HEARTBEAT"
 
 REASONS = ("unknown_id", "wrong_dlc", "bad_checksum", "reserved_bits_set", "out_of_range",
-           "sequence_repeat", "sequence_gap")
+           "sequence_repeat", "sequence_gap", "sequence_old")  # append-only: the C++ Reject codes
+RETIRED_REASONS = ("sequence_gap",)  # codes kept for the counters, never raised
+
+# A restart (node reboot: SEQ starts again) is this many consecutive frames behind the last
+# accepted one, SEQ +1 each: the last of them is accepted and the tracker resyncs (io_codec.hpp).
+SEQ_RESTART_RUN = 8
 
 # Bytes 0..6 carry signals; byte 7 is the CRC (see the DBC's file comment).
 CRC_BYTE = 7
@@ -60,32 +67,55 @@ class Decoded:
     frame_id: int
     physical: dict[str, float | int]  # scaled values (SETPOINT_V in V, counts, flags 0/1 …)
     raw: dict[str, int]               # integers as on the wire
+    seq_missed: int = 0               # with a tracker: frames skipped before this one
+    seq_restart: bool = False         # with a tracker: accepted as the end of a restart run
+
+
+@dataclass(frozen=True)
+class SeqVerdict:
+    missed: int = 0
+    restart: bool = False
 
 
 @dataclass
 class SequenceTracker:
-    """Last SEQ per message: the next frame must carry last + 1 (mod 256).
+    """Last accepted SEQ per message, as the C++ SequenceTracker. With d = (seq - last) mod 256:
 
-    A repeated SEQ (duplicate or stale frame) is rejected and leaves the tracker as it was.
-    A gap (lost or reordered frames) is rejected and resynchronises the tracker to the new SEQ,
-    so a stream that lost frames is accepted again from its next frame on.
+    d == 0        sequence_repeat (duplicate or frozen frame), tracker unchanged;
+    d == 1        in order;
+    2 <= d <= 128 gap: accepted (it is the newest data), d - 1 frames missed;
+    d >= 129      sequence_old (1..127 behind: a late, reordered frame); the tracker does NOT
+                  resync, so an old sample never becomes the newest. SEQ_RESTART_RUN of them in
+                  a row, SEQ +1 each, are a node restart: the last one is accepted, tracker resyncs.
     """
 
     last: dict[str, int] = field(default_factory=dict)
+    run: dict[str, tuple[int, int]] = field(default_factory=dict)  # name -> (run length, latest SEQ)
 
-    def check(self, name: str, seq: int) -> None:
+    def check_and_accept(self, name: str, seq: int) -> SeqVerdict:
+        """Raises FrameError (sequence_repeat, sequence_old) or records seq and returns the verdict."""
         prev = self.last.get(name)
+        verdict = SeqVerdict()
         if prev is not None:
-            if seq == prev:
+            ahead = (seq - prev) % 256
+            if ahead == 0:
                 raise FrameError("sequence_repeat", f"{name} SEQ {seq} repeats the last accepted one")
-            expected = (prev + 1) % 256
-            if seq != expected:
-                missed = (seq - expected) % 256
-                self.last[name] = seq  # resync: the frame after this one is in order again
-                raise FrameError("sequence_gap", f"{name} SEQ {seq}, expected {expected} ({missed} frame(s) missed)")
+            if ahead > 128:
+                n, run_last = self.run.get(name, (0, 0))
+                n = n + 1 if n > 0 and seq == (run_last + 1) % 256 else 1
+                self.run[name] = (n, seq)
+                if n < SEQ_RESTART_RUN:
+                    raise FrameError("sequence_old", f"{name} SEQ {seq} is {256 - ahead} behind the last accepted {prev}")
+                verdict = SeqVerdict(restart=True)
+            else:
+                verdict = SeqVerdict(missed=ahead - 1)
+        self.accept(name, seq)
+        return verdict
 
     def accept(self, name: str, seq: int) -> None:
+        """Record seq as the last accepted one (also: prime a tracker for a test)."""
         self.last[name] = seq
+        self.run.pop(name, None)
 
 
 class IoCodec:
@@ -147,7 +177,7 @@ class IoCodec:
         """Validate and decode one frame; raises FrameError (never anything else) for a bad frame.
 
         With a tracker, the SEQ is checked against the last accepted one and, when the frame is
-        accepted, recorded.
+        accepted, recorded (seq_missed/seq_restart say how).
         """
         m = self._by_id.get(frame_id)
         if m is None:
@@ -166,13 +196,10 @@ class IoCodec:
             lo, hi = self._raw_limits(s)
             if not lo <= raw[s.name] <= hi:
                 raise FrameError("out_of_range", f"{m.name}.{s.name} raw {raw[s.name]} outside [{lo}, {hi}]")
-        seq = int(raw[SEQ_SIGNAL])
-        if tracker is not None:
-            tracker.check(m.name, seq)
-            tracker.accept(m.name, seq)
+        verdict = tracker.check_and_accept(m.name, int(raw[SEQ_SIGNAL])) if tracker is not None else SeqVerdict()
         physical = {s.name: (raw[s.name] * s.scale + s.offset if s.scale != 1 or s.offset else int(raw[s.name]))
                     for s in m.signals}
-        return Decoded(m.name, frame_id, physical, {k: int(v) for k, v in raw.items()})
+        return Decoded(m.name, frame_id, physical, {k: int(v) for k, v in raw.items()}, verdict.missed, verdict.restart)
 
     @staticmethod
     def _raw_limits(s) -> tuple[int, int]:

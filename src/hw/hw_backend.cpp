@@ -32,7 +32,12 @@ std::string summary(const HwCounters& c) {
   };
   kv("samples", c.samples);
   kv("heartbeats", c.heartbeats);
-  for (std::size_t r = 1; r < kRejectKinds; ++r) kv(to_string(static_cast<Reject>(r)), c.rejected[r]);
+  for (std::size_t r = 1; r < kRejectKinds; ++r) {
+    const auto why = static_cast<Reject>(r);  // sequence_gap: the gap events (no rejection since #7)
+    kv(to_string(why), why == Reject::sequence_gap ? c.sequence_gaps : c.rejected[r]);
+  }
+  kv("frames_missed", c.frames_missed);
+  kv("sequence_restarts", c.sequence_restarts);
   kv("link_errors", c.link_errors);
   kv("reads_no_new", c.reads_no_new);
   kv("reads_too_old", c.reads_too_old);
@@ -112,8 +117,14 @@ void HwBackend::drain() noexcept {
     const Reject r = decode(f, d, rx_seq_);
     if (r != Reject::none) {
       ++c_.rejected[static_cast<std::size_t>(r)];
-      pending_ |= r == Reject::sequence_gap ? hal::kSensorSequenceGap : hal::kSensorMalformed;
+      pending_ |= r == Reject::sequence_old ? hal::kSensorSequenceGap : hal::kSensorMalformed;
       continue;
+    }
+    if (d.seq_missed > 0 || d.seq_restart) {  // accepted, but frames were lost, late or the node restarted
+      c_.sequence_gaps += d.seq_missed > 0 ? 1u : 0u;
+      c_.frames_missed += d.seq_missed;
+      c_.sequence_restarts += d.seq_restart ? 1u : 0u;
+      pending_ |= hal::kSensorSequenceGap;
     }
     const std::int64_t now = rx_ns > 0 ? rx_ns : mono_now_ns();  // receive time of this frame
     if (d.kind == MessageKind::heartbeat) {

@@ -36,6 +36,7 @@ std::string_view to_string(Reject r) noexcept {
     case Reject::out_of_range: return "out_of_range";
     case Reject::sequence_repeat: return "sequence_repeat";
     case Reject::sequence_gap: return "sequence_gap";
+    case Reject::sequence_old: return "sequence_old";
   }
   return "unknown";
 }
@@ -50,25 +51,33 @@ std::uint8_t crc8_sae_j1850(const std::uint8_t* data, std::size_t n) noexcept {
   return static_cast<std::uint8_t>(crc ^ 0xFF);
 }
 
-Reject SequenceTracker::check_and_accept(MessageKind kind, std::uint8_t seq) noexcept {
+SeqVerdict SequenceTracker::check_and_accept(MessageKind kind, std::uint8_t seq) noexcept {
   const auto k = static_cast<std::size_t>(kind);
+  SeqVerdict v;
   if (have_[k]) {
-    if (seq == last_[k]) return Reject::sequence_repeat;  // tracker unchanged
-    const auto expected = static_cast<std::uint8_t>(last_[k] + 1);
-    if (seq != expected) {
-      last_[k] = seq;  // resync: the next frame is in order again
-      return Reject::sequence_gap;
+    const auto ahead = static_cast<std::uint8_t>(seq - last_[k]);  // mod 256
+    if (ahead == 0) return {Reject::sequence_repeat, 0, false};   // tracker unchanged
+    if (ahead > 128) {  // behind by 1..127: late, never the newest sample
+      const bool extends = run_[k] > 0 && seq == static_cast<std::uint8_t>(run_last_[k] + 1);
+      run_[k] = extends ? static_cast<std::uint8_t>(run_[k] + 1) : std::uint8_t{1};
+      run_last_[k] = seq;
+      if (run_[k] < kSeqRestartRun) return {Reject::sequence_old, 0, false};
+      v.restart = true;  // the node restarted its SEQ: follow it
+    } else {
+      v.missed = static_cast<std::uint8_t>(ahead - 1);
     }
   }
   have_[k] = true;
   last_[k] = seq;
-  return Reject::none;
+  run_[k] = 0;
+  return v;
 }
 
 void SequenceTracker::prime(MessageKind kind, std::uint8_t last_seq) noexcept {
   const auto k = static_cast<std::size_t>(kind);
   have_[k] = true;
   last_[k] = last_seq;
+  run_[k] = 0;
 }
 
 Reject decode(const Frame& f, Decoded& out) noexcept {
@@ -121,8 +130,10 @@ Reject decode(const Frame& f, Decoded& out, SequenceTracker& seq) noexcept {
   Decoded d{};
   const Reject r = decode(f, d);
   if (r != Reject::none) return r;
-  const Reject s = seq.check_and_accept(d.kind, d.seq);
-  if (s != Reject::none) return s;
+  const SeqVerdict v = seq.check_and_accept(d.kind, d.seq);
+  if (v.reject != Reject::none) return v.reject;
+  d.seq_missed = v.missed;
+  d.seq_restart = v.restart;
   out = d;
   return Reject::none;
 }

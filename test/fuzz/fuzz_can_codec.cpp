@@ -4,7 +4,9 @@
 //  - decode never reads outside Frame::data whatever the dlc (ASan), never crashes;
 //  - an accepted frame re-encodes to exactly the same id, dlc and 8 bytes (the codec
 //    is a bijection on valid frames, so nothing "accepted" was silently altered);
-//  - the tracker rejects a frame it just accepted when it is replayed (sequence_repeat).
+//  - the tracker rejects a frame it just accepted when it is replayed (sequence_repeat);
+//  - a frame the tracker rejects as old leaves the last accepted SEQ where it was (the next
+//    replay of the last accepted frame is still a repeat).
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -33,6 +35,8 @@ Frame reencode(const Decoded& d, bool& ok) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   constexpr std::size_t kRecord = 11;  // 1 id selector, 1 id byte, 1 dlc, 8 payload
   SequenceTracker tracker;
+  Frame last_accepted[kMessageKinds];
+  bool have_accepted[kMessageKinds] = {};
   for (std::size_t off = 0; off + kRecord <= size; off += kRecord) {
     const std::uint8_t* r = data + off;
     Frame f;
@@ -54,9 +58,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     bool ok = false;
     const Frame back = reencode(d, ok);
     if (!ok || !same(back, f)) std::abort();
+    const auto k = static_cast<std::size_t>(d.kind);
+    Decoded d3;
     if (tracked == Reject::none) {
-      Decoded d3;
       if (decode(f, d3, tracker) != Reject::sequence_repeat) std::abort();
+      last_accepted[k] = f;
+      have_accepted[k] = true;
+    } else if (tracked == Reject::sequence_old && have_accepted[k]) {
+      if (decode(last_accepted[k], d3, tracker) != Reject::sequence_repeat) std::abort();
     }
   }
   return 0;

@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from pmilc_tools.can_vectors import build_vectors, render
-from pmilc_tools.io_codec import (NODE_HEARTBEAT, SENSOR, VALVE_SETPOINT, FrameError, IoCodec, SequenceTracker,
-                                  crc8_sae_j1850)
+from pmilc_tools.io_codec import (NODE_HEARTBEAT, REASONS, SENSOR, SEQ_RESTART_RUN, VALVE_SETPOINT, FrameError,
+                                  IoCodec, SequenceTracker, crc8_sae_j1850)
 
 ROOT = Path(__file__).resolve().parents[2]
 VECTORS = ROOT / "test" / "vectors" / "can_frames.json"
@@ -111,16 +111,36 @@ def test_garbage_never_raises_anything_but_frame_error(codec: IoCodec):
 def test_sequence_tracker_semantics(codec: IoCodec):
     t = SequenceTracker()
     for seq in (254, 255, 0, 1):  # wrap is in order
-        codec.decode(*codec.encode_setpoint(1.0, True, seq), tracker=t)
+        assert codec.decode(*codec.encode_setpoint(1.0, True, seq), tracker=t).seq_missed == 0
     with pytest.raises(FrameError, match="sequence_repeat"):
         codec.decode(*codec.encode_setpoint(1.0, True, 1), tracker=t)
-    with pytest.raises(FrameError, match="sequence_gap"):
-        codec.decode(*codec.encode_setpoint(1.0, True, 5), tracker=t)
-    codec.decode(*codec.encode_setpoint(1.0, True, 6), tracker=t)  # resynced after the gap
+    assert codec.decode(*codec.encode_setpoint(1.0, True, 5), tracker=t).seq_missed == 3  # gap: accepted
+    with pytest.raises(FrameError, match="sequence_old"):  # late frame: dropped, no resync
+        codec.decode(*codec.encode_setpoint(1.0, True, 4), tracker=t)
+    assert codec.decode(*codec.encode_setpoint(1.0, True, 6), tracker=t).seq_missed == 0  # still at 5
     # Trackers are per message: a sensor SEQ does not interfere.
     codec.decode(*codec.encode(SENSOR, {"POSITION_ADC": 0, "PRESSURE_ADC": 0, "PRESSURE_VALID": 0, "ADC_FAULT": 0,
                                         "VALVE_FAULT": 0, "SETPOINT_REJECTED": 0, "VALVE_ENABLED": 0,
                                         "SETPOINT_SEQ_ECHO": 0, "SEQ": 6}), tracker=t)
+
+
+def test_random_reordering_never_makes_an_old_sample_newest():
+    """Any stream whose frames are displaced by < SEQ_RESTART_RUN positions: accepted SEQs strictly
+    increase (unwrapped), and every frame that is the newest so far is accepted."""
+    rng = random.Random(3)
+    for _ in range(200):
+        n = 600
+        order = sorted(range(n), key=lambda i: i + rng.uniform(0, 4))  # local shuffles, displacement ≤ 4
+        t, newest, best = SequenceTracker(), -1, -1
+        for i in order:
+            try:
+                t.check_and_accept(SENSOR, i % 256)
+                assert i > newest, (i, newest)
+                newest = i
+            except FrameError as e:
+                assert e.reason in ("sequence_old",) and i < best, (i, best, e)
+            best = max(best, i)
+        assert newest == best  # the newest frame always got through
 
 
 def test_committed_vectors_are_current(codec: IoCodec):
@@ -147,7 +167,8 @@ def test_shared_vectors_valid_decode_exactly(codec: IoCodec):
 def test_shared_vectors_every_malformed_rejected_with_reason(codec: IoCodec):
     vec = json.loads(VECTORS.read_text())
     reasons = {e["reason"] for e in vec["malformed"]}
-    assert reasons == set(vec["reasons_in_check_order"])  # every reason has at least one case
+    # Every reason the codec can return has at least one case; a retired code has none.
+    assert reasons == set(vec["reasons_in_check_order"]) - set(vec["retired_reasons"]) == set(REASONS) - {"sequence_gap"}
     for e in vec["malformed"]:
         t = SequenceTracker()
         if "prev_seq" in e:
@@ -155,3 +176,24 @@ def test_shared_vectors_every_malformed_rejected_with_reason(codec: IoCodec):
         with pytest.raises(FrameError) as err:
             codec.decode(e["id"], bytes.fromhex(e["data"]), t)
         assert err.value.reason == e["reason"], e["name"]
+
+
+def test_shared_sequence_streams(codec: IoCodec):
+    """Each stream through one tracker: the verdicts the C++ test (test_hw_codec) checks too."""
+    vec = json.loads(VECTORS.read_text())
+    assert vec["seq_restart_run"] == SEQ_RESTART_RUN and len(vec["sequences"]) >= 10
+    verdicts = set()
+    for case in vec["sequences"]:
+        t = SequenceTracker()
+        if "prev_seq" in case:
+            t.accept(case["message"], case["prev_seq"])
+        for i, f in enumerate(case["frames"]):
+            where = f"{case['name']} frame {i}"
+            try:
+                d = codec.decode(case["id"], bytes.fromhex(f["data"]), t)
+                got = {"verdict": "none", "seq_missed": d.seq_missed, "seq_restart": d.seq_restart}
+            except FrameError as e:
+                got = {"verdict": e.reason}
+            assert got == {k: v for k, v in f.items() if k not in ("data", "seq")}, where
+            verdicts.add("restart" if got.get("seq_restart") else "gap" if got.get("seq_missed") else got["verdict"])
+    assert verdicts == {"none", "gap", "restart", "sequence_old", "sequence_repeat"}

@@ -76,7 +76,7 @@ def test_rejected_setpoint_is_flagged_in_the_next_sample_only():
     node.on_frame(fid, bytes([data[0] ^ 1]) + data[1:], now=0.0)  # bad CRC
     assert decode(sensors(node.tick(0.0))[0]).raw["SETPOINT_REJECTED"] == 1
     assert decode(sensors(node.tick(0.001))[0]).raw["SETPOINT_REJECTED"] == 0
-    node.on_frame(*setpoint(3.0, True, 5), now=0.002)  # gap: rejected too (codec rule)
+    node.on_frame(*setpoint(3.0, True, 255), now=0.002)  # 1 behind the last accepted (0): sequence_old
     assert decode(sensors(node.tick(0.002))[0]).raw["SETPOINT_REJECTED"] == 1
 
 
@@ -93,9 +93,8 @@ def test_drop_skips_frames_but_advances_seq():
     tr = SequenceTracker()
     for o in out[:5]:
         CODEC.decode(*sensors(o)[0], tracker=tr)
-    with pytest.raises(FrameError) as e:
-        CODEC.decode(*sensors(out[10])[0], tracker=tr)
-    assert e.value.reason == "sequence_gap"
+    d = CODEC.decode(*sensors(out[10])[0], tracker=tr)  # accepted: the newest data, the gap counted
+    assert d.raw["SEQ"] == 10 and d.seq_missed == 5
 
 
 def test_corrupt_gives_bad_checksum():
@@ -124,6 +123,16 @@ def test_reorder_swaps_pairs():
     out = run_with(Fault("reorder", 0.004, 0.004))
     seqs = [decode(f).raw["SEQ"] for o in out[:10] for f in sensors(o)]
     assert seqs[:8] == [0, 1, 2, 3, 5, 4, 7, 6]
+    # Through a host tracker: each swapped pair costs its one late frame (sequence_old), nothing more,
+    # and the accepted SEQs only ever go forward.
+    tr, accepted, old = SequenceTracker(), [], 0
+    for f in (f for o in out[:10] for f in sensors(o)):
+        try:
+            accepted.append(CODEC.decode(*f, tracker=tr).raw["SEQ"])
+        except FrameError as e:
+            assert e.reason == "sequence_old", e
+            old += 1
+    assert old == 2 and accepted == [0, 1, 2, 3, 5, 7, 8, 9]
 
 
 def test_duplicate_sends_each_frame_twice_and_the_copy_is_a_repeat():
@@ -199,10 +208,7 @@ def test_emulator_process_over_pmilc_unix(tmp_path):
             seq = (seq + 1) % 256
             msg = bus.recv(timeout=0.01)
             if msg is not None and msg.arbitration_id == SENSOR_ID:
-                try:
-                    got.append(CODEC.decode(msg.arbitration_id, bytes(msg.data), tr))
-                except FrameError as e:
-                    assert e.reason == "sequence_gap", e  # a slow reader may miss none on this link; tolerate gaps only
+                got.append(CODEC.decode(msg.arbitration_id, bytes(msg.data), tr))  # a gap is accepted; nothing else may fail
         bus.shutdown()
         assert len(got) >= 100
         assert got[-1].raw["VALVE_ENABLED"] == 1

@@ -200,13 +200,16 @@ TEST_F(HwBackendTest, MalformedAndGapAreFlaggedOnceAndNeverReachTheSample) {
   EXPECT_EQ(out.position_m, 0.0);               // still the last good one
   EXPECT_EQ(be->counters().rejected[static_cast<std::size_t>(Reject::bad_checksum)], 1u);
   EXPECT_EQ(be->counters().link_errors, 1u);
-  // seq was consumed by the corrupt frame: the next good frame skips it → gap (rejected, resync).
+  // seq was consumed by the corrupt frame: the next good frame skips it → a gap: flagged, and the
+  // frame is the new sample (it is the newest data).
   ASSERT_TRUE(node.send(sensor(33000, seq++)));
   settle();
   ASSERT_TRUE(be->read(mono_ns(), out));
-  EXPECT_TRUE(out.status & hal::kSensorSequenceGap);
-  EXPECT_FALSE(out.status & hal::kSensorMalformed);  // cleared after one report
-  ASSERT_TRUE(node.send(sensor(33000, static_cast<std::uint8_t>(seq - 1))));  // repeats the SEQ just resynced to
+  EXPECT_EQ(out.status, hal::kSensorSequenceGap);    // Malformed cleared after one report; not stale
+  EXPECT_EQ(out.position_m, 232 * (0.1 / 65536.0));  // 33000 − 32768 counts
+  EXPECT_EQ(be->counters().sequence_gaps, 1u);
+  EXPECT_EQ(be->counters().frames_missed, 1u);
+  ASSERT_TRUE(node.send(sensor(33000, static_cast<std::uint8_t>(seq - 1))));  // repeats the SEQ just accepted
   ASSERT_TRUE(node.send(sensor(33001, seq++)));
   settle();
   ASSERT_TRUE(be->read(mono_ns(), out));
@@ -214,32 +217,63 @@ TEST_F(HwBackendTest, MalformedAndGapAreFlaggedOnceAndNeverReachTheSample) {
   EXPECT_EQ(out.position_m, 233 * (0.1 / 65536.0));
 }
 
-// A duplicated frame is a repeat, a swapped pair two gaps plus one for the in-order frame after
-// it (the tracker resynced to the older SEQ): none of them is a sample; the counters and the
-// summary line the daemon publishes at stop say so.
+// A duplicated frame is a repeat; of a swapped pair the first (newer) frame is taken as a gap and
+// the late one dropped as sequence_old, without resyncing, so the in-order frames after it are
+// samples: one swapped pair costs exactly its late frame. The counters and the summary line the
+// daemon publishes at stop say so.
 TEST_F(HwBackendTest, DuplicatedAndSwappedFramesAreCountedNeverSamples) {
   start();
   hal::SensorSample out;
   ASSERT_TRUE(be->read(mono_ns(), out));
   const std::uint64_t samples0 = be->counters().samples;
   const std::uint8_t s0 = seq;
+  const auto at = [s0](int i) { return static_cast<std::uint8_t>(s0 + i); };
   const Frame a = sensor(33000, s0);
-  for (const Frame& f : {a, a, sensor(33002, static_cast<std::uint8_t>(s0 + 2)), sensor(33001, static_cast<std::uint8_t>(s0 + 1)),
-                         sensor(33003, static_cast<std::uint8_t>(s0 + 3)), sensor(33004, static_cast<std::uint8_t>(s0 + 4))})
+  for (const Frame& f : {a, a, sensor(33002, at(2)), sensor(33001, at(1)), sensor(33003, at(3)), sensor(33004, at(4))})
     ASSERT_TRUE(node.send(f));
   settle();
   ASSERT_TRUE(be->read(mono_ns(), out));
   EXPECT_EQ(out.status, hal::kSensorMalformed | hal::kSensorSequenceGap);
-  EXPECT_EQ(out.position_m, 236 * (0.1 / 65536.0));  // the last in-order frame (33004 − 32768 counts)
+  EXPECT_EQ(out.position_m, 236 * (0.1 / 65536.0));  // the newest frame (33004 − 32768 counts)
   const HwCounters& c = be->counters();
-  EXPECT_EQ(c.samples - samples0, 2u);  // a and the last one
+  EXPECT_EQ(c.samples - samples0, 4u);  // a, s0+2, s0+3, s0+4: only the copy and the late s0+1 are not
   EXPECT_EQ(c.rejected[static_cast<std::size_t>(Reject::sequence_repeat)], 1u);
-  EXPECT_EQ(c.rejected[static_cast<std::size_t>(Reject::sequence_gap)], 3u);
+  EXPECT_EQ(c.rejected[static_cast<std::size_t>(Reject::sequence_old)], 1u);
+  EXPECT_EQ(c.rejected[static_cast<std::size_t>(Reject::sequence_gap)], 0u);  // a gap is no rejection
+  EXPECT_EQ(c.sequence_gaps, 1u);
+  EXPECT_EQ(c.frames_missed, 1u);
+  // A late frame alone: dropped, reported as a sequence event (not malformed), the sample unchanged.
+  ASSERT_TRUE(node.send(sensor(40000, at(2))));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_EQ(out.status, hal::kSensorSequenceGap | hal::kSensorStale);
+  EXPECT_EQ(out.position_m, 236 * (0.1 / 65536.0));
   const std::string line = summary(c);
   EXPECT_EQ(line.rfind("hw link: samples=" + std::to_string(c.samples) + " ", 0), 0u) << line;
-  for (const char* want : {" sequence_repeat=1 ", " sequence_gap=3 ", " bad_checksum=0 ", " link_errors=0 "})
+  for (const char* want : {" sequence_repeat=1 ", " sequence_gap=1 ", " sequence_old=2 ", " frames_missed=1 ",
+                           " sequence_restarts=0 ", " bad_checksum=0 ", " link_errors=0 "})
     EXPECT_NE(line.find(want), std::string::npos) << want << " in " << line;
   EXPECT_EQ(line.find('\n'), std::string::npos);
+}
+
+// The node reboots: its SEQ starts again at 0, behind the last accepted one. After kSeqRestartRun
+// consecutive frames the backend follows it (the run's last frame is the sample), counted once.
+TEST_F(HwBackendTest, NodeSeqRestartIsFollowedAfterTheRun) {
+  start();
+  hal::SensorSample out;
+  for (int i = 0; i < 40; ++i) ASSERT_TRUE(node.send(sensor(33000, seq++)));  // last accepted SEQ ≥ 40
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  const std::uint64_t samples0 = be->counters().samples;
+  for (std::uint8_t s = 0; s < kSeqRestartRun + 2; ++s) ASSERT_TRUE(node.send(sensor(static_cast<std::uint16_t>(34000 + s), s)));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  const HwCounters& c = be->counters();
+  EXPECT_EQ(c.rejected[static_cast<std::size_t>(Reject::sequence_old)], kSeqRestartRun - 1u);
+  EXPECT_EQ(c.sequence_restarts, 1u);
+  EXPECT_EQ(c.samples - samples0, 3u);  // the run's last frame and the two after it
+  EXPECT_EQ(out.position_m, (34000 + kSeqRestartRun + 1 - 32768) * (0.1 / 65536.0));
+  EXPECT_TRUE(out.status & hal::kSensorSequenceGap);
 }
 
 TEST_F(HwBackendTest, NodeFlagsMapToStatusBits) {

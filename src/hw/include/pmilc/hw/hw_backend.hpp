@@ -6,7 +6,8 @@
 // CLOCK_MONOTONIC at its receipt (the kernel receive timestamp, SO_TIMESTAMPNS, where
 // the link has one, so the age includes the time the frame waited in the socket); reports (hal::SensorStatus):
 //   kSensorStale          no new sample since the last read, or age > max_sample_age
-//   kSensorSequenceGap    a SENSOR/heartbeat sequence gap since the last read
+//   kSensorSequenceGap    a SENSOR/heartbeat SEQ gap (frame still taken), a late frame dropped
+//                         (sequence_old) or a node SEQ restart, since the last read
 //   kSensorMalformed      a frame rejected for wrong DLC, CRC, reserved bits, range, repeat,
 //                         or a link-level bad frame, since the last read
 //   kSensorOutOfRange     position counts outside the calibrated [adc_min, adc_max]
@@ -31,7 +32,10 @@
 namespace pmilc::hw {
 
 struct HwCounters {
-  std::array<std::uint64_t, kRejectKinds> rejected{};  // by Reject (index 0 unused)
+  std::array<std::uint64_t, kRejectKinds> rejected{};  // by Reject (index 0 unused; sequence_gap stays 0)
+  std::uint64_t sequence_gaps = 0;      // accepted frames whose SEQ skipped ahead (summary: sequence_gap)
+  std::uint64_t frames_missed = 0;      // SEQs skipped by those gaps (late frames among them: sequence_old)
+  std::uint64_t sequence_restarts = 0;  // node SEQ restarts followed (SequenceTracker, kSeqRestartRun)
   std::uint64_t link_errors = 0;        // transport-level bad frames
   std::uint64_t samples = 0;            // accepted SENSOR frames
   std::uint64_t heartbeats = 0;         // accepted heartbeats

@@ -1,7 +1,8 @@
 // Frame codec of the rig's I/O node CAN protocol (docs/pmilc_io.dbc), the C++ twin of
 // python/pmilc_tools/io_codec.py: same layout, same rejection reasons, same check order
 //   unknown_id, wrong_dlc, bad_checksum, reserved_bits_set, out_of_range,
-//   sequence_repeat, sequence_gap
+//   sequence_repeat, sequence_old
+// (sequence_gap keeps its code but is no rejection since issue #7: see SequenceTracker).
 // Pure: no sockets, no allocation, noexcept. Raw values only (calibration is calibration.hpp).
 #pragma once
 
@@ -27,9 +28,10 @@ enum class Reject : std::uint8_t {
   reserved_bits_set,
   out_of_range,
   sequence_repeat,
-  sequence_gap,
+  sequence_gap,  // never returned since issue #7 (a gap is accepted, Decoded::seq_missed); code kept
+  sequence_old,  // SEQ 1..127 behind the last accepted one: a reordered (late) frame
 };
-inline constexpr std::size_t kRejectKinds = 8;  // including none
+inline constexpr std::size_t kRejectKinds = 9;  // including none (append-only)
 // The Python codec's reason strings ("none" for an accepted frame).
 [[nodiscard]] std::string_view to_string(Reject r) noexcept;
 
@@ -74,27 +76,54 @@ struct Decoded {
   Heartbeat heartbeat{};     // valid when kind == heartbeat
   std::uint8_t seq = 0;      // SEQ of whichever message
   std::uint8_t crc = 0;      // byte 7
+  // Set by the tracking decode(): frames skipped before this one (SEQ ahead by seq_missed + 1),
+  // and whether it was accepted as a node restart (see SequenceTracker).
+  std::uint8_t seq_missed = 0;
+  bool seq_restart = false;
 };
 
 // CRC-8/SAE-J1850: poly 0x1D, init 0xFF, no reflection, xorout 0xFF (check("123456789") = 0x4B).
 [[nodiscard]] std::uint8_t crc8_sae_j1850(const std::uint8_t* data, std::size_t n) noexcept;
 
-// Per-message SEQ tracking, as the Python SequenceTracker: a repeat is rejected and leaves
-// the tracker unchanged; a gap is rejected and resynchronises to the new SEQ.
+// A restart (node reboot: its SEQ starts again) is told from reordering by this many consecutive
+// frames behind the last accepted one, each SEQ one above the previous: the last of them is
+// accepted and the tracker resyncs to it. Reordering never produces such a run unless a block of
+// this many frames is overtaken as a whole (at 1 kHz: 8 ms late); a restart costs 7 samples.
+inline constexpr std::uint8_t kSeqRestartRun = 8;
+
+struct SeqVerdict {
+  Reject reject = Reject::none;  // none, sequence_repeat or sequence_old
+  std::uint8_t missed = 0;       // accepted after a gap: frames skipped
+  bool restart = false;          // accepted as the end of a restart run
+};
+
+// Per-message SEQ tracking, as the Python SequenceTracker. With d = (seq − last) mod 256:
+//   d == 0        sequence_repeat (duplicate or frozen frame), tracker unchanged;
+//   d == 1        in order, accepted;
+//   2 ≤ d ≤ 128   gap: accepted (it is the newest data), d − 1 frames missed;
+//   d ≥ 129       sequence_old (1..127 behind: a late frame), tracker NOT resynced, so an old
+//                 sample never becomes the newest; kSeqRestartRun of them in a row, SEQ +1
+//                 each, are a restart: the last one is accepted and the tracker resyncs.
+// The first frame of a message (or after reset()) is accepted with any SEQ.
 class SequenceTracker {
  public:
-  [[nodiscard]] Reject check_and_accept(MessageKind kind, std::uint8_t seq) noexcept;
+  [[nodiscard]] SeqVerdict check_and_accept(MessageKind kind, std::uint8_t seq) noexcept;
   void prime(MessageKind kind, std::uint8_t last_seq) noexcept;
-  void reset() noexcept { have_ = {}; }
+  void reset() noexcept {
+    have_ = {};
+    run_ = {};
+  }
 
  private:
   std::array<bool, kMessageKinds> have_{};
   std::array<std::uint8_t, kMessageKinds> last_{};
+  std::array<std::uint8_t, kMessageKinds> run_{};       // length of the current run of old frames
+  std::array<std::uint8_t, kMessageKinds> run_last_{};  // SEQ of that run's latest frame
 };
 
 // Validates and decodes one frame; out is filled only when Reject::none is returned.
 [[nodiscard]] Reject decode(const Frame& f, Decoded& out) noexcept;
-// The same, then the SEQ check against (and update of) the tracker.
+// The same, then the SEQ check against (and update of) the tracker; fills out.seq_missed/seq_restart.
 [[nodiscard]] Reject decode(const Frame& f, Decoded& out, SequenceTracker& seq) noexcept;
 
 // Encoders fill the CRC; they return false (and leave f untouched) for an out-of-range value.
