@@ -57,6 +57,19 @@ T& cached(core::ControllerKind kind, Make make) {
   return *slot;
 }
 
+// Supervisor limits widened (state, plausible range) and the trial-level trips off (sensor
+// stuck, tracking error, valve not following), so no law trips and every timed tick takes
+// the law's full path; the supervisor still runs every check.
+inline void widen_supervisor(daemon::DaemonConfig& cfg) {
+  cfg.supervisor.ks1_m = cfg.supervisor.ks2_mps = 1e3;
+  cfg.supervisor.position_min_m = -1e3;
+  cfg.supervisor.position_max_m = 1e3;
+  cfg.supervisor.stuck_command_span_Pa = 0.0;  // 0 disables
+  cfg.supervisor.stuck_reference_span_m = 0.0;
+  cfg.supervisor.tracking_error_max_m = 0.0;
+  cfg.supervisor.valve_follow_error_Pa = 0.0;
+}
+
 inline constexpr core::ControllerKind kAllLaws[] = {core::ControllerKind::rcilc, core::ControllerKind::rcilc_paper,
                                                     core::ControllerKind::pd_ilc, core::ControllerKind::inverse_ilc,
                                                     core::ControllerKind::noilc};

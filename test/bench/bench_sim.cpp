@@ -59,10 +59,7 @@ void BM_SimBackendReadWrite(benchmark::State& st) {
 void BM_WholeTick(benchmark::State& st, ControllerKind kind) {
   pmilc::bench::TickRig& rig = pmilc::bench::cached<pmilc::bench::TickRig>(kind, [kind] {
     pmilc::daemon::DaemonConfig cfg = pmilc::bench::load_config();
-    // Widened state limits: no law trips, so every tick takes the law's full path.
-    cfg.supervisor.ks1_m = cfg.supervisor.ks2_mps = 1e3;
-    cfg.supervisor.position_min_m = -1e3;
-    cfg.supervisor.position_max_m = 1e3;
+    pmilc::bench::widen_supervisor(cfg);  // no law trips: every tick takes the law's full path
     pmilc::config::Scenario s = cfg.scenario;
     s.controller.kind = kind;
     return std::make_unique<pmilc::bench::TickRig>(s, cfg.supervisor);

@@ -92,9 +92,7 @@ int main(int argc, char** argv) {
 
 int run(int trials, long ticks, int priority, const std::string& json) {
   pmilc::daemon::DaemonConfig cfg = pmilc::bench::load_config();
-  cfg.supervisor.ks1_m = cfg.supervisor.ks2_mps = 1e3;  // never trip on the state (see above)
-  cfg.supervisor.position_min_m = -1e3;
-  cfg.supervisor.position_max_m = 1e3;
+  pmilc::bench::widen_supervisor(cfg);  // never trip (see above)
   if (priority > 0) {
     pmilc::runtime::RealtimeRequest rq;
     rq.priority = priority;
