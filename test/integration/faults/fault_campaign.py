@@ -40,6 +40,8 @@ from pmilc_lcm import pmilc_buffers_t, pmilc_command_t, pmilc_event_t, pmilc_sta
 import state_reader  # noqa: E402
 
 BASE = open(os.path.join(SRC, "short-trial.toml")).read()
+# The shipped default config (product rcilc, T = 2 s): cases that prove a default catches a fault.
+DEFAULT_CFG = open(os.path.join(SRC, "..", "..", "configs", "default.toml")).read()
 
 
 def fail(msg):
@@ -60,8 +62,8 @@ def edit(text, old, new):
     return text.replace(old, new, 1)
 
 
-def config(name, edits=(), faults=(), extra=""):
-    text = BASE
+def config(name, edits=(), faults=(), extra="", base=None):
+    text = BASE if base is None else base
     for old, new in edits:
         text = edit(text, old, new)
     for kind, trial, start, dur, mag in faults:
@@ -197,7 +199,12 @@ FAULTS = {
     # Without a fault, with a 20 ms valve lag, 4 trials ran without this trip (measured).
     "valve_stuck_pressure": dict(faults=[("valve-stuck", 3, 0.2, 0.25, 0.0)], reason=14, ticks=(66, 130),
                                  edits=[("pressure_sensor = false", "pressure_sensor = true")]),
-    # The same stuck valve under the defaults, no pressure reading: the gap that remains (no trip).
+    # The same stuck valve under configs/default.toml (product rcilc, N = 2000, no pressure reading): its
+    # tracking_error_max_m = 2.5 mm catches it: |z1| passes 2.5 mm at k ≈ 374, + 50 ms window → 224 ticks
+    # after k0 (measured; the sim is deterministic, late ticks move it a few ticks: bound 200..260).
+    "valve_stuck_shipped_default": dict(faults=[("valve-stuck", 3, 0.2, 0.25, 0.0)], reason=13, ticks=(200, 260),
+                                        base=DEFAULT_CFG, n=2000),
+    # The same stuck valve under the supervisor's built-in defaults (20 mm), no pressure reading: the gap that remains (no trip).
     "valve_stuck_default": dict(faults=[("valve-stuck", 3, 0.2, 0.25, 0.0)], reason=None),
 }
 
@@ -214,7 +221,8 @@ def gap_case(name, spec, r, bus, state):
 
 def fault_case(name):
     spec = FAULTS[name]
-    cfg, d = config(name, spec.get("edits", []), spec["faults"])
+    cfg, d = config(name, spec.get("edits", []), spec["faults"], base=spec.get("base"))
+    n = spec.get("n", N)  # ticks per trial of the base config
     state = os.path.join(d, "state")
     r, bus = run_daemon(cfg, state, 4)
     check(r.returncode == 0, f"daemon ran all 4 trials and exited 0 (got {r.returncode}: {r.stderr.strip()[-300:]})")
@@ -233,7 +241,7 @@ def fault_case(name):
     sts = bus.states()
     after = [s for s in sts if (s.trial, s.k) >= (3, e.k)]
     before = [s for s in sts if (s.trial, s.k) < (3, e.k)]
-    check(len(after) > 0.9 * (2 * N - e.k) and all(s.valve_pressure == SAFE_PA and s.supervisor_state == 1 for s in after),
+    check(len(after) > 0.9 * (2 * n - e.k) and all(s.valve_pressure == SAFE_PA and s.supervisor_state == 1 for s in after),
           f"all {len(after)} states from the trip on: valve_pressure = {SAFE_PA:.0f} Pa, supervisor tripped")
     check(before and all(s.supervisor_state == 0 for s in before), "no trip before the fault")
     bufs = bus.buffers()
