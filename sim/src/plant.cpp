@@ -115,30 +115,49 @@ double Plant::acceleration(double x_s_m, double v_mps, double pressure_Pa, Dampi
   return m.acceleration(x_s_m - x0_m_, v_mps, pressure_Pa - P0_Pa_) + d;
 }
 
+namespace {
+// One classical RK4 substep of (x_s, v) under ẍ_s = acc(x, v); also returns the velocities
+// at which stages 2–4 evaluate acc (where a Coulomb sgn(v) is read).
+struct Substep {
+  double x, v, v2, v3, v4;
+};
+template <typename Acc>
+Substep rk4_substep(double x, double v, double h, Acc acc) noexcept {
+  const double h2 = 0.5 * h;
+  const double k1x = v, k1v = acc(x, v);
+  const double k2x = v + h2 * k1v, k2v = acc(x + h2 * k1x, k2x);
+  const double k3x = v + h2 * k2v, k3v = acc(x + h2 * k2x, k3x);
+  const double k4x = v + h * k3v, k4v = acc(x + h * k3x, k4x);
+  return {x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x), v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
+          k2x, k3x, k4x};
+}
+// Perfectly inelastic end stops: sit on the stop, no velocity into it.
+void clamp_to_stops(double& x, double& v, double lo, double hi) noexcept {
+  if (x < lo) {
+    x = lo;
+    v = std::max(v, 0.0);
+  } else if (x > hi) {
+    x = hi;
+    v = std::min(v, 0.0);
+  }
+}
+}  // namespace
+
 void Plant::step_reference(double P) noexcept {
   if (P > state_.pressure_Pa) state_.damping_branch = DampingBranch::inflation;
   else if (P < state_.pressure_Pa) state_.damping_branch = DampingBranch::deflation;
   state_.pressure_Pa = P;
   const DampingBranch br = state_.damping_branch;
+  const auto acc = [&](double x, double v) noexcept { return acceleration(x, v, P, br); };
   const double h = tick_s_ / substeps_;
+  const double lo = end_stop_.min_contraction_m, hi = end_stop_.max_contraction_m;
   for (int i = 0; i < substeps_; ++i) {
-    const double x = state_.x_s_m, v = state_.v_mps;
-    const double k1x = v, k1v = acceleration(x, v, P, br);
-    const double k2x = v + 0.5 * h * k1v, k2v = acceleration(x + 0.5 * h * k1x, k2x, P, br);
-    const double k3x = v + 0.5 * h * k2v, k3v = acceleration(x + 0.5 * h * k2x, k3x, P, br);
-    const double k4x = v + h * k3v, k4v = acceleration(x + h * k3x, k4x, P, br);
-    state_.x_s_m = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-    state_.v_mps = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-    if (state_.x_s_m < end_stop_.min_contraction_m) {
-      state_.x_s_m = end_stop_.min_contraction_m;
-      state_.v_mps = std::max(state_.v_mps, 0.0);
-    } else if (state_.x_s_m > end_stop_.max_contraction_m) {
-      state_.x_s_m = end_stop_.max_contraction_m;
-      state_.v_mps = std::min(state_.v_mps, 0.0);
-    }
+    const Substep r = rk4_substep(state_.x_s_m, state_.v_mps, h, acc);
+    state_.x_s_m = r.x;
+    state_.v_mps = r.v;
+    clamp_to_stops(state_.x_s_m, state_.v_mps, lo, hi);
   }
-  state_.at_end_stop =
-      state_.x_s_m <= end_stop_.min_contraction_m || state_.x_s_m >= end_stop_.max_contraction_m;
+  state_.at_end_stop = state_.x_s_m <= lo || state_.x_s_m >= hi;
   ++state_.ticks;
 }
 
@@ -168,23 +187,6 @@ Plant::TickCoefficients Plant::tick_coefficients(double P, DampingBranch br) con
   return c;
 }
 
-namespace {
-// One classical RK4 substep of (x_s, v) under ẍ_s = acc(x, v); also returns the velocities
-// at which stages 2–4 evaluate acc (where a Coulomb sgn(v) is read).
-struct Substep {
-  double x, v, v2, v3, v4;
-};
-template <typename Acc>
-Substep rk4_substep(double x, double v, double h, Acc acc) noexcept {
-  const double h2 = 0.5 * h;
-  const double k1x = v, k1v = acc(x, v);
-  const double k2x = v + h2 * k1v, k2v = acc(x + h2 * k1x, k2x);
-  const double k3x = v + h2 * k2v, k3v = acc(x + h2 * k2x, k3x);
-  const double k4x = v + h * k3v, k4v = acc(x + h * k3x, k4x);
-  return {x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x), v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
-          k2x, k3x, k4x};
-}
-}  // namespace
 
 void Plant::step(double P) noexcept {
   // Piecewise B of (1): inflation while the pressure rises, deflation while it falls;
@@ -224,14 +226,7 @@ void Plant::step(double P) noexcept {
       x = r.x;
       v = r.v;
     }
-    // Perfectly inelastic end stops: sit on the stop, no velocity into it.
-    if (x < lo) {
-      x = lo;
-      v = std::max(v, 0.0);
-    } else if (x > hi) {
-      x = hi;
-      v = std::min(v, 0.0);
-    }
+    clamp_to_stops(x, v, lo, hi);
   }
   state_.x_s_m = x;
   state_.v_mps = v;
