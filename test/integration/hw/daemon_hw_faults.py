@@ -12,9 +12,10 @@ of PMILC_STATE.utime), requires it ≥ 2 (a good trial before it) and counts tic
   reject        the node rejects every setpoint for 0.3 s (reject-setpoints: corrupted on the way,
                 bad_checksum, SETPOINT_REJECTED in the next SENSOR frame) → sensor-fault trip
   duplicate     every SENSOR frame twice for 1 s: each copy a sequence_repeat, never a sample; no trip
-  reorder_burst SENSOR frames swapped in pairs for 20 ms: 2·pairs + 1 frames rejected as sequence_gap
-                (an old SEQ is never a sample; the first in-order frame after it is a gap too); no trip
-  reorder_long  swapped for 0.5 s: every frame is a gap, no new sample → sensor-stale trip
+  reorder_burst SENSOR frames swapped in pairs for 20 ms: per pair the newer frame is a sample after a
+                one-frame gap and the late one a sequence_old (never a sample, no resync): exactly
+                `pairs` old frames, no sample lost beyond them; no trip
+  reorder_long  swapped for 0.5 s: the same for ~250 pairs; samples keep flowing (every 2 ms), no trip
   lcm_garbage   link = "lcm": ~1 garbage message / 3 ms on PMILC_IO_SENSOR and PMILC_IO_HEARTBEAT
                 (random bytes, wrong type hash, every truncation, valid type with out-of-range
                 fields) from 0.3 s to the end: each one a link error, never a sample, no trip; then
@@ -59,7 +60,7 @@ CASES = {  # emulator faults, link, expected trip reason (None: no trip), trip t
     "reject": (["reject-setpoints@1.25+0.3"], "unix", pmilc_event_t.REASON_SENSOR_FAULT),
     "duplicate": (["duplicate@0.3+1.0"], "unix", None),
     "reorder_burst": (["reorder@1.25+0.02"], "unix", None),
-    "reorder_long": (["reorder@1.25+0.5"], "unix", pmilc_event_t.REASON_SENSOR_STALE),
+    "reorder_long": (["reorder@1.25+0.5"], "unix", None),
     "lcm_garbage": (["drop@1.75"], "lcm", pmilc_event_t.REASON_SENSOR_STALE),
 }
 FAULTS, LINK, REASON = CASES[CASE]
@@ -192,11 +193,25 @@ if REASON is None:
         check(counters.get("sequence_gap", -1) <= emu_stats.get("send_failed", 0),
               f"no gap beyond the node's failed sends ({counters.get('sequence_gap')})")
     else:
+        # Exact on the lossless unix link; a failed send (the node's socket full) can take one old frame or
+        # add one gap each, so the bounds widen by the node's send_failed count (0 in every run measured).
         pairs, failed = emu_stats.get("reordered_pairs", 0), emu_stats.get("send_failed", 0)
-        want = 2 * pairs + 1
-        check(pairs >= 5 and want <= counters.get("sequence_gap", -1) <= want + failed,
-              f"sequence_gap {counters.get('sequence_gap')} = 2 × {pairs} swapped pairs + 1 (+ ≤ {failed} failed sends)")
-        check(counters.get("sequence_repeat", -1) == 0, "nothing counted as a repeat")
+        old, gaps, missed = (counters.get(k, -1) for k in ("sequence_old", "sequence_gap", "frames_missed"))
+        check(pairs >= (5 if CASE == "reorder_burst" else 200), f"{pairs} pairs swapped")
+        check(pairs - failed <= old <= pairs, f"sequence_old {old} = {pairs} swapped pairs (− ≤ {failed} failed sends)")
+        check(pairs - failed <= gaps <= pairs + failed, f"sequence_gap {gaps} = one per pair ({pairs})")
+        check(0 <= missed - old <= failed, f"no sample lost beyond the late frames: frames_missed {missed} − old {old}")
+        check(counters.get("sequence_repeat", -1) == 0 and counters.get("sequence_restarts", -1) == 0,
+              "nothing counted as a repeat or a node restart")
+        # Samples keep flowing while swapped: a pair lands every 2 ms, so no tick's sample is older than
+        # 2 node ticks + the node's Python scheduling stalls (measured max in the RESULT line; bound 20 ms).
+        if t_on is not None:
+            dur = float(FAULTS[0].split("+")[1])
+            window = [s.sample_age_ns for s in states if t_on <= s.utime * 1e-6 <= t_on + dur]
+            worst = max(window, default=-1)
+            print(f"info: RESULT {CASE}: {len(window)} ticks in the fault window, max sample age {worst * 1e-6:.2f} ms")
+            check(len(window) >= 0.9 * dur / DT and 0 <= worst <= 20e6,
+                  f"samples kept flowing: max sample age {worst * 1e-6:.2f} ms ≤ 20 ms over {len(window)} ticks")
 else:
     check(len(trips) == 1 and trips[0].reason == REASON,
           f"one trip event, reason {REASON}: {[(e.reason, e.trial, e.k, e.text) for e in trips]}")

@@ -188,13 +188,14 @@ int main(int argc, char** argv) {
   std::sort(ages.begin(), ages.end());
   const double median_age_ms = static_cast<double>(ages[ages.size() / 2]) * 1e-6;
   std::printf("%s: %zu ticks, %zu with a new sample, median age %.3f ms, p99 age %.3f ms, samples %llu, "
-              "heartbeats %llu, tx %llu, rejected crc %llu repeat %llu gap %llu, trip %s\n",
+              "heartbeats %llu, tx %llu, rejected crc %llu repeat %llu old %llu, gaps %llu, trip %s\n",
               scenario.c_str(), log.size(), fresh, median_age_ms,
               static_cast<double>(ages[ages.size() * 99 / 100]) * 1e-6, static_cast<unsigned long long>(c.samples),
               static_cast<unsigned long long>(c.heartbeats), static_cast<unsigned long long>(c.tx_frames),
               static_cast<unsigned long long>(c.rejected[static_cast<std::size_t>(hw::Reject::bad_checksum)]),
               static_cast<unsigned long long>(c.rejected[static_cast<std::size_t>(hw::Reject::sequence_repeat)]),
-              static_cast<unsigned long long>(c.rejected[static_cast<std::size_t>(hw::Reject::sequence_gap)]),
+              static_cast<unsigned long long>(c.rejected[static_cast<std::size_t>(hw::Reject::sequence_old)]),
+              static_cast<unsigned long long>(c.sequence_gaps),
               std::string(supervisor::to_string(trip)).c_str());
 
   // Latency from the last fresh sample to the first read flagged too old (age > max).
