@@ -62,13 +62,16 @@ bool HwBackend::configure(std::string* error) {
   }
   rx_seq_.reset();
   last_heartbeat_ns_ = mono_now_ns();  // the heartbeat timeout counts from here
-  send_safe();
   // Do not report configured before the node has spoken: the first read must have a sample.
   const std::int64_t deadline = mono_now_ns() + s_.startup_timeout_ns;
   while (!have_sample_ && mono_now_ns() < deadline && t_->up()) {
     t_->wait_readable(10'000'000);
     drain();
   }
+  // Continue the node's setpoint SEQ (its echo: the last one it accepted, maybe from a previous
+  // host run): a restart at 0 could be 1..127 behind it, kSeqRestartRun − 1 setpoints sequence_old.
+  if (have_sample_) tx_seq_ = static_cast<std::uint8_t>(c_.last_seq_echo + 1);
+  send_safe();
   if (!have_sample_) {
     return set_error(error, "hw: no SENSOR frame from the I/O node within " +
                                 std::to_string(static_cast<double>(s_.startup_timeout_ns) * 1e-9) + " s on " +

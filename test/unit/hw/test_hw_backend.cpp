@@ -276,6 +276,31 @@ TEST_F(HwBackendTest, NodeSeqRestartIsFollowedAfterTheRun) {
   EXPECT_TRUE(out.status & hal::kSensorSequenceGap);
 }
 
+// A host restart against a running node: the first setpoint continues the node's SETPOINT_SEQ_ECHO
+// (its last accepted SEQ), so the node's tracker sees it in order, not 1..127 behind (sequence_old).
+TEST(HwBackendSeq, FirstSetpointContinuesTheNodesEcho) {
+  hwtest::NodeLink node;
+  HwSettings s = relaxed();
+  s.transport.link = "unix:" + node.path();
+  auto port = CanPort::open_unix(node.path(), 1.0);
+  node.accept();
+  SensorFrame sf;
+  sf.position_adc = 32768;
+  sf.setpoint_seq_echo = 100;
+  Frame f;
+  ASSERT_TRUE(encode(sf, f));
+  ASSERT_TRUE(node.send(f));
+  HwBackend be(s, std::move(port));
+  std::string err;
+  ASSERT_TRUE(be.configure(&err)) << err;
+  ASSERT_TRUE(node.receive(f));
+  Decoded d;
+  ASSERT_EQ(decode(f, d), Reject::none);
+  EXPECT_EQ(d.kind, MessageKind::valve_setpoint);
+  EXPECT_EQ(d.seq, 101);  // the safe setpoint configure() sends
+  EXPECT_EQ(be.counters().last_setpoint_seq, 101);
+}
+
 TEST_F(HwBackendTest, NodeFlagsMapToStatusBits) {
   start();
   hal::SensorSample out;
