@@ -240,8 +240,11 @@ else:
             # 50 ms more (2 ticks + wake-up jitter + the node's own stalls), as pmilcd_hw_unix_freeze.
             check(STALE_AFTER_S * 1e9 <= first.sample_age_ns <= (STALE_AFTER_S + 0.05) * 1e9,
                   f"sensor-stale within stale_after_s (+50 ms) of the last accepted sample")
-            check(STALE_AFTER_S - 0.002 <= late_s <= STALE_AFTER_S + 0.05,
-                  f"trip {late_s * 1e3:.1f} ms after the onset, in [{STALE_AFTER_S * 1e3 - 2:.0f}, {STALE_AFTER_S * 1e3 + 50:.0f}] ms")
+            # The onset is when the emulator's fault began, but its last real frame may have gone out earlier if
+            # the (Python) emulator stalled just before: the sample age above is the exact criterion; here 20 ms
+            # of emulator slack below (measured once under -j2 load: 194.5 ms with a sample age of 200.6 ms).
+            check(STALE_AFTER_S - 0.02 <= late_s <= STALE_AFTER_S + 0.05,
+                  f"trip {late_s * 1e3:.1f} ms after the onset, in [{STALE_AFTER_S * 1e3 - 20:.0f}, {STALE_AFTER_S * 1e3 + 50:.0f}] ms")
         after = [s for s in states if s.utime >= first.utime]
         before = [s for s in states if s.utime < first.utime]
         check(all(s.valve_pressure == SAFE_PA and s.supervisor_state == 1 for s in after),
