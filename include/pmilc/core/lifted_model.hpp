@@ -13,6 +13,9 @@
 // With the alignment condition (Assumption 3) trials run back to back, so the
 // samples y_i[N … N−1+d] of trial i are the samples y_{i+1}[0 … d−1] measured at
 // the start of trial i+1: the laws read them from the current trial's memory.
+// The same map as a state-space recursion (realisation()): x[r+1] = A x[r] + B u[r],
+// y[r+d] = Cd x[r] + Dd u[r], x[0] = 0, with Cd = C A^d = F(0, :) and Dd = h_d, since
+// Cd A^{m−1} B = C A^{d+m−1} B = h_{d+m}. The O(n²)-per-tick laws (inverse ILC, NOILC) use it.
 // Construction allocates; nothing here is called per tick except the helpers of
 // FeedforwardIlcBase, which are allocation-free.
 #pragma once
@@ -63,6 +66,8 @@ class LiftedModel {
       throw std::invalid_argument("lifted model: all Markov parameters are zero (no input reaches the output)");
     d_ = static_cast<std::size_t>(d);
     markov_ = h.segment(d, N);
+    A_ = m.A;
+    B_ = m.B;
     free_ = Eigen::MatrixXd(N, Nx);
     Eigen::Matrix<double, 1, Nx> row = m.C;
     for (Eigen::Index j = 0; j < d; ++j) row = row * m.A;
@@ -80,6 +85,14 @@ class LiftedModel {
   [[nodiscard]] const Eigen::VectorXd& markov() const noexcept { return markov_; }
   // F: N × order, row r = C A^{r+d}.
   [[nodiscard]] const Eigen::MatrixXd& free_response_matrix() const noexcept { return free_; }
+  // The lifted map as a recursion (see the top of this file); order n = A.rows().
+  struct Realisation {
+    Eigen::MatrixXd A;      // n × n
+    Eigen::VectorXd B;      // n
+    Eigen::RowVectorXd Cd;  // C A^d (n)
+    double Dd = 0.0;        // h_d
+  };
+  [[nodiscard]] Realisation realisation() const { return Realisation{A_, B_, free_.row(0), markov_(0)}; }
 
   [[nodiscard]] Eigen::MatrixXd dense() const {
     const auto N = static_cast<Eigen::Index>(n_);
@@ -134,6 +147,8 @@ class LiftedModel {
   double dt_s_ = 0.0;
   Eigen::VectorXd markov_;
   Eigen::MatrixXd free_;
+  Eigen::MatrixXd A_;
+  Eigen::VectorXd B_;
 };
 
 // ---- shared by the feedforward lifted ILC laws (pd_ilc, inverse_ilc, noilc) ----
@@ -167,7 +182,7 @@ class FeedforwardIlcBase : public Controller {
     // A non-finite sample must not poison the learned buffers: record no error.
     memory_.current(k, ch_e) = ok ? e : 0.0;
     if (channels_ > ch_edot) memory_.current(k, ch_edot) = ok ? edot : 0.0;
-    const double u_ilc = has_previous_ ? learned_input(k) : memory_.previous(k, ch_u);
+    const double u_ilc = tick_input(k);
     memory_.current(k, ch_u) = u_ilc;
     const double u_fb = (feedback_.enabled && ok) ? feedback_.kp_Pa_per_m * e + feedback_.kd_Pa_per_mps * edot : 0.0;
     out = TickOutput{};
@@ -180,6 +195,7 @@ class FeedforwardIlcBase : public Controller {
   void end_trial() noexcept final {
     memory_.swap_trials();
     has_previous_ = true;
+    trial_ended();
   }
   [[nodiscard]] LearningMemory& memory() noexcept final { return memory_; }
   [[nodiscard]] const LearningMemory& memory() const noexcept final { return memory_; }
@@ -192,7 +208,11 @@ class FeedforwardIlcBase : public Controller {
   // (zero at cold start) without learning, since no previous error exists. After
   // restoring memory from a snapshot, set it true to learn from the restored trial.
   [[nodiscard]] bool has_previous_trial() const noexcept { return has_previous_; }
-  void set_has_previous_trial(bool v) noexcept { has_previous_ = v; }
+  // A law with running state (NOILC) rebuilds it from memory before the next trial.
+  void set_has_previous_trial(bool v) noexcept {
+    has_previous_ = v;
+    memory_restored();
+  }
   [[nodiscard]] std::size_t trial_length() const noexcept { return n_; }
   [[nodiscard]] std::size_t shift() const noexcept { return shift_; }
 
@@ -206,8 +226,16 @@ class FeedforwardIlcBase : public Controller {
     if (fb.enabled && !(std::isfinite(fb.kp_Pa_per_m) && std::isfinite(fb.kd_Pa_per_mps)))
       throw std::invalid_argument(std::string(who) + ": feedback gains must be finite");
   }
-  // u_i[k] from the previous trial (called only when has_previous_trial()).
-  [[nodiscard]] virtual double learned_input(std::size_t k) const noexcept = 0;
+  // u_i[k] from the previous trial (called only when has_previous_trial()): the row of a
+  // stateless law (PD-ILC). Default: the stored input, no learning.
+  [[nodiscard]] virtual double learned_input(std::size_t k) const noexcept { return memory_.previous(k, ch_u); }
+  // u_i[k] at tick k, called every tick after e (and edot) of tick k are recorded. Laws with a
+  // recursion over the trial (inverse ILC, NOILC) override it and keep their state in order.
+  [[nodiscard]] virtual double tick_input(std::size_t k) noexcept {
+    return has_previous_ ? learned_input(k) : memory_.previous(k, ch_u);
+  }
+  virtual void trial_ended() noexcept {}      // after the swap in end_trial()
+  virtual void memory_restored() noexcept {}  // after set_has_previous_trial()
 
   // Lifted error sample r (0..N−1) of the previous trial on channel ch: tick r + shift,
   // which for r + shift ≥ N was measured at the start of this trial (alignment).

@@ -1,22 +1,40 @@
 // Norm-optimal ILC (NOILC), feedforward only. Trial i+1 minimises
 //   J = ‖e_{i+1}‖² + ρ‖u_{i+1}‖² + λ‖u_{i+1} − u_i‖²   (ρ, λ in m²/Pa²: weights against ‖e‖² in m²)
 // subject to the lifted prediction e_{i+1} ≈ e_i − G(u_{i+1} − u_i), which gives
-//   u_{i+1} = u_i + L(Gᵀe_i − ρu_i),  L = (GᵀG + (ρ+λ)I)⁻¹
-//           = P u_i + M e_i,          P = I − ρL,  M = L Gᵀ.
+//   u_{i+1} = u_i + Δ,  (GᵀG + (ρ+λ)I) Δ = Gᵀe_i − ρu_i.
 // Since J_{i+1}(u_{i+1}) ≤ J_{i+1}(u_i), ‖e_{i+1}‖² + ρ‖u_{i+1}‖² ≤ ‖e_i‖² + ρ‖u_i‖²
 // on the exact model (for ρ = 0: ‖e‖ non-increasing).
-// Gᵀ is anticausal, so u_{i+1}[k] needs all of e_i: row k is computed at tick k of
-// trial i+1 from the stored trial i (O(N) per tick, ≈ 2N multiply-adds); the trial
-// boundary is a buffer swap. Storage: M (and P when ρ > 0) as dense N×N row-major
-// matrices, 8·N² bytes each — N ≤ 4000 (≤ 256 MB) is accepted; larger N is refused.
-// Construction costs O(N³) (a Cholesky and N solves): seconds at N = 2000.
+//
+// State-space form (Amann–Owens–Rogers), exact, not an approximation: with the lifted model's
+// realisation x[r+1] = A x + B Δ, ŷ[r] = Cd x + Dd Δ, x[0] = 0 (lifted_model.hpp), Δ minimises
+//   Σ_r (ε[r] − ŷ[r])² + ρ(u[r] + Δ[r])² + λΔ[r]²,   ε = e_i lifted, u = u_i,
+// whose normal equations are the ones above. Dynamic programming, V_r(x) = xᵀP_r x − 2s_rᵀx + c:
+//   q_r = Dd² + ρ + λ + BᵀP_{r+1}B,  K_r = (Dd Cd + BᵀP_{r+1}A)/q_r,  Acl_r = A − B K_r,
+//   P_r = CdᵀCd + AᵀP_{r+1}A − q_r K_rᵀK_r,  P_N = 0            (model only: at construction)
+//   s_r = Acl_rᵀ s_{r+1} + w_r,  w_r = (Cd − Dd K_r)ᵀ ε[r] + ρ K_rᵀ u[r],  s_N = 0   (costate)
+//   Δ[r] = −K_r x[r] + (Dd ε[r] − ρ u[r] + Bᵀ s_{r+1})/q_r,  x[r+1] = A x[r] + B Δ[r].
+// The costate sweep runs backwards over all of ε, which is complete only at tick d−1 of trial
+// i+1. It is split into blocks of L ≈ √N ticks: s at block starts b·L is
+//   s_{bL} = Σ_{j in b} Ψ_j w_j + Φ_b s_{(b+1)L},  Ψ_j = Acl_{bL}ᵀ⋯Acl_{j−1}ᵀ,  Φ_b = Ψ_{(b+1)L},
+// and Σ_{j in b} Ψ_j w_j is accumulated forward while trial i runs, each w_j as its ε[j]
+// arrives (Ψ_j precomputed: N n² doubles). At the first tick of trial i+1: the d late samples,
+// the recursion over the N/L block starts, the inner sweep of block 0 (≈ 2√N steps of O(n²));
+// during block b the inner sweep of block b+1, one step per tick. Per tick O(n²): ≈ 4n² + 6n
+// multiply-adds. Construction O(N n³); no N×N matrix anywhere.
+// Relative degree d ≥ 2: the late samples ε[N−d+1 …] are read at tick 0 of trial i+1, before
+// they are measured (they hold the values of two trials back), as any causal NOILC must.
+// A jump in k or a restored memory (set_has_previous_trial) rebuilds the sweep from the
+// buffers (O(N n²), once); a restore of previous_trial_mutable() happens before a trial's first
+// tick, never mid-trial.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "pmilc/core/lifted_model.hpp"
 
@@ -29,50 +47,216 @@ struct NoilcWeights {
 
 class Noilc final : public FeedforwardIlcBase {
  public:
-  static constexpr std::size_t max_trial_length = 4000;  // two 4000² double matrices = 256 MB
+  static constexpr std::size_t max_order = 8;  // model order n: fixed-size per-tick state
 
   Noilc(const LiftedModel& model, NoilcWeights w, PdFeedback feedback = {})
-      : FeedforwardIlcBase(checked_length(model.trial_length()), model.relative_degree(), 2, feedback, "NOILC"),
-        weights_(w) {
+      : FeedforwardIlcBase(model.trial_length(), model.relative_degree(), 2, feedback, "NOILC"), weights_(w) {
     if (!std::isfinite(w.rho) || !std::isfinite(w.lambda) || w.rho < 0.0 || w.lambda < 0.0 || !(w.rho + w.lambda > 0.0))
       throw std::invalid_argument("NOILC: weights must be finite, ρ ≥ 0, λ ≥ 0 and ρ + λ > 0");
-    const auto N = static_cast<Eigen::Index>(n_);
-    const Eigen::MatrixXd G = model.dense();
-    Eigen::MatrixXd H = model.gram();  // GᵀG in O(N²)
-    H.diagonal().array() += w.rho + w.lambda;
-    const Eigen::LLT<Eigen::MatrixXd> llt(H);
-    if (llt.info() != Eigen::Success)
-      throw std::invalid_argument("NOILC: GᵀG + (ρ+λ)I is not positive definite numerically (ρ + λ too small for G's scale)");
-    M_ = llt.solve(G.transpose());
-    if (w.rho > 0.0) P_ = Eigen::MatrixXd::Identity(N, N) - w.rho * llt.solve(Eigen::MatrixXd::Identity(N, N));
-    if (!M_.allFinite() || !P_.allFinite()) throw std::invalid_argument("NOILC: learning matrices are not finite");
+    const LiftedModel::Realisation r = model.realisation();
+    nx_ = static_cast<std::size_t>(r.A.rows());
+    if (nx_ < 1 || nx_ > max_order)
+      throw std::invalid_argument("NOILC: model order " + std::to_string(nx_) + " outside 1 … 8");
+    riccati(r);
+    blocks();
+    acc_prev_.assign(nb_ * nx_, 0.0);
+    acc_cur_ = acc_prev_;
+    s_.assign((n_ + 1) * nx_, 0.0);
   }
   [[nodiscard]] ControllerKind kind() const noexcept override { return ControllerKind::noilc; }
   [[nodiscard]] const NoilcWeights& weights() const noexcept { return weights_; }
+  [[nodiscard]] std::size_t block_length() const noexcept { return L_; }
 
  private:
-  static std::size_t checked_length(std::size_t n) {
-    if (n > max_trial_length)
-      throw std::invalid_argument("NOILC: trial length N = " + std::to_string(n) + " exceeds " +
-                                  std::to_string(max_trial_length) +
-                                  " (dense N×N learning matrices would need > 256 MB)");
-    return n;
+  using Vec = std::array<double, max_order>;
+
+  // Backward Riccati recursion (model only): K_r, 1/q_r, Acl_r, Ce_r = Cd − Dd K_r.
+  void riccati(const LiftedModel::Realisation& r) {
+    const auto n = static_cast<Eigen::Index>(nx_);
+    A_ = r.A;
+    B_ = r.B;
+    Dd_ = r.Dd;
+    Cd_ = r.Cd;
+    K_.assign(n_ * nx_, 0.0);
+    Ce_.assign(n_ * nx_, 0.0);
+    Acl_.assign(n_ * nx_ * nx_, 0.0);
+    invq_.assign(n_, 0.0);
+    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(n, n);
+    for (std::size_t k = n_; k-- > 0;) {
+      const Eigen::VectorXd PB = P * r.B;
+      const double q = r.Dd * r.Dd + weights_.rho + weights_.lambda + r.B.dot(PB);
+      const Eigen::RowVectorXd K = (r.Dd * r.Cd + PB.transpose() * r.A) / q;
+      const Eigen::MatrixXd Acl = r.A - r.B * K;
+      P = r.Cd.transpose() * r.Cd + r.A.transpose() * P * r.A - q * K.transpose() * K;
+      P = 0.5 * (P + P.transpose()).eval();
+      if (!P.allFinite() || !K.allFinite() || !(q > 0.0))
+        throw std::invalid_argument("NOILC: the Riccati recursion is not finite (model scale against ρ + λ?)");
+      invq_[k] = 1.0 / q;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        K_[k * nx_ + static_cast<std::size_t>(i)] = K(i);
+        Ce_[k * nx_ + static_cast<std::size_t>(i)] = r.Cd(i) - r.Dd * K(i);
+        for (Eigen::Index j = 0; j < n; ++j) Acl_[(k * nx_ + static_cast<std::size_t>(i)) * nx_ + static_cast<std::size_t>(j)] = Acl(i, j);
+      }
+    }
   }
-  [[nodiscard]] double learned_input(std::size_t k) const noexcept override {
-    const auto N = static_cast<Eigen::Index>(n_);
-    const auto d = static_cast<Eigen::Index>(shift_);
-    const auto kk = static_cast<Eigen::Index>(k);
-    const auto u_prev = memory_.previous_trial().col(ch_u);
-    // Lifted e_i: ticks d … N−1 of the stored trial, then ticks 0 … d−1 of this one (alignment).
-    double acc = M_.row(kk).head(N - d).dot(memory_.previous_trial().col(ch_e).segment(d, N - d).transpose());
-    if (d > 0) acc += M_.row(kk).tail(d).dot(memory_.current_trial().col(ch_e).head(d).transpose());
-    acc += (weights_.rho > 0.0) ? P_.row(kk).dot(u_prev.transpose()) : u_prev(kk);
-    return acc;
+  // Blocks of L = ⌈√N⌉ ticks; Ψ_j (row-major, per tick) and Φ_b.
+  void blocks() {
+    L_ = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(n_))));
+    nb_ = (n_ + L_ - 1) / L_;
+    Psi_.assign(n_ * nx_ * nx_, 0.0);
+    Phi_.assign(nb_ * nx_ * nx_, 0.0);
+    const auto n = static_cast<Eigen::Index>(nx_);
+    for (std::size_t b = 0; b < nb_; ++b) {
+      Eigen::MatrixXd M = Eigen::MatrixXd::Identity(n, n);
+      for (std::size_t j = b * L_; j < std::min(n_, (b + 1) * L_); ++j) {
+        store(Psi_, j, M);
+        M = (M * acl(j).transpose()).eval();  // Ψ_{j+1} = Ψ_j Acl_jᵀ
+      }
+      store(Phi_, b, M);
+      if (!M.allFinite()) throw std::invalid_argument("NOILC: block transition not finite");
+    }
   }
-  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  void store(std::vector<double>& v, std::size_t at, const Eigen::MatrixXd& M) const {
+    for (std::size_t i = 0; i < nx_; ++i)
+      for (std::size_t j = 0; j < nx_; ++j)
+        v[(at * nx_ + i) * nx_ + j] = M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+  }
+  [[nodiscard]] Eigen::MatrixXd acl(std::size_t j) const {
+    Eigen::MatrixXd M(static_cast<Eigen::Index>(nx_), static_cast<Eigen::Index>(nx_));
+    for (std::size_t i = 0; i < nx_; ++i)
+      for (std::size_t c = 0; c < nx_; ++c)
+        M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(c)) = Acl_[(j * nx_ + i) * nx_ + c];
+    return M;
+  }
+
+  // ---- per tick (allocation-free) ----
+  // w_j = Ce_jᵀ ε + ρ K_jᵀ u.
+  [[nodiscard]] Vec w(std::size_t j, double eps_m, double u_Pa) const noexcept {
+    Vec v{};
+    const double ru = weights_.rho * u_Pa;
+    for (std::size_t i = 0; i < nx_; ++i) v[i] = Ce_[j * nx_ + i] * eps_m + K_[j * nx_ + i] * ru;
+    return v;
+  }
+  // acc[block of j] += Ψ_j w_j.
+  void accumulate(std::vector<double>& acc, std::size_t j, double eps_m, double u_Pa) const noexcept {
+    const Vec v = w(j, eps_m, u_Pa);
+    double* a = acc.data() + (j / L_) * nx_;
+    const double* M = Psi_.data() + j * nx_ * nx_;
+    for (std::size_t i = 0; i < nx_; ++i) {
+      double t = 0.0;
+      for (std::size_t c = 0; c < nx_; ++c) t += M[i * nx_ + c] * v[c];
+      a[i] += t;
+    }
+  }
+  // s_j = Acl_jᵀ s_{j+1} + w_j on the previous trial's data.
+  void sweep(std::size_t j) noexcept {
+    const Vec v = w(j, lifted_previous(ch_e, j), memory_.previous(j, ch_u));
+    const double* M = Acl_.data() + j * nx_ * nx_;
+    const double* sn = s_.data() + (j + 1) * nx_;
+    double* s = s_.data() + j * nx_;
+    for (std::size_t i = 0; i < nx_; ++i) {
+      double t = v[i];
+      for (std::size_t c = 0; c < nx_; ++c) t += M[c * nx_ + i] * sn[c];
+      s[i] = t;
+    }
+  }
+  // Start of a learning trial: the late samples (or all of them), the block starts, block 0.
+  void start_sweep(bool rebuild) noexcept {
+    if (rebuild) {
+      std::fill(acc_prev_.begin(), acc_prev_.end(), 0.0);
+      for (std::size_t j = 0; j < n_; ++j) accumulate(acc_prev_, j, lifted_previous(ch_e, j), memory_.previous(j, ch_u));
+    } else {
+      for (std::size_t j = n_ - shift_; j < n_; ++j)
+        accumulate(acc_prev_, j, lifted_previous(ch_e, j), memory_.previous(j, ch_u));
+    }
+    std::fill(s_.end() - static_cast<std::ptrdiff_t>(nx_), s_.end(), 0.0);  // s_N = 0
+    for (std::size_t b = nb_; b-- > 0;) {
+      const std::size_t e = std::min(n_, (b + 1) * L_);
+      const double* M = Phi_.data() + b * nx_ * nx_;
+      for (std::size_t i = 0; i < nx_; ++i) {
+        double t = acc_prev_[b * nx_ + i];
+        for (std::size_t c = 0; c < nx_; ++c) t += M[i * nx_ + c] * s_[e * nx_ + c];
+        s_[b * L_ * nx_ + i] = t;
+      }
+    }
+    for (std::size_t j = std::min(n_, L_) - 1; j >= 1; --j) sweep(j);
+    x_.fill(0.0);
+  }
+
+  [[nodiscard]] double tick_input(std::size_t k) noexcept override {
+    const bool in_order = k == last_k_ + 1 || (k == 0 && fresh_trial_);
+    if (!in_order) cur_ok_ = false;  // this trial's accumulation misses samples: rebuilt later
+    fresh_trial_ = false;
+    last_k_ = k;
+    double u = memory_.previous(k, ch_u);
+    if (has_previous_) {
+      if (!in_order || k == 0) {
+        start_sweep(!in_order || !prev_ok_);
+        full_sweep_ = !in_order;
+        if (full_sweep_) {  // a jump: the whole costate now, and x rolled forward to k
+          for (std::size_t j = n_ - 1; j >= 1; --j)
+            if (j % L_ != 0) sweep(j);
+          for (std::size_t r = 0; r < k; ++r) (void)delta(r);
+        }
+      }
+      if (!full_sweep_) {  // during block b, one step of block b+1's inner sweep (from its top)
+        const std::size_t b = k / L_, m = k - b * L_;
+        if (b + 1 < nb_) {
+          const std::size_t top = std::min(n_, (b + 2) * L_) - 1;
+          if (top - m > (b + 1) * L_) sweep(top - m);
+        }
+      }
+      u += delta(k);
+    }
+    // This trial's sample e[k] is ε[k − d]: accumulate w_{k−d} for the next trial.
+    if (k >= shift_) {
+      const std::size_t j = k - shift_;
+      accumulate(acc_cur_, j, memory_.current(k, ch_e), j == k ? u : memory_.current(j, ch_u));
+    }
+    return u;
+  }
+  // Δ[r] and x ← x[r+1].
+  double delta(std::size_t r) noexcept {
+    const double* K = K_.data() + r * nx_;
+    const double* sn = s_.data() + (r + 1) * nx_;
+    const double eps = lifted_previous(ch_e, r);
+    double fb = 0.0, bs = 0.0;
+    for (std::size_t i = 0; i < nx_; ++i) {
+      fb += K[i] * x_[i];
+      bs += B_(static_cast<Eigen::Index>(i)) * sn[i];
+    }
+    const double d = -fb + (Dd_ * eps - weights_.rho * memory_.previous(r, ch_u) + bs) * invq_[r];
+    Vec nx{};
+    for (std::size_t i = 0; i < nx_; ++i) {
+      double t = B_(static_cast<Eigen::Index>(i)) * d;
+      for (std::size_t c = 0; c < nx_; ++c) t += A_(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(c)) * x_[c];
+      nx[i] = t;
+    }
+    x_ = nx;
+    return d;
+  }
+  void trial_ended() noexcept override {
+    acc_prev_.swap(acc_cur_);  // pointer swap, no copy
+    std::fill(acc_cur_.begin(), acc_cur_.end(), 0.0);
+    prev_ok_ = cur_ok_ && last_k_ + 1 == n_;
+    cur_ok_ = true;
+    fresh_trial_ = true;
+  }
+  void memory_restored() noexcept override { prev_ok_ = false; }
+
   NoilcWeights weights_;
-  RowMajor M_;
-  RowMajor P_;
+  std::size_t nx_ = 0, L_ = 1, nb_ = 1;
+  Eigen::MatrixXd A_;
+  Eigen::VectorXd B_;
+  Eigen::RowVectorXd Cd_;
+  double Dd_ = 0.0;
+  std::vector<double> K_, Ce_, Acl_, invq_;  // per tick r: K_r (n), Ce_r (n), Acl_r (n×n), 1/q_r
+  std::vector<double> Psi_, Phi_;            // Ψ_j per tick, Φ_b per block (n×n, row-major)
+  std::vector<double> acc_prev_, acc_cur_;   // Σ Ψ_j w_j per block: the trial learnt from, this trial
+  std::vector<double> s_;                    // costate s_0 … s_N of the trial learnt from
+  Vec x_{};                                  // state of the Δ recursion
+  std::size_t last_k_ = 0;
+  bool fresh_trial_ = true, prev_ok_ = false, cur_ok_ = true, full_sweep_ = false;
 };
 
 }  // namespace pmilc::core

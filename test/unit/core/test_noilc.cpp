@@ -1,9 +1,12 @@
-// Norm-optimal ILC: the per-tick rows against an independent dense solve, monotone
-// cost, the size limit, no allocation per tick.
+// Norm-optimal ILC: the state-space law (Riccati gain + blocked costate sweep) against
+// independent dense solves (QR, and the former dense Cholesky law kept here as the
+// reference), restores and jumps, monotone cost, no allocation per tick.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <cmath>
 
@@ -39,7 +42,97 @@ TEST(Noilc, PerTickRowsEqualDenseSolution) {
   Eigen::MatrixXd H = G.transpose() * G;
   H.diagonal().array() += w.rho + w.lambda;
   const Eigen::VectorXd du = H.colPivHouseholderQr().solve(G.transpose() * t2.e - w.rho * t2.u);
+  std::printf("[measure] NOILC state space vs dense QR solve, N = 2000: ‖Δu − Δu_dense‖/‖Δu_dense‖ = %.3e\n",
+              (t3.u - t2.u - du).norm() / du.norm());
   EXPECT_LE((t3.u - t2.u - du).norm(), 1e-9 * du.norm());
+}
+
+// The former law (dense, O(N³) set-up, O(N) per tick): u_{i+1} = P u_i + M e_i with
+// M = (GᵀG + (ρ+λ)I)⁻¹Gᵀ, P = I − ρ(GᵀG + (ρ+λ)I)⁻¹ by Cholesky — the reference for N ≤ 4000.
+struct DenseNoilc {
+  Eigen::MatrixXd M, P;
+  DenseNoilc(const LiftedModel& L, NoilcWeights w) {
+    const auto N = static_cast<Eigen::Index>(L.trial_length());
+    Eigen::MatrixXd H = L.gram();
+    H.diagonal().array() += w.rho + w.lambda;
+    const Eigen::LLT<Eigen::MatrixXd> llt(H);
+    M = llt.solve(L.dense().transpose());
+    P = Eigen::MatrixXd::Identity(N, N) - w.rho * llt.solve(Eigen::MatrixXd::Identity(N, N));
+  }
+  [[nodiscard]] Eigen::VectorXd next(const Eigen::VectorXd& u, const Eigen::VectorXd& e) const { return P * u + M * e; }
+};
+
+// Each trial's u_{i+1} against the dense law applied to trial i's (u_i, ε_i), both read from
+// the law's memory (ε_i[r] = e_i[r+d], the last d from trial i+1: alignment), so any plant
+// and relative degree will do. Rounding only, different algorithms (Riccati + sweep vs
+// Cholesky), cond(H) ≈ 50: 1e-9 of ‖u_{i+1}‖.
+void expect_equal_to_dense(const DiscreteStateSpace<2>& m, NoilcWeights w, double x1_0, const char* what) {
+  const auto ref = paper_reference(4.0);  // N = 250: dense reference is cheap
+  const auto N = static_cast<Eigen::Index>(ref.size());
+  const LiftedModel L(m, ref.size());
+  const auto d = static_cast<Eigen::Index>(L.relative_degree());
+  const DenseNoilc dense(L, w);
+  Plant p{m};
+  p.x << x1_0, 0.0;
+  Noilc c(L, w);
+  (void)run_trial(c, p, ref);
+  double worst = 0.0;
+  for (int i = 2; i <= 6; ++i) {
+    const Eigen::MatrixXd before = c.memory().previous_trial();  // trial i−1: u, e
+    (void)run_trial(c, p, ref);
+    const Eigen::MatrixXd& after = c.memory().previous_trial();  // trial i
+    Eigen::VectorXd eps(N);
+    eps << before.col(Noilc::ch_e).tail(N - d), after.col(Noilc::ch_e).head(d);
+    const Eigen::VectorXd expect = dense.next(before.col(Noilc::ch_u), eps);
+    const double rel = (after.col(Noilc::ch_u) - expect).norm() / expect.norm();
+    worst = std::max(worst, rel);
+    EXPECT_LE(rel, 1e-9) << what << " trial " << i;
+  }
+  std::printf("[measure] NOILC state space vs dense Cholesky law (%s, d = %td): max relative %.3e\n", what, d, worst);
+}
+
+TEST(Noilc, StateSpaceEqualsDenseLiftedLaw) {
+  expect_equal_to_dense(pm_model(), NoilcWeights{0.0, kLambda}, 1e-3, "PM, ρ = 0");
+  expect_equal_to_dense(pm_model(), NoilcWeights{3e-15, kLambda}, -2e-3, "PM, ρ > 0");
+  DiscreteStateSpace<2> m0 = pm_model();  // relative degree 0: direct feedthrough D
+  m0.D = 1e-7;  // ≫ rel_tol·max|h|: the lifted model takes d = 0 (printed)
+  expect_equal_to_dense(m0, NoilcWeights{1e-15, kLambda}, 1e-3, "D ≠ 0 (d = 0)");
+}
+
+// A restored memory (set_has_previous_trial) rebuilds the costate from the buffers, and a
+// jump in k rolls the state forward: both give the uninterrupted law's u (1e-12 relative:
+// the same arithmetic up to the order of the accumulation).
+TEST(Noilc, RestoreAndJumpRebuildTheSweep) {
+  const auto ref = paper_reference(2.0);
+  const std::size_t N = ref.size();
+  const LiftedModel L(pm_model(), N);
+  const NoilcWeights w{1e-15, kLambda};
+  Plant p{pm_model()};
+  p.x << 1e-3, 0.0;
+  Noilc a(L, w);
+  for (int i = 0; i < 3; ++i) (void)run_trial(a, p, ref);
+  Noilc b(L, w), c(L, w);
+  for (Noilc* x : {&b, &c}) {
+    x->memory().previous_trial_mutable() = a.memory().previous_trial();
+    x->set_has_previous_trial(true);
+  }
+  Controller& ca = a;
+  TickOutput oa, ob, oc;
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t k = 0; k < N; ++k) {
+    const TickInput in{k, {p.x(0), p.x(1)}, ref[k]};
+    ca.step(in, oa);
+    b.step(in, ob);
+    if (k < 100 || k >= 700) {  // c skips ticks 100 … 699
+      c.step(in, oc);
+      worst = std::max({worst, std::abs(oc.u - oa.u), std::abs(ob.u - oa.u)});
+    }
+    scale = std::max(scale, std::abs(oa.u));
+    p.x = p.m.next(p.x, oa.u);
+  }
+  std::printf("[measure] NOILC restore / jump vs uninterrupted: max |Δu| %.3e Pa of max |u| %.3e Pa\n", worst, scale);
+  EXPECT_GT(scale, 1e3);  // learned input of ~ kPa: a real comparison
+  EXPECT_LE(worst, 1e-12 * scale);
 }
 
 // LiftedModel::gram() (O(N²) recurrence) against the dense product GᵀG: the same terms in
@@ -103,9 +196,11 @@ TEST(Noilc, ConvergesUnderAlignment) {
   EXPECT_LT(last, 0.05 * first);
 }
 
-TEST(Noilc, RefusesHugeTrialsAndBadWeights) {
+// No N×N matrix: N = 100 000 (100 s at 1 kHz) is built in O(N n³) (the dense law refused N > 4000).
+TEST(Noilc, LongTrialsAndBadWeights) {
   const auto m = pm_model();
-  EXPECT_THROW(Noilc(LiftedModel(m, 4001), NoilcWeights{0.0, 1.0}), std::invalid_argument);
+  const Noilc big(LiftedModel(m, 100000), NoilcWeights{0.0, kLambda});
+  EXPECT_EQ(big.trial_length(), 100000u);
   const LiftedModel L(m, 50);
   EXPECT_THROW(Noilc(L, NoilcWeights{0.0, 0.0}), std::invalid_argument);
   EXPECT_THROW(Noilc(L, NoilcWeights{-1.0, 1.0}), std::invalid_argument);
