@@ -11,6 +11,7 @@
 #include "pmilc/core/discretize.hpp"
 #include "pmilc/core/inverse_ilc.hpp"
 #include "pmilc/core/lifted_model.hpp"
+#include "pmilc/core/lifted_reference.hpp"
 #include "pmilc/core/reference.hpp"
 #include "test_support/alloc_counter.hpp"
 
@@ -49,18 +50,6 @@ TEST(InverseIlc, PerTickRowsEqualDenseSolve) {
   EXPECT_LE((t2.u - t1.u - du).norm(), 1e-9 * du.norm());
 }
 
-// The former per-tick row (O(k)): u_i[k] = u_{i−1}[k] + Ψ Σ_{r≤k} g[k−r] ε[r], g = first column
-// of G⁻¹ by forward substitution (LiftedModel::inverse_markov), ε[r] = e_{i−1}[r+d] with the last
-// d samples from the current trial — the reference for the O(n²) recursion.
-double convolution_row(const LiftedModel& L, const Eigen::VectorXd& g, double psi, const Eigen::MatrixXd& prev,
-                       const Eigen::MatrixXd& cur, Eigen::Index k) {
-  const auto N = static_cast<Eigen::Index>(L.trial_length()), d = static_cast<Eigen::Index>(L.relative_degree());
-  double acc = 0.0;
-  for (Eigen::Index r = 0; r <= k; ++r)
-    acc += g(k - r) * (r + d < N ? prev(r + d, InverseIlc::ch_e) : cur(r + d - N, InverseIlc::ch_e));
-  return prev(k, InverseIlc::ch_u) + psi * acc;
-}
-
 // Recursion vs convolution on every tick of trials 2 … 4 (PM, N = 2000, d = 1; and d = 2),
 // with a jump in k in trial 4 (ticks 300 … 1199 skipped: the state is rebuilt from tick 0).
 // Same sum, other association: the inverse is stable (sampled zero inside the unit circle),
@@ -69,25 +58,24 @@ void expect_recursion_equals_convolution(const DiscreteStateSpace<2>& m, double 
   const auto ref = paper_reference(0.5);
   const std::size_t N = ref.size();
   const LiftedModel L(m, N);
-  const Eigen::VectorXd g = L.inverse_markov();
-  const double psi = 0.6;
-  InverseIlc c(L, InverseIlcOptions{psi, LearningSign::error, {}});
+  const InverseIlcOptions o{0.6, LearningSign::error, {}};
+  InverseIlc c(L, o);
+  reference::ConvolutionInverseIlc old(L, o);  // the former O(k) row (lifted_reference.hpp)
   Eigen::Vector2d x(1e-3, 0.0);
-  TickOutput out;
+  TickOutput out, out_old;
   double worst = 0.0, scale = 0.0;
   for (int trial = 1; trial <= 4; ++trial) {
     for (std::size_t k = 0; k < N; ++k) {
       if (trial == 4 && k >= 300 && k < 1200) continue;
-      c.step(TickInput{k, {x(0), x(1)}, ref[k]}, out);
-      if (trial > 1) {
-        const double expect = convolution_row(L, g, psi, c.memory().previous_trial(), c.memory().current_trial(),
-                                              static_cast<Eigen::Index>(k));
-        worst = std::max(worst, std::abs(out.u_ilc - expect));
-        scale = std::max(scale, std::abs(expect));
-      }
-      x = m.next(x, 0.2 * out.u);  // a plant other than the model: the error never vanishes
+      const TickInput in{k, {x(0), x(1)}, ref[k]};
+      c.step(in, out);
+      old.step(in, out_old);
+      worst = std::max(worst, std::abs(out.u_ilc - out_old.u_ilc));
+      scale = std::max(scale, std::abs(out_old.u_ilc));
+      x = m.next(x, 0.2 * out_old.u);  // a plant other than the model: the error never vanishes
     }
     c.end_trial();
+    old.end_trial();
   }
   std::printf("[measure] inverse ILC recursion vs convolution row (%s): max |Δu| %.3e Pa of max |u| %.3e Pa\n", what,
               worst, scale);

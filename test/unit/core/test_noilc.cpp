@@ -6,12 +6,12 @@
 #include <algorithm>
 #include <cstdio>
 
-#include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <cmath>
 
 #include "pmilc/core/discretize.hpp"
 #include "pmilc/core/lifted_model.hpp"
+#include "pmilc/core/lifted_reference.hpp"
 #include "pmilc/core/noilc.hpp"
 #include "pmilc/core/reference.hpp"
 #include "test_support/alloc_counter.hpp"
@@ -47,21 +47,6 @@ TEST(Noilc, PerTickRowsEqualDenseSolution) {
   EXPECT_LE((t3.u - t2.u - du).norm(), 1e-9 * du.norm());
 }
 
-// The former law (dense, O(N³) set-up, O(N) per tick): u_{i+1} = P u_i + M e_i with
-// M = (GᵀG + (ρ+λ)I)⁻¹Gᵀ, P = I − ρ(GᵀG + (ρ+λ)I)⁻¹ by Cholesky — the reference for N ≤ 4000.
-struct DenseNoilc {
-  Eigen::MatrixXd M, P;
-  DenseNoilc(const LiftedModel& L, NoilcWeights w) {
-    const auto N = static_cast<Eigen::Index>(L.trial_length());
-    Eigen::MatrixXd H = L.gram();
-    H.diagonal().array() += w.rho + w.lambda;
-    const Eigen::LLT<Eigen::MatrixXd> llt(H);
-    M = llt.solve(L.dense().transpose());
-    P = Eigen::MatrixXd::Identity(N, N) - w.rho * llt.solve(Eigen::MatrixXd::Identity(N, N));
-  }
-  [[nodiscard]] Eigen::VectorXd next(const Eigen::VectorXd& u, const Eigen::VectorXd& e) const { return P * u + M * e; }
-};
-
 // Each trial's u_{i+1} against the dense law applied to trial i's (u_i, ε_i), both read from
 // the law's memory (ε_i[r] = e_i[r+d], the last d from trial i+1: alignment), so any plant
 // and relative degree will do. Rounding only, different algorithms (Riccati + sweep vs
@@ -71,7 +56,7 @@ void expect_equal_to_dense(const DiscreteStateSpace<2>& m, NoilcWeights w, doubl
   const auto N = static_cast<Eigen::Index>(ref.size());
   const LiftedModel L(m, ref.size());
   const auto d = static_cast<Eigen::Index>(L.relative_degree());
-  const DenseNoilc dense(L, w);
+  const reference::DenseNoilc dense(L, w);
   Plant p{m};
   p.x << x1_0, 0.0;
   Noilc c(L, w);
