@@ -23,3 +23,4 @@ pmilc_add_gtest(test_daemon_rt SOURCES test_daemon_rt.cpp LIBS pmilc_daemon pmil
 target_compile_definitions(test_daemon_rt PRIVATE PMILC_TEST_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/short-trial.toml")
 include(${CMAKE_CURRENT_SOURCE_DIR}/hw/daemon_hw.cmake OPTIONAL)  # pmilcd --backend hw e2e (issue 5)
 include(${CMAKE_CURRENT_SOURCE_DIR}/faults/CMakeLists.txt OPTIONAL)  # fault campaign (issue 7)
+include(${CMAKE_CURRENT_SOURCE_DIR}/security/CMakeLists.txt OPTIONAL)  # security rows (issue 7)
