@@ -205,14 +205,19 @@ int run(const RunOptions& o) {
   tele.start();
 
   const runtime::RealtimeReport rt = loop->start();
-  for (const std::string& g : rt.granted) std::fprintf(o.err, "pmilcd: realtime: %s\n", g.c_str());
-  for (const std::string& r : rt.refusals) std::fprintf(o.err, "pmilcd: realtime refused: %s\n", r.c_str());
-  for (const std::string& w : rt.warnings) std::fprintf(o.err, "pmilcd: realtime warning: %s\n", w.c_str());
   int code = 0;
-  if (!rt.ok) {
-    std::fprintf(o.err, "pmilcd: realtime.policy = \"enforce\": stopping (nothing was driven)\n");
+  if (!rt.ok) {  // exit 3: one line with every refusal (granted items and warnings do not matter now)
+    std::string why;
+    for (const std::string& r : rt.refusals) why += (why.empty() ? "" : "; ") + r;
+    std::fprintf(o.err, "pmilcd: realtime refused (realtime.policy = \"enforce\", stopping, nothing was driven): %s\n",
+                 why.c_str());
     code = 3;
-  } else if (!o.quiet) {
+  } else {
+    for (const std::string& g : rt.granted) std::fprintf(o.err, "pmilcd: realtime: %s\n", g.c_str());
+    for (const std::string& r : rt.refusals) std::fprintf(o.err, "pmilcd: realtime refused: %s\n", r.c_str());
+    for (const std::string& w : rt.warnings) std::fprintf(o.err, "pmilcd: realtime warning: %s\n", w.c_str());
+  }
+  if (code == 0 && !o.quiet) {
     std::fprintf(o.err, "pmilcd: running %s on the %s backend, trial %lld onward, %s; LCM %s\n",
                  std::string(core::to_string(b.law->kind())).c_str(), std::string(b.backend->name()).c_str(), static_cast<long long>(mem.learned_trial + 1),
                  c.daemon.trials > 0 ? (std::to_string(c.daemon.trials) + " trials").c_str() : "until SIGINT/SIGTERM",
@@ -226,7 +231,7 @@ int run(const RunOptions& o) {
   b.backend->enter_safe_state();
   (void)b.backend->deactivate(nullptr);
   tele.stop_and_flush();
-  persist.stop_and_flush();
+  if (code == 0) persist.stop_and_flush();  // a refused start (exit 3) ran no trial: it writes no state file
   std::string stopped = "pmilcd stopped";
   if (const auto* hwb = dynamic_cast<const hw::HwBackend*>(b.backend.get())) {  // link counters (issue 7)
     stopped += "; " + hw::summary(hwb->counters());
