@@ -192,7 +192,10 @@ def socket_ttls(pid):
                 continue
             dup = libc.syscall(438, pidfd, int(fd), 0)  # SYS_pidfd_getfd (x86-64 and arm64)
             if dup < 0:
-                skip(f"pidfd_getfd refused: {os.strerror(ctypes.get_errno())}")
+                e = ctypes.get_errno()
+                if e in (1, 38):  # EPERM, ENOSYS: the kernel or a security module forbids it
+                    skip(f"pidfd_getfd refused: {os.strerror(e)}")
+                continue  # EBADF: the fd closed meanwhile
             s = socket.socket(fileno=dup)
             if s.family == socket.AF_INET and s.type == socket.SOCK_DGRAM:
                 ttls.append(s.getsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL))
@@ -208,8 +211,7 @@ def ttl_run(name, cfg, extra=()):
     seen, t = capture(stop)
     local, t2 = receiver(stop)
     p = daemon(cfg, os.path.join(d, "state"), ["--trials", "1", "--quiet"] + list(extra))
-    time.sleep(0.6)
-    ttls = socket_ttls(p.pid)
+    ttls = sample_while_running(p, lambda: socket_ttls(p.pid) or None, timeout=5) or []
     out, err = finish(p)
     time.sleep(0.2)
     stop.set()
@@ -365,7 +367,10 @@ def as_nobody(d):
 def sample_while_running(p, probe, timeout=20):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and p.poll() is None:
-        r = probe()
+        try:
+            r = probe()
+        except OSError:  # a thread or the process went away between listing and reading
+            r = None
         if r is not None:
             return r
         time.sleep(0.02)
@@ -437,6 +442,7 @@ def case_nonroot():
     check(set(st["Uid"]) == {str(NOBODY)} and int(st["CapEff"][0], 16) == want and int(st["CapBnd"][0], 16) == want,
           f"uid {NOBODY} with CapEff = CapBnd = CAP_SYS_NICE|CAP_IPC_LOCK ({st['CapEff'][0]}, {st['CapBnd'][0]})")
     check(p.returncode == 0 and "stopped after 3 trials" in out, f"3 trials, exit 0 ({p.returncode})")
+    check(int(st["VmLck"][0]) > 0, f"memory really locked: VmLck {' '.join(st['VmLck'])}")
     check("realtime: memory locked" in err and "realtime: SCHED_FIFO priority 80" in err and "refused" not in err,
           "stderr: memory locked, SCHED_FIFO 80 granted, nothing refused")
     print(f"RESULT nonroot: runs as nobody; refused --realtime = exit 3 + 1 line, nothing written; "
