@@ -1,8 +1,11 @@
 // One control step of each law at N = 2000 (through the Controller interface, as the loop
 // calls it), the trial-boundary call end_trial(), the velocity estimators and the supervisor.
-// Construction (NOILC's O(N³) factorisation included) happens once, outside the timed loop.
+// Construction happens once, outside the timed loop. NOILC and inverse ILC are also timed in
+// their former forms (lifted_reference.hpp: dense O(N) NOILC row, O(k) convolution row) and
+// NOILC's set-up old and new (law_setup/…), side by side in the same run (issue 8).
 #include <benchmark/benchmark.h>
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -10,6 +13,7 @@
 #include "bench_setup.hpp"
 #include "pmilc/core/discretize.hpp"
 #include "pmilc/core/estimator.hpp"
+#include "pmilc/core/lifted_reference.hpp"
 #include "pmilc/core/q_filter_rows.hpp"
 #include "pmilc/core/rcilc_sampled.hpp"
 #include "pmilc/study/factory.hpp"
@@ -91,6 +95,68 @@ void BM_LawStep(benchmark::State& st, ControllerKind kind) {
   st.counters["N"] = static_cast<double>(kN);
 }
 
+// The former NOILC / inverse-ILC implementations on the same scenario and inputs.
+pmilc::core::DiscreteStateSpace<2> nominal(const pmilc::config::Scenario& s) {
+  return pmilc::core::nominal_discrete_model(s.plant.params, s.plant.P0_Pa, pmilc::core::DampingBranch::inflation,
+                                             s.controller.dt_s);  // as study::make_controller
+}
+std::unique_ptr<pmilc::core::Controller> former_law(const pmilc::config::Scenario& s) {
+  const pmilc::core::LiftedModel L(nominal(s), kN);
+  if (s.controller.kind == ControllerKind::noilc)
+    return std::make_unique<pmilc::core::reference::DenseNoilc>(
+        L, pmilc::core::NoilcWeights{s.controller.noilc.rho, s.controller.noilc.lambda});
+  pmilc::core::InverseIlcOptions o;
+  o.Psi = s.controller.inverse_ilc.psi;
+  return std::make_unique<pmilc::core::reference::ConvolutionInverseIlc>(L, o);
+}
+void BM_FormerLawStep(benchmark::State& st, ControllerKind kind) {
+  static std::map<ControllerKind, std::unique_ptr<LawUnderTest>> cache;
+  auto& slot = cache[kind];
+  if (!slot) {
+    const pmilc::config::Scenario s = pmilc::bench::scenario(kind, kN);
+    slot = std::make_unique<LawUnderTest>();
+    slot->law = former_law(s);
+    slot->in = pmilc::bench::near_reference_inputs(s);
+    pmilc::core::TickOutput out;
+    for (int t = 0; t < 2; ++t) {
+      for (const auto& i : slot->in) slot->law->step(i, out);
+      slot->law->end_trial();
+    }
+  }
+  pmilc::core::Controller* law = slot->law.get();
+  pmilc::core::TickOutput out;
+  std::size_t k = 0;
+  for (auto _ : st) {
+    law->step(slot->in[k], out);
+    benchmark::DoNotOptimize(out);
+    if (++k == kN) {
+      law->end_trial();
+      k = 0;
+    }
+  }
+  if (k != 0) {
+    for (; k < kN; ++k) law->step(slot->in[k], out);
+    law->end_trial();
+  }
+}
+
+// NOILC's construction from the lifted model: state space (Riccati + block transitions,
+// O(N n³)) vs the former dense law (Cholesky + N solves, O(N³)).
+void BM_NoilcSetup(benchmark::State& st, bool dense) {
+  const pmilc::config::Scenario s = pmilc::bench::scenario(ControllerKind::noilc, kN);
+  const pmilc::core::LiftedModel L(nominal(s), kN);
+  const pmilc::core::NoilcWeights w{s.controller.noilc.rho, s.controller.noilc.lambda};
+  for (auto _ : st) {
+    if (dense) {
+      const pmilc::core::reference::DenseNoilc law(L, w);
+      benchmark::DoNotOptimize(&law);
+    } else {
+      const pmilc::core::Noilc law(L, w);
+      benchmark::DoNotOptimize(&law);
+    }
+  }
+}
+
 // The trial-boundary call alone (pointer swap of the learning buffers).
 void BM_LawEndTrial(benchmark::State& st, ControllerKind kind) {
   pmilc::core::Controller* law = law_of(kind).law.get();
@@ -148,6 +214,10 @@ void register_all() {
     benchmark::RegisterBenchmark(("law_step/" + name).c_str(), BM_LawStep, k);
     benchmark::RegisterBenchmark(("law_end_trial/" + name).c_str(), BM_LawEndTrial, k);
   }
+  for (ControllerKind k : {ControllerKind::inverse_ilc, ControllerKind::noilc})
+    benchmark::RegisterBenchmark(("law_step_former/" + std::string(pmilc::core::to_string(k))).c_str(), BM_FormerLawStep, k);
+  benchmark::RegisterBenchmark("law_setup/noilc", BM_NoilcSetup, false)->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("law_setup/noilc_former_dense", BM_NoilcSetup, true)->Unit(benchmark::kMillisecond);
 }
 
 }  // namespace
