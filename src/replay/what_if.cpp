@@ -1,19 +1,13 @@
 #include "pmilc/replay/what_if.hpp"
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <memory>
 #include <ostream>
 
 #include "pmilc/config/reader.hpp"
-#include "pmilc/core/cef.hpp"
-#include "pmilc/core/rcilc.hpp"
 #include "pmilc/daemon/daemon_config.hpp"
 #include "pmilc/replay/verify.hpp"
-#include "pmilc/sim/sim_backend.hpp"
-#include "pmilc/study/factory.hpp"
 
 namespace pmilc::replay {
 
@@ -96,112 +90,51 @@ WhatIfResult what_if(const LogIndex& ix, const WhatIfOptions& o) {
     res.notes.push_back(std::string("logged config unavailable (") + e.what() + "): reference not compared");
   }
 
-  std::unique_ptr<core::Controller> law = study::make_controller(s);
-  std::unique_ptr<core::VelocityEstimator> est = study::make_estimator(s);
+  // Closed loop by study::run_study (same tick order, same metrics on the true state), from
+  // the logged buffers when their layout fits the what-if law.
   const std::size_t N = s.ticks_per_trial();
-  if (const auto b = load_buffers(ix, first)) {
-    bool fits = static_cast<std::size_t>(b->n) == N && static_cast<std::size_t>(b->c) == law->channel_count();
-    for (std::size_t ch = 0; fits && ch < law->channel_count(); ++ch) fits = b->channel_names[ch] == law->channel_name(ch);
+  study::StudyOptions so;
+  so.first_trial = static_cast<int>(first);
+  so.iterations = static_cast<int>(last - first + 1);
+  so.prepare_law = [&](core::Controller& law) {
+    const auto b = load_buffers(ix, first);
+    if (!b) return;
+    bool fits = static_cast<std::size_t>(b->n) == N && static_cast<std::size_t>(b->c) == law.channel_count();
+    for (std::size_t ch = 0; fits && ch < law.channel_count(); ++ch) fits = b->channel_names[ch] == law.channel_name(ch);
     if (fits) {
-      Eigen::MatrixXd& prev = law->memory().previous_trial_mutable();
-      for (std::size_t ch = 0; ch < law->channel_count(); ++ch)
+      Eigen::MatrixXd& prev = law.memory().previous_trial_mutable();
+      for (std::size_t ch = 0; ch < law.channel_count(); ++ch)
         for (std::size_t k = 0; k < N; ++k) prev(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(ch)) = b->data[ch][k];
       res.notes.push_back("memory: the logged buffers of trial " + std::to_string(first) + " (" + b->controller_kind + ")");
     } else {
       res.notes.push_back("memory: zero (the logged buffers are " + b->controller_kind + ", N " + std::to_string(b->n) +
                           ", " + std::to_string(b->c) + " channels; " + res.law + " needs N " + std::to_string(N) + ", " +
-                          std::to_string(law->channel_count()) + " channels)");
+                          std::to_string(law.channel_count()) + " channels)");
     }
-  }
-
-  // Closed loop as study::run_study does (same tick order, same metrics on the true state).
-  sim::SimBackend plant(study::make_sim_settings(s));
-  std::string err;
-  if (!plant.configure(&err) || !plant.activate(&err)) throw LogError("pmilc-replay: what-if sim: " + err);
-  const double P0 = s.plant.P0_Pa, dt = s.controller.dt_s;
-  const auto& rc = s.controller.rcilc;
-  const bool rcilc_law = s.controller.kind == core::ControllerKind::rcilc || s.controller.kind == core::ControllerKind::rcilc_paper;
-  core::CefMonitor cef(rc.kb1_m, rc.kb2_mps, rc.p > 0 ? rc.p : 1.0, rc.q > 0 ? rc.q : 1.0);
-  const core::ReferenceTrajectory ref = s.sampled_reference();
-  const auto tick_ns = static_cast<std::int64_t>(std::llround(dt * 1e9));
-  std::int64_t now_ns = 0;
-  hal::SensorSample sample;
-  if (est) {
-    (void)plant.read(now_ns, sample);
-    est->reset(sample.position_m);
-  }
-  double u_prev = 0.0;
-  if (!o.csv_dir.empty()) std::filesystem::create_directories(o.csv_dir);
-  const auto w0 = std::chrono::steady_clock::now();
-  for (std::int64_t trial = first; trial <= last; ++trial) {
-    study::TrialMetrics m;
-    m.iteration = static_cast<int>(trial);
-    FileCloser csv;
-    if (!o.csv_dir.empty()) {
-      const std::string p = o.csv_dir + "/whatif-trial" + std::to_string(trial) + ".csv";
-      csv.f = std::fopen(p.c_str(), "w");
-      if (!csv.f) throw LogError("pmilc-replay: --csv: cannot write " + p);
-      std::fputs("t,k,x1,x2,x_r1,x_r2,u,u_ilc,u_robust\n", csv.f);
-    }
-    std::int64_t saturated = 0;
-    double sum_z1_sq = 0.0;
-    for (std::size_t k = 0; k < N; ++k) {
-      const sim::TrueState ts = plant.true_state();
-      (void)plant.read(now_ns, sample);
-      core::TickInput in;
-      in.k = k;
-      in.ref = ref[k];
-      if (est) {
-        const core::StateEstimate e = est->update(sample.position_m, u_prev);
-        in.x = {e.x1_hat, e.x2_hat};
-      } else {
-        in.x = {ts.x_m, ts.v_mps};
+  };
+  FileCloser csv;
+  if (!o.csv_dir.empty()) {
+    so.on_tick = [&](const study::TickRecord& r) {
+      if (r.k == 0) {  // one file per trial
+        if (r.trial == so.first_trial) std::filesystem::create_directories(o.csv_dir);
+        if (csv.f) std::fclose(csv.f);
+        const std::string p = o.csv_dir + "/whatif-trial" + std::to_string(r.trial) + ".csv";
+        csv.f = std::fopen(p.c_str(), "w");
+        if (!csv.f) throw LogError("pmilc-replay: --csv: cannot write " + p);
+        std::fputs("t,k,x1,x2,x_r1,x_r2,u,u_ilc,u_robust\n", csv.f);
       }
-      core::TickOutput out;
-      law->step(in, out);
-      const double P_cmd = P0 + out.u;
-      if (!std::isfinite(P_cmd)) m.non_finite = true;
-      if (P_cmd < s.valve.min_Pa || P_cmd > s.valve.max_Pa) ++saturated;
-      (void)plant.write(now_ns, hal::ValveCommand{P_cmd, true});
-      now_ns += tick_ns;
-      const sim::TrueState after = plant.true_state();
-      const double z1 = ts.x_m - ref[k].x1;
-      const core::SigmaFactor sf = core::sigma_factor(z1, rc.kb1_m, core::SigmaForm::squared);
-      const double z2 = ts.v_mps - (ref[k].x2 - rc.kappa1 * z1 * sf.c);
-      if (!std::isfinite(ts.x_m) || !std::isfinite(ts.v_mps)) m.non_finite = true;
-      m.max_abs_z1 = std::max(m.max_abs_z1, std::abs(z1));
-      m.max_abs_z1dot = std::max(m.max_abs_z1dot, std::abs(ts.v_mps - ref[k].x2));
-      m.max_abs_z2 = std::max(m.max_abs_z2, std::abs(z2));
-      m.max_abs_x1 = std::max(m.max_abs_x1, std::abs(ts.x_m));
-      m.max_abs_x2 = std::max(m.max_abs_x2, std::abs(ts.v_mps));
-      if (std::abs(ts.x_m) >= s.constraints.ks1_m || std::abs(ts.v_mps) >= s.constraints.ks2_mps) ++m.constraint_violations;
-      if (std::abs(z1) >= rc.kb1_m || std::abs(z2) >= rc.kb2_mps) ++m.barrier_breaches;
-      m.max_abs_u = std::max(m.max_abs_u, std::abs(out.u));
-      m.max_abs_u_applied = std::max(m.max_abs_u_applied, std::abs(after.applied_pressure_Pa - P0));
-      if (k > 0) m.tv_u += std::abs(out.u - u_prev);
-      sum_z1_sq += z1 * z1;
-      if (rcilc_law) (void)cef.tick(z1, z2);
-      u_prev = std::isfinite(out.u) ? out.u : 0.0;
-      if (csv.f)
-        std::fprintf(csv.f, "%.9g,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", static_cast<double>(k) * dt, k, ts.x_m,
-                     ts.v_mps, ref[k].x1, ref[k].x2, out.u, out.u_ilc, out.u_robust);
-      ++res.ticks;
-    }
-    law->end_trial();
-    m.saturated_fraction = static_cast<double>(saturated) / static_cast<double>(N);
-    m.rms_z1 = std::sqrt(sum_z1_sq / static_cast<double>(N));
-    if (rcilc_law) {
-      const core::CefTrialSummary c = cef.end_trial();
-      m.has_cef = true;
-      m.E_T = c.E_T;
-      m.has_dE = c.has_delta;
-      m.dE = c.delta_E;
-    }
-    res.what_if.push_back(m);
-    const auto it = ix.trials.find(trial);
+      std::fprintf(csv.f, "%.9g,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", r.t_s, r.k, r.x1_m, r.x2_mps, r.x_r1_m,
+                   r.x_r2_mps, r.u_Pa, r.u_ilc_Pa, r.u_robust_Pa);
+    };
+  }
+  study::StudyResult sr = study::run_study(s, so);
+  res.what_if = std::move(sr.trials);
+  for (const study::TrialMetrics& m : res.what_if) {
+    const auto it = ix.trials.find(m.iteration);
     if (it != ix.trials.end()) res.logged.push_back(from_log(it->second));
   }
-  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  res.ticks = static_cast<std::int64_t>(N * res.what_if.size());
+  res.seconds = sr.loop_time_s;
   return res;
 }
 

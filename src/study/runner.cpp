@@ -21,6 +21,12 @@ struct CsvFile {
   ~CsvFile() { if (f) std::fclose(f); }
 };
 
+void write_row(std::FILE* f, const TickRecord& r) {
+  std::fprintf(f, "%.9g,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", r.t_s,
+               r.k, r.x1_m, r.x2_mps, r.x_r1_m, r.x_r2_mps, r.z1_m, r.z2_mps, r.u_Pa, r.u_ilc_Pa, r.u_robust_Pa,
+               r.P_cmd_Pa, r.P_applied_Pa, r.theta_hat_1, r.theta_hat_2);
+}
+
 }  // namespace
 
 StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
@@ -32,6 +38,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
   const core::ReferenceTrajectory ref = s.sampled_reference();
   std::unique_ptr<core::Controller> law = make_controller(s);
   std::unique_ptr<core::VelocityEstimator> est = make_estimator(s);
+  if (o.prepare_law) o.prepare_law(*law);
   sim::SimBackend plant(make_sim_settings(s));
   std::string err;
   if (!plant.configure(&err) || !plant.activate(&err))
@@ -53,7 +60,10 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
   bool have_u_prev = false;
 
   if (!o.csv_dir.empty()) std::filesystem::create_directories(o.csv_dir);
-  for (int trial = 1; trial <= o.iterations; ++trial) {
+  const auto loop0 = std::chrono::steady_clock::now();
+  const int last_trial = o.first_trial + o.iterations - 1;
+  TickRecord rec;
+  for (int trial = o.first_trial; trial <= last_trial; ++trial) {
     TrialMetrics m;
     m.iteration = trial;
     CsvFile csv;
@@ -110,10 +120,12 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
       if (rcilc_law) (void)cef.tick(z1, z2);
       u_prev = std::isfinite(out.u) ? out.u : 0.0;
       have_u_prev = true;
-      if (csv.f)
-        std::fprintf(csv.f, "%.9g,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
-                     static_cast<double>(k) * dt, k, ts.x_m, ts.v_mps, ref[k].x1, ref[k].x2, z1, z2, out.u, out.u_ilc,
-                     out.u_robust, P_cmd, after.applied_pressure_Pa, out.theta_hat(0), out.theta_hat(1));
+      if (csv.f || o.on_tick) {
+        rec = {trial, k, static_cast<double>(k) * dt, ts.x_m, ts.v_mps, ref[k].x1, ref[k].x2, z1, z2, out.u,
+               out.u_ilc, out.u_robust, P_cmd, after.applied_pressure_Pa, out.theta_hat(0), out.theta_hat(1)};
+        if (csv.f) write_row(csv.f, rec);
+        if (o.on_tick) o.on_tick(rec);
+      }
     }
     law->end_trial();
     m.saturated_fraction = static_cast<double>(saturated) / static_cast<double>(N);
@@ -128,12 +140,14 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
     res.trials.push_back(m);
     if (o.progress) {
       char b[200];
-      std::snprintf(b, sizeof b, "trial %d/%d: max|z1| = %.3e m, violations %lld\n", trial, o.iterations,
+      std::snprintf(b, sizeof b, "trial %d/%d: max|z1| = %.3e m, violations %lld\n", trial, last_trial,
                     m.max_abs_z1, static_cast<long long>(m.constraint_violations));
       *o.progress << b << std::flush;
     }
   }
-  res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const auto end = std::chrono::steady_clock::now();
+  res.loop_time_s = std::chrono::duration<double>(end - loop0).count();
+  res.wall_time_s = std::chrono::duration<double>(end - wall0).count();
   return res;
 }
 

@@ -3,12 +3,14 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <iosfwd>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "pmilc/config/scenario.hpp"
+#include "pmilc/core/controller.hpp"
 
 namespace pmilc::study {
 
@@ -33,17 +35,36 @@ struct TrialMetrics {
   bool non_finite = false;           // a NaN/inf reached the plant command or the state
 };
 
+// One tick of the closed loop as the runner measured it: the CSV row, and what on_tick sees.
+struct TickRecord {
+  int trial = 0;           // iteration number (first_trial, first_trial + 1, …)
+  std::size_t k = 0;
+  double t_s = 0.0;        // k · dt
+  double x1_m = 0.0, x2_mps = 0.0;     // true state at the start of tick k
+  double x_r1_m = 0.0, x_r2_mps = 0.0; // reference at tick k
+  double z1_m = 0.0, z2_mps = 0.0;     // z1 = x1 − x_r1, z2 = x2 − σ (II.B)
+  double u_Pa = 0.0, u_ilc_Pa = 0.0, u_robust_Pa = 0.0;
+  double P_cmd_Pa = 0.0, P_applied_Pa = 0.0;
+  double theta_hat_1 = 0.0, theta_hat_2 = 0.0;
+};
+
 struct StudyOptions {
   int iterations = 20;
+  int first_trial = 1;               // iteration number of the first trial (a what-if continues a log's)
   std::string csv_dir;               // "" = no CSV
   std::set<int> csv_trials{1};       // 1-based trials whose per-tick signals are written
   std::ostream* progress = nullptr;  // one line per trial (stderr), nullptr = quiet
+  // Called once on the new law before the first tick (e.g. to load a logged learning memory).
+  std::function<void(core::Controller&)> prepare_law;
+  // Called after every tick (e.g. a caller's own per-tick CSV); may throw to stop the run.
+  std::function<void(const TickRecord&)> on_tick;
 };
 
 struct StudyResult {
   std::vector<TrialMetrics> trials;
   std::vector<std::string> csv_files;
-  double wall_time_s = 0.0;
+  double wall_time_s = 0.0;          // the whole call, building the law and the plant included
+  double loop_time_s = 0.0;          // the trials alone
   std::size_t ticks_per_trial = 0;
 };
 
