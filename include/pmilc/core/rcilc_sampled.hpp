@@ -27,6 +27,7 @@
 #include <cmath>
 #include <cstddef>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -36,6 +37,7 @@
 #include "pmilc/core/controller.hpp"
 #include "pmilc/core/gain_limit.hpp"
 #include "pmilc/core/model_inverse.hpp"
+#include "pmilc/core/q_filter_rows.hpp"
 #include "pmilc/core/rcilc.hpp"
 
 namespace pmilc::core {
@@ -69,6 +71,11 @@ struct SampledRcilcSettings {
   // the switch (44) is discontinuous and lowering P raises the contraction (the local gain's sign flips).
   double learning_gain_window_s = 0.0;  // [s]
   double switch_guard_s = 0.05;          // [s]
+  // The learning row is evaluated exactly on a grid every M ticks (its cost spread over the ticks
+  // before it is needed) and cubic-interpolated between (q_filter_rows.hpp): Q⋆e is band-limited.
+  // 0 = auto, M = ⌊σ/(10·dt)⌋ (5 at σ = 50 ms: ≤ 1.8e-6 m position-equivalent worst case, 3.5×
+  // cheaper); 1 = every row exact (inverse_of_error).
+  int q_grid_ticks = 0;
 };
 
 struct SampledRcilcOutput {
@@ -122,6 +129,9 @@ class SampledRcilc final : public Controller {
     const std::size_t N = ref.size();
     if (q_.half_width * 2 + 1 > static_cast<int>(N)) throw std::invalid_argument("rcilc: Q-filter longer than the trial");
     combine_kernels(s.model_valve_lag_s);
+    const int M = s.q_grid_ticks > 0 ? s.q_grid_ticks : QFilterRows::grid_step_for(s.q_sigma_s / timing.dt_s);
+    if (M > 1) rows_.emplace(qa_, qb_, qg_, N, s.lead_ticks, M);
+    delay_ = static_cast<std::size_t>(s.measurement_delay_ticks) % N;
     const InverseTrace tr = invert_along_reference(model, s.P0_Pa, ref);
     c_.resize(N); Kbar_.resize(N); Bbar_.resize(N); kv_limit_.resize(N);
     for (std::size_t k = 0; k < N; ++k) {
@@ -141,6 +151,12 @@ class SampledRcilc final : public Controller {
     for (std::size_t k = 0; k < N; ++k) kv_limit_[k] = std::min(kvs[k / S], kvs[k / S + 1]);
     schedule_learning(model, tr, timing.dt_s);
     bound_learning_gain(tr, timing, estimator);
+    inv_c_learn_.resize(N);
+    kv_nominal_.resize(N);
+    for (std::size_t k = 0; k < N; ++k) {
+      inv_c_learn_[k] = 1.0 / c_learn_[k];
+      kv_nominal_[k] = s.kappa2 / c_[k];
+    }
     // Warm start: u_ilc,0 = P_k + τ̂·dP/dt − P0 (central difference, periodic), in the valve range.
     u_lo_ = s.valve_min_Pa - s.P0_Pa;
     u_hi_ = s.valve_max_Pa - s.P0_Pa;
@@ -159,12 +175,11 @@ class SampledRcilc final : public Controller {
   void step(const TickInput& in, TickOutput& out) noexcept override {
     const std::size_t N = ref_.size();
     const std::size_t k = in.k < N ? in.k : N - 1;
-    const auto d = static_cast<std::size_t>(s_.measurement_delay_ticks) % N;
-    const std::size_t kd = (k + N - d) % N;  // the phase the measurement describes
+    const std::size_t kd = k >= delay_ ? k - delay_ : k + N - delay_;  // the phase the measurement describes
     SampledRcilcOutput o;
     const double u_prev = memory_.previous(k, kChannelUilc);
     // Learned part: row k of u_ilc,i = proj(u_ilc,i−1 − γ·Q·Ĝ⁻¹ e_{i−1}), evaluated at k + lead.
-    o.u_ilc = std::clamp(u_prev - gamma_[k] * inverse_of_error(k), u_lo_, u_hi_);
+    o.u_ilc = std::clamp(u_prev - gamma_[k] * learning_row(k), u_lo_, u_hi_);
     o.kv_limit = kv_limit_[k];
     const RefSample& r = ref_[kd];
     if (!std::isfinite(in.x.x1) || !std::isfinite(in.x.x2) || !std::isfinite(u_prev)) {
@@ -176,20 +191,26 @@ class SampledRcilc final : public Controller {
     } else {
       o.z1 = in.x.x1 - r.x1;
       o.z1dot = in.x.x2 - r.x2;
-      const SigmaFactor sf = sigma_factor(o.z1, s_.kb1, SigmaForm::squared);
-      o.sigma = r.x2 - s_.kappa1 * o.z1 * sf.c;  // II.B
+      // σ's factor cos²(φ1) (II.B, squared form) and the barrier cos⁻²(φ1) share φ1 = π z1²/(2kb1²): one cos
+      // (same values as sigma_factor() and barrier_sec2(), which would take three trig calls).
+      double phi1 = 0.0;
+      const bool inside1 = detail::barrier_angle(o.z1, s_.kb1, phi1);
+      const double co1 = inside1 ? std::cos(phi1) : 0.0;
+      const double sigma_c = co1 * co1;  // 0 at/beyond the barrier, as sigma_factor
+      o.sigma = r.x2 - s_.kappa1 * o.z1 * sigma_c;  // II.B
       o.z2 = in.x.x2 - o.sigma;
-      const BarrierValue b1 = barrier_sec2(o.z1, s_.kb1), b2 = barrier_sec2(o.z2, s_.kb2);
-      o.breached1 = b1.breached || sf.breached;
+      const BarrierValue b1 = inside1 ? BarrierValue{detail::cap(1.0 / sigma_c), false} : BarrierValue{kBarrierSaturation, true};
+      const BarrierValue b2 = barrier_sec2(o.z2, s_.kb2);
+      o.breached1 = b1.breached;
       o.breached2 = b2.breached;
       o.margin1 = barrier_margin(o.z1, s_.kb1);
       o.margin2 = barrier_margin(o.z2, s_.kb2);
       // (16a) sampled: barrier-shaped gain κ2·cos⁻²(z1)·cos⁻²(z2)/c_k, plus the boundary-layer term's
       // slope β‖z̄‖/(c_k·w); the sum is capped at η·kv*_k (both scaled alike).
       const double ck = c_[kd];
-      const double kv_lin = s_.kappa2 / ck * b1.value * b2.value;
-      const double rho = s_.beta * std::hypot(o.z1, o.z1dot) / ck;  // [Pa]
-      const double kv_sat = rho / s_.boundary_layer_mps;
+      const double kv_lin = kv_nominal_[kd] * b1.value * b2.value;  // κ2/c_k precomputed: same bits
+      const double rho = s_.beta > 0.0 ? s_.beta * std::hypot(o.z1, o.z1dot) / ck : 0.0;  // [Pa] (hypot is slow: skip at β = 0)
+      const double kv_sat = s_.beta > 0.0 ? rho / s_.boundary_layer_mps : 0.0;
       const double kv_cap = s_.gain_margin * o.kv_limit;
       const double total = kv_lin + kv_sat;
       const double scale = total > kv_cap ? kv_cap / total : 1.0;
@@ -216,7 +237,10 @@ class SampledRcilc final : public Controller {
     out.barrier_breached = o.breached1 || o.breached2;
   }
 
-  void end_trial() noexcept override { memory_.swap_trials(); }
+  void end_trial() noexcept override {
+    memory_.swap_trials();
+    if (rows_) rows_->invalidate();  // its grid values are of the column just retired
+  }
   [[nodiscard]] LearningMemory& memory() noexcept override { return memory_; }
   [[nodiscard]] const LearningMemory& memory() const noexcept override { return memory_; }
   [[nodiscard]] std::size_t channel_count() const noexcept override { return kChannelNames.size(); }
@@ -228,12 +252,16 @@ class SampledRcilc final : public Controller {
   [[nodiscard]] const SampledRcilcSettings& settings() const noexcept { return s_; }
   [[nodiscard]] double gain_limit(std::size_t k) const noexcept { return kv_limit_[k % kv_limit_.size()]; }
   [[nodiscard]] double input_gain(std::size_t k) const noexcept { return c_[k % c_.size()]; }
+  // K̄_k of the local model (1) at phase k [1/s²] (the position term of the learning inverse).
+  [[nodiscard]] double local_stiffness(std::size_t k) const noexcept { return Kbar_[k % Kbar_.size()]; }
   // c̃_k the learning inverse divides by, and γ_k = γ·(switch guard weight) at phase k.
   [[nodiscard]] double learning_input_gain(std::size_t k) const noexcept { return c_learn_[k % c_learn_.size()]; }
   [[nodiscard]] double learning_gain(std::size_t k) const noexcept { return gamma_[k % gamma_.size()]; }
   // γ*_k: the frozen-phase learning limit at phase k (γ_k ≤ gain_margin·γ*_k).
   [[nodiscard]] double learning_gain_limit(std::size_t k) const noexcept { return learning_limit_[k % learning_limit_.size()]; }
   [[nodiscard]] const GaussianKernels& q_filter() const noexcept { return q_; }
+  // M of the learning row's grid (1: every row exact).
+  [[nodiscard]] int q_grid_ticks() const noexcept { return rows_ ? rows_->grid_step() : 1; }
 
   // (Q·Ĝ_k⁻¹ e_{i−1})[k + lead] [Pa]: the local inverse of (1) with the valve lag,
   // (1 + τ̂ d/dt)(ë + B̄ ė + K̄ e)/c, on the Q-filtered previous-trial error (periodic wrap).
@@ -260,6 +288,18 @@ class SampledRcilc final : public Controller {
   }
 
  private:
+  // The row step() uses: inverse_of_error(k) itself (M = 1) or its grid-interpolated twin. The
+  // grid forgets its values when k goes back (a new trial) and at end_trial(); a restore of
+  // previous_trial_mutable() happens before a trial's first tick (resume, replay), never mid-trial.
+  [[nodiscard]] double learning_row(std::size_t k) noexcept {
+    if (!rows_) return inverse_of_error(k);
+    const auto N = static_cast<std::ptrdiff_t>(ref_.size());
+    const std::ptrdiff_t kc = static_cast<std::ptrdiff_t>(k) + s_.lead_ticks;
+    const auto km = static_cast<std::size_t>(kc >= 0 && kc < N ? kc : ((kc % N) + N) % N);  // no division at lead 0
+    const double* e = memory_.previous_trial().col(static_cast<Eigen::Index>(kChannelZ1)).data();
+    return rows_->evaluate(k, e, Kbar_[km], Bbar_[km], inv_c_learn_[km]);
+  }
+
   // The three window sums in one pass over e, with 4 independent partial sums per kernel (lane =
   // tap index mod 4 within the run, held as two Eigen::Array2d = one SSE2 register each on
   // baseline x86-64, no -march): 12 independent add chains instead of 3 latency-bound ones. Every
@@ -372,6 +412,7 @@ class SampledRcilc final : public Controller {
     if (!(s.learning_gain >= 0.0 && s.learning_gain < 2.0)) bad("learning_gain must be in [0, 2)");
     if (!(s.q_sigma_s > 0.0)) bad("q_sigma must be > 0 s");
     if (s.measurement_delay_ticks < 0 || s.gain_limit_stride_ticks < 1) bad("delay >= 0 and stride >= 1 tick");
+    if (s.q_grid_ticks < 0) bad("q_grid_ticks must be >= 0 (0 = auto, 1 = every row exact)");
     if (!(s.model_valve_lag_s >= 0.0)) bad("model valve lag must be >= 0 s");
     if (!(s.switch_guard_s >= 0.0) || std::isnan(s.learning_gain_window_s)) bad("switch_guard must be >= 0 s");
     if (!(s.valve_max_Pa > s.valve_min_Pa) || !(s.P0_Pa >= s.valve_min_Pa && s.P0_Pa <= s.valve_max_Pa))
@@ -388,6 +429,10 @@ class SampledRcilc final : public Controller {
   std::vector<double> c_learn_, gamma_;  // c̃_k and γ_k of the learning row (schedule_learning)
   std::vector<double> learning_limit_;   // γ*_k of the frozen-phase check (bound_learning_gain)
   std::vector<double> qa_, qb_, qg_;  // combined, reversed Q-filter kernels (see inverse_of_error)
+  std::optional<QFilterRows> rows_;   // the grid evaluator (absent when M = 1)
+  std::vector<double> inv_c_learn_;   // 1/c̃_k (the grid path multiplies)
+  std::vector<double> kv_nominal_;    // κ2/c_k [Pa/(m/s)]: the barrier gain's nominal part at phase k
+  std::size_t delay_ = 0;             // d mod N [ticks]
   double u_lo_ = 0.0, u_hi_ = 0.0;
   double c_max_ = 0.0;  // largest local input gain along the reference [(m/s²)/Pa]
   SampledRcilcOutput last_;

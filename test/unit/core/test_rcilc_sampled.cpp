@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <numbers>
 #include <vector>
 
@@ -298,5 +299,55 @@ TEST(SampledRcilc, FastPathEqualsPlainRows) {
       EXPECT_GT(off_by_one, 1e-6) << "the comparison must be able to see a one-tick shift";
       EXPECT_GT(wrong_tau, 1e-6) << "the comparison must be able to see the lag term";
     }
+  }
+}
+
+// step() uses the grid-interpolated learning row (q_grid_ticks = 0 → M = σ/10 = 5 ticks); with
+// q_grid_ticks = 1 it uses inverse_of_error exactly. Same previous trial, same inputs: the learned
+// inputs may differ by at most γ_k·(K̄_k/c̃_k)·2.5e-6 m — q_filter_rows.hpp's worst case over every
+// |e| ≤ 10 mm is 1.8e-6 m position-equivalent (test_q_filter_rows), + 40 % margin. It can fail: the
+// grid must differ somewhere (it is in use), and a one-tick shift of the exact row is far above it.
+TEST(SampledRcilc, GridLearningRowMatchesExactRowsWithinItsBound) {
+  const auto N = target_reference().size();
+  Eigen::VectorXd e(static_cast<Eigen::Index>(N));  // a previous-trial error within ±10 mm: smooth + rough [m]
+  std::uint64_t lcg = 777;
+  for (std::size_t k = 0; k < N; ++k) {
+    lcg = lcg * 6364136223846793005ULL + 1442695040888963407ULL;
+    const double rough = static_cast<double>(lcg >> 11) / 9007199254740992.0 - 0.5;
+    e[static_cast<Eigen::Index>(k)] = 2e-4 * std::sin(0.013 * static_cast<double>(k)) + 5e-5 * rough;
+  }
+  pc::SampledRcilcSettings sx = settings();
+  sx.q_grid_ticks = 1;
+  pc::SampledRcilc grid = make_law(), exact = make_law(sx);
+  ASSERT_EQ(grid.q_grid_ticks(), 5);
+  ASSERT_EQ(exact.q_grid_ticks(), 1);
+  for (int trial = 0; trial < 2; ++trial) {  // the second pass proves the grid forgets trial 1's column
+    grid.memory().previous_trial_mutable().col(pc::SampledRcilc::kChannelZ1) = (trial + 1) * e;
+    exact.memory().previous_trial_mutable().col(pc::SampledRcilc::kChannelZ1) = (trial + 1) * e;
+    double worst_ratio = 0.0, max_diff = 0.0, shifted_ratio = 0.0;
+    for (std::size_t k = 0; k < N; ++k) {
+      pc::TickInput in;
+      in.k = k;
+      in.x = {target_reference()[k].x1, target_reference()[k].x2};
+      pc::TickOutput og, ox;
+      grid.step(in, og);
+      exact.step(in, ox);
+      // lead 0: the row's phase is k; 2.5e-6 m position-equivalent = K̄_k·2.5e-6/c̃_k in Pa of row.
+      const double gamma = exact.learning_gain(k),
+                   scale = gamma * exact.local_stiffness(k) * 2.5e-6 / exact.learning_input_gain(k);
+      if (gamma == 0.0) continue;  // inside the switch guard: nothing learned
+      const double diff = std::abs(og.u_ilc - ox.u_ilc);
+      max_diff = std::max(max_diff, diff);
+      worst_ratio = std::max(worst_ratio, diff / scale);
+      const double shifted = std::abs(gamma * (exact.inverse_of_error((k + 1) % N) - exact.inverse_of_error(k)));
+      shifted_ratio = std::max(shifted_ratio, shifted / scale);
+    }
+    EXPECT_GT(max_diff, 0.0) << "the grid path must be the one in use (trial " << trial << ")";
+    EXPECT_LE(worst_ratio, 1.0) << "trial " << trial;
+    EXPECT_GT(shifted_ratio, 3.0) << "a one-tick shift must be well outside the bound";
+    std::printf("trial %d: grid vs exact rows: worst %.3f of the bound (max %.3e Pa); one-tick shift %.1f× the bound\n",
+                trial, worst_ratio, max_diff, shifted_ratio);
+    grid.end_trial();
+    exact.end_trial();
   }
 }
