@@ -7,6 +7,7 @@
 #include <bit>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 namespace pmilc::persistence {
@@ -245,6 +246,14 @@ SaveResult save_state(const std::filesystem::path& dir, std::string_view name, c
   }
   const std::string fname(name);
   struct stat st{};
+  // An existing directory another user can write (without the sticky bit) lets that user replace the
+  // learned buffers by a rename: refuse it rather than silently writing there (a created one is 0700).
+  if (::fstat(d.fd, &st) == 0 && (st.st_mode & (S_IWGRP | S_IWOTH)) != 0 && (st.st_mode & S_ISVTX) == 0) {
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+    return bad(0, std::string("directory is writable by group or others (mode ") + mode +
+                      ", no sticky bit): another user could replace the file; refusing to write (chmod go-w it)");
+  }
   if (::fstatat(d.fd, fname.c_str(), &st, AT_SYMLINK_NOFOLLOW) == 0 && S_ISLNK(st.st_mode))
     return bad(0, "is a symlink, refusing to write through it");
   const std::string tmp = "." + fname + ".tmp";

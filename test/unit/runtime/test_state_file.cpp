@@ -238,6 +238,23 @@ TEST_F(StateFile, RefusesSymlinks) {
   EXPECT_TRUE(fs::is_empty(root / "elsewhere"));
 }
 
+// A pre-existing directory that group/others may write (no sticky bit) is refused for writing with one
+// line naming the mode, and nothing is created in it; a sticky one (like /tmp) and a 0755 one are used.
+TEST_F(StateFile, RefusesADirectoryOthersCanWrite) {
+  fs::create_directories(dir);
+  fs::permissions(dir, fs::perms::owner_all | fs::perms::group_all | fs::perms::others_read | fs::perms::others_exec);
+  SaveResult w = save_state(dir, "learning.state", make_state(1));
+  EXPECT_FALSE(w.ok);
+  EXPECT_NE(w.message.find("writable by group or others (mode 0775"), std::string::npos) << w.message;
+  EXPECT_EQ(w.message.find('\n'), std::string::npos);
+  EXPECT_TRUE(fs::is_empty(dir));
+  fs::permissions(dir, fs::perms::all | fs::perms::sticky_bit);  // 1777, as /tmp
+  EXPECT_TRUE(save_state(dir, "learning.state", make_state(2)).ok);
+  fs::permissions(dir, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
+                           fs::perms::others_exec);  // 0755
+  EXPECT_TRUE(save_state(dir, "learning.state", make_state(3)).ok);
+}
+
 TEST_F(StateFile, LearningMemoryRoundTrip) {
   pmilc::core::LearningMemory mem(4, 3);
   for (std::size_t k = 0; k < 4; ++k)
