@@ -4,15 +4,9 @@
 set -u
 URL='udpm://239.255.76.67:7667?ttl=0'
 N=500
-if [ "${PMILC_IN_NETNS:-}" != 1 ]; then
-  if ! unshare -n true 2>/dev/null; then
-    echo "SKIP: cannot create a network namespace (unshare -n needs CAP_SYS_ADMIN)"
-    exit 77
-  fi
-  PMILC_IN_NETNS=1 exec unshare -n "$0" "$@"
-fi
+# Re-executed inside the namespace by scripts/netns-run.sh (lo multicast set up there; SKIP 77 where refused).
+[ "${PMILC_IN_NETNS:-}" = 1 ] || exec "$(dirname "$0")/../../../scripts/netns-run.sh" "$0" "$@"
 pub=$1 py=$2 sub=$3 pydir=$4
-ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo || { echo "netns setup failed"; exit 1; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 PYTHONPATH="$pydir" "$py" "$sub" "$URL" "$N" "$tmp/ready" &
