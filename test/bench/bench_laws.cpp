@@ -5,9 +5,9 @@
 // NOILC's set-up old and new (law_setup/…), side by side in the same run (issue 8).
 #include <benchmark/benchmark.h>
 
-#include <map>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "bench_setup.hpp"
@@ -30,11 +30,16 @@ struct LawUnderTest {
   std::vector<pmilc::core::TickInput> in;
 };
 
-LawUnderTest& law_of(ControllerKind kind) {
-  return pmilc::bench::cached<LawUnderTest>(kind, [kind] {
+struct FormerLaw : LawUnderTest {};  // the former implementation (lifted_reference.hpp): its own cache
+
+std::unique_ptr<pmilc::core::Controller> former_law(const pmilc::config::Scenario& s);
+
+template <typename T>
+T& law_of(ControllerKind kind) {
+  return pmilc::bench::cached<T>(kind, [kind] {
     const pmilc::config::Scenario s = pmilc::bench::scenario(kind, kN);
-    auto l = std::make_unique<LawUnderTest>();
-    l->law = pmilc::study::make_controller(s);
+    auto l = std::make_unique<T>();
+    l->law = std::is_same_v<T, FormerLaw> ? former_law(s) : pmilc::study::make_controller(s);
     l->in = pmilc::bench::near_reference_inputs(s);
     // Two warm trials so every law is past its cold-start branch (has a previous trial).
     pmilc::core::TickOutput out;
@@ -50,7 +55,7 @@ LawUnderTest& law_of(ControllerKind kind) {
 // (SampledRcilc::inverse_of_error) and QFilterRows (coarse grid, cubic interpolation) on the
 // same previous-trial column and per-phase coefficients, k in order over whole trials.
 void BM_LearningRow(benchmark::State& st, bool grid) {
-  LawUnderTest& l = law_of(ControllerKind::rcilc);
+  LawUnderTest& l = law_of<LawUnderTest>(ControllerKind::rcilc);
   const auto* law = dynamic_cast<const pmilc::core::SampledRcilc*>(l.law.get());
   if (!law) {
     st.SkipWithError("the rcilc law is not a SampledRcilc");
@@ -73,8 +78,9 @@ void BM_LearningRow(benchmark::State& st, bool grid) {
   st.counters["grid_step"] = grid ? rows.grid_step() : 1;
 }
 
+template <typename T>
 void BM_LawStep(benchmark::State& st, ControllerKind kind) {
-  LawUnderTest& l = law_of(kind);
+  LawUnderTest& l = law_of<T>(kind);
   pmilc::core::Controller* law = l.law.get();
   const auto& in = l.in;
   pmilc::core::TickOutput out;
@@ -109,37 +115,6 @@ std::unique_ptr<pmilc::core::Controller> former_law(const pmilc::config::Scenari
   o.Psi = s.controller.inverse_ilc.psi;
   return std::make_unique<pmilc::core::reference::ConvolutionInverseIlc>(L, o);
 }
-void BM_FormerLawStep(benchmark::State& st, ControllerKind kind) {
-  static std::map<ControllerKind, std::unique_ptr<LawUnderTest>> cache;
-  auto& slot = cache[kind];
-  if (!slot) {
-    const pmilc::config::Scenario s = pmilc::bench::scenario(kind, kN);
-    slot = std::make_unique<LawUnderTest>();
-    slot->law = former_law(s);
-    slot->in = pmilc::bench::near_reference_inputs(s);
-    pmilc::core::TickOutput out;
-    for (int t = 0; t < 2; ++t) {
-      for (const auto& i : slot->in) slot->law->step(i, out);
-      slot->law->end_trial();
-    }
-  }
-  pmilc::core::Controller* law = slot->law.get();
-  pmilc::core::TickOutput out;
-  std::size_t k = 0;
-  for (auto _ : st) {
-    law->step(slot->in[k], out);
-    benchmark::DoNotOptimize(out);
-    if (++k == kN) {
-      law->end_trial();
-      k = 0;
-    }
-  }
-  if (k != 0) {
-    for (; k < kN; ++k) law->step(slot->in[k], out);
-    law->end_trial();
-  }
-}
-
 // NOILC's construction from the lifted model: state space (Riccati + block transitions,
 // O(N n³)) vs the former dense law (Cholesky + N solves, O(N³)).
 void BM_NoilcSetup(benchmark::State& st, bool dense) {
@@ -159,7 +134,7 @@ void BM_NoilcSetup(benchmark::State& st, bool dense) {
 
 // The trial-boundary call alone (pointer swap of the learning buffers).
 void BM_LawEndTrial(benchmark::State& st, ControllerKind kind) {
-  pmilc::core::Controller* law = law_of(kind).law.get();
+  pmilc::core::Controller* law = law_of<LawUnderTest>(kind).law.get();
   for (auto _ : st) {
     law->end_trial();
     benchmark::ClobberMemory();
@@ -211,11 +186,11 @@ void BM_SupervisorStep(benchmark::State& st) {
 void register_all() {
   for (ControllerKind k : pmilc::bench::kAllLaws) {
     const std::string name(pmilc::core::to_string(k));
-    benchmark::RegisterBenchmark(("law_step/" + name).c_str(), BM_LawStep, k);
+    benchmark::RegisterBenchmark(("law_step/" + name).c_str(), BM_LawStep<LawUnderTest>, k);
     benchmark::RegisterBenchmark(("law_end_trial/" + name).c_str(), BM_LawEndTrial, k);
   }
   for (ControllerKind k : {ControllerKind::inverse_ilc, ControllerKind::noilc})
-    benchmark::RegisterBenchmark(("law_step_former/" + std::string(pmilc::core::to_string(k))).c_str(), BM_FormerLawStep, k);
+    benchmark::RegisterBenchmark(("law_step_former/" + std::string(pmilc::core::to_string(k))).c_str(), BM_LawStep<FormerLaw>, k);
   benchmark::RegisterBenchmark("law_setup/noilc", BM_NoilcSetup, false)->Unit(benchmark::kMicrosecond);
   benchmark::RegisterBenchmark("law_setup/noilc_former_dense", BM_NoilcSetup, true)->Unit(benchmark::kMillisecond);
 }
