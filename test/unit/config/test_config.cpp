@@ -203,7 +203,19 @@ TEST(ConfigBad, EachErrorIsOneLineNamingTheKey) {
       {"fault without duration", patched("duration_s = 0.002", ""), "faults[0].duration_s"},
       {"huge file", huge, "(file)"},
       {"negative seed", patched("seed = 42", "seed = -1"), "sensor.seed"},
+      // The product law's own table ([controller.sampled], docs/control.md).
+      {"sampled: negative grid step", kGood + "\n[controller.sampled]\nq_grid_ticks = -1\n",
+       "controller.sampled.q_grid_ticks"},
+      {"sampled: grid step of the wrong type", kGood + "\n[controller.sampled]\nq_grid_ticks = \"auto\"\n",
+       "controller.sampled.q_grid_ticks"},
+      {"sampled: negative switch guard", kGood + "\n[controller.sampled]\nswitch_guard_s = -0.05\n",
+       "controller.sampled.switch_guard_s"},
+      {"sampled: gain margin of 1 (no margin)", kGood + "\n[controller.sampled]\ngain_margin = 1.0\n",
+       "controller.sampled.gain_margin"},
+      {"sampled: learning gain 2 (divergent)", kGood + "\n[controller.sampled]\nlearning_gain = 2.0\n",
+       "controller.sampled.learning_gain"},
   };
+  EXPECT_GE(cases.size(), 40u) << "issue 7 asks for a table of at least 40 bad configs";
   int n = 0;
   for (BadCase c : cases) {
     if (std::string(c.what) == "non-closed sine reference")
