@@ -100,7 +100,6 @@ std::unique_ptr<core::Controller> make_controller(const config::Scenario& s) {
       case core::ControllerKind::pd_ilc:
         return std::make_unique<core::PdIlc>(N, core::PdIlcGains{c.pd_ilc.gamma_Pa_per_m, c.pd_ilc.upsilon_Pa_per_mps});
       case core::ControllerKind::inverse_ilc: {
-        if (N > 20000) refuse(s, "controller.kind", "inverse ILC needs O(N) work per tick; N = " + std::to_string(N) + " > 20000 ticks per trial");
         core::InverseIlcOptions o;
         o.Psi = c.inverse_ilc.psi;
         return std::make_unique<core::InverseIlc>(core::LiftedModel(nominal_model(s), N), o);
