@@ -14,12 +14,14 @@
 //   s_r = Acl_rᵀ s_{r+1} + w_r,  w_r = (Cd − Dd K_r)ᵀ ε[r] + ρ K_rᵀ u[r],  s_N = 0   (costate)
 //   Δ[r] = −K_r x[r] + (Dd ε[r] − ρ u[r] + Bᵀ s_{r+1})/q_r,  x[r+1] = A x[r] + B Δ[r].
 // The costate sweep runs backwards over all of ε, which is complete only at tick d−1 of trial
-// i+1. It is split into blocks of L ≈ √N ticks: s at block starts b·L is
-//   s_{bL} = Σ_{j in b} Ψ_j w_j + Φ_b s_{(b+1)L},  Ψ_j = Acl_{bL}ᵀ⋯Acl_{j−1}ᵀ,  Φ_b = Ψ_{(b+1)L},
+// i+1. It is split into blocks [t_b, t_{b+1}): s at a block start is
+//   s_{t_b} = Σ_{j in b} Ψ_j w_j + Φ_b s_{t_{b+1}},  Ψ_j = Acl_{t_b}ᵀ⋯Acl_{j−1}ᵀ,  Φ_b = Ψ_{t_{b+1}},
 // and Σ_{j in b} Ψ_j w_j is accumulated forward while trial i runs, each w_j as its ε[j]
 // arrives (Ψ_j precomputed: N n² doubles). At the first tick of trial i+1: the d late samples,
-// the recursion over the N/L block starts, the inner sweep of block 0 (≈ 2√N steps of O(n²));
-// during block b the inner sweep of block b+1, one step per tick. Per tick O(n²): ≈ 4n² + 6n
+// the recursion over the block starts and the inner sweep of block 0; during block b the inner
+// sweep of block b+1, ⌈(size_{b+1} − 1)/size_b⌉ steps per tick. Block sizes 8, 16, 32, … up
+// to L (a power of 2 ≥ 4√N: 256 at N = 2000), so the first tick does ≈ log₂(L/8) + N/L + 7
+// steps of O(n²) (19 at N = 2000) and no tick more than 2. Per tick O(n²): ≈ 5n² + 8n
 // multiply-adds. Construction O(N n³); no N×N matrix anywhere.
 // Relative degree d ≥ 2: the late samples ε[N−d+1 …] are read at tick 0 of trial i+1, before
 // they are measured (they hold the values of two trials back), as any causal NOILC must.
@@ -32,6 +34,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -65,7 +68,7 @@ class Noilc final : public FeedforwardIlcBase {
   }
   [[nodiscard]] ControllerKind kind() const noexcept override { return ControllerKind::noilc; }
   [[nodiscard]] const NoilcWeights& weights() const noexcept { return weights_; }
-  [[nodiscard]] std::size_t block_length() const noexcept { return L_; }
+  [[nodiscard]] std::size_t block_count() const noexcept { return nb_; }
 
  private:
   using Vec = std::array<double, max_order>;
@@ -99,16 +102,29 @@ class Noilc final : public FeedforwardIlcBase {
       }
     }
   }
-  // Blocks of L = ⌈√N⌉ ticks; Ψ_j (row-major, per tick) and Φ_b.
+  // Block starts t_b (sizes 8, 16, … L), block of each tick, steps per tick; Ψ_j and Φ_b.
   void blocks() {
-    L_ = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(n_))));
-    nb_ = (n_ + L_ - 1) / L_;
+    std::size_t L = 8;
+    while (static_cast<double>(L) < 4.0 * std::sqrt(static_cast<double>(n_))) L *= 2;
+    start_.clear();
+    for (std::size_t t = 0, size = 8; t < n_; t += size, size = std::min(2 * size, L)) start_.push_back(t);
+    nb_ = start_.size();
+    start_.push_back(n_);
+    block_of_.assign(n_, 0);
+    steps_.assign(nb_, 0);
+    for (std::size_t b = 0; b < nb_; ++b) {
+      for (std::size_t j = start_[b]; j < start_[b + 1]; ++j) block_of_[j] = static_cast<std::uint32_t>(b);
+      if (b + 1 < nb_) {
+        const std::size_t next = start_[b + 2] - start_[b + 1] - 1, here = start_[b + 1] - start_[b];
+        steps_[b] = (next + here - 1) / here;
+      }
+    }
     Psi_.assign(n_ * nx_ * nx_, 0.0);
     Phi_.assign(nb_ * nx_ * nx_, 0.0);
     const auto n = static_cast<Eigen::Index>(nx_);
     for (std::size_t b = 0; b < nb_; ++b) {
       Eigen::MatrixXd M = Eigen::MatrixXd::Identity(n, n);
-      for (std::size_t j = b * L_; j < std::min(n_, (b + 1) * L_); ++j) {
+      for (std::size_t j = start_[b]; j < start_[b + 1]; ++j) {
         store(Psi_, j, M);
         M = (M * acl(j).transpose()).eval();  // Ψ_{j+1} = Ψ_j Acl_jᵀ
       }
@@ -140,7 +156,7 @@ class Noilc final : public FeedforwardIlcBase {
   // acc[block of j] += Ψ_j w_j.
   void accumulate(std::vector<double>& acc, std::size_t j, double eps_m, double u_Pa) const noexcept {
     const Vec v = w(j, eps_m, u_Pa);
-    double* a = acc.data() + (j / L_) * nx_;
+    double* a = acc.data() + block_of_[j] * nx_;
     const double* M = Psi_.data() + j * nx_ * nx_;
     for (std::size_t i = 0; i < nx_; ++i) {
       double t = 0.0;
@@ -171,15 +187,15 @@ class Noilc final : public FeedforwardIlcBase {
     }
     std::fill(s_.end() - static_cast<std::ptrdiff_t>(nx_), s_.end(), 0.0);  // s_N = 0
     for (std::size_t b = nb_; b-- > 0;) {
-      const std::size_t e = std::min(n_, (b + 1) * L_);
+      const std::size_t e = start_[b + 1];
       const double* M = Phi_.data() + b * nx_ * nx_;
       for (std::size_t i = 0; i < nx_; ++i) {
         double t = acc_prev_[b * nx_ + i];
         for (std::size_t c = 0; c < nx_; ++c) t += M[i * nx_ + c] * s_[e * nx_ + c];
-        s_[b * L_ * nx_ + i] = t;
+        s_[start_[b] * nx_ + i] = t;
       }
     }
-    for (std::size_t j = std::min(n_, L_) - 1; j >= 1; --j) sweep(j);
+    for (std::size_t j = start_[1] - 1; j >= 1; --j) sweep(j);
     x_.fill(0.0);
   }
 
@@ -195,15 +211,15 @@ class Noilc final : public FeedforwardIlcBase {
         full_sweep_ = !in_order;
         if (full_sweep_) {  // a jump: the whole costate now, and x rolled forward to k
           for (std::size_t j = n_ - 1; j >= 1; --j)
-            if (j % L_ != 0) sweep(j);
+            if (start_[block_of_[j]] != j) sweep(j);
           for (std::size_t r = 0; r < k; ++r) (void)delta(r);
         }
       }
-      if (!full_sweep_) {  // during block b, one step of block b+1's inner sweep (from its top)
-        const std::size_t b = k / L_, m = k - b * L_;
+      if (!full_sweep_) {  // during block b, steps_[b] steps of block b+1's inner sweep (from its top)
+        const std::size_t b = block_of_[k];
         if (b + 1 < nb_) {
-          const std::size_t top = std::min(n_, (b + 2) * L_) - 1;
-          if (top - m > (b + 1) * L_) sweep(top - m);
+          const std::size_t done = (k - start_[b]) * steps_[b], top = start_[b + 2] - 1;
+          for (std::size_t i = 0; i < steps_[b] && done + i < top - start_[b + 1]; ++i) sweep(top - done - i);
         }
       }
       u += delta(k);
@@ -245,7 +261,10 @@ class Noilc final : public FeedforwardIlcBase {
   void memory_restored() noexcept override { prev_ok_ = false; }
 
   NoilcWeights weights_;
-  std::size_t nx_ = 0, L_ = 1, nb_ = 1;
+  std::size_t nx_ = 0, nb_ = 1;
+  std::vector<std::size_t> start_;         // block starts t_0 = 0 … t_nb = N
+  std::vector<std::uint32_t> block_of_;    // block of each tick
+  std::vector<std::size_t> steps_;         // inner-sweep steps per tick during block b
   Eigen::MatrixXd A_;
   Eigen::VectorXd B_;
   Eigen::RowVectorXd Cd_;
