@@ -112,6 +112,15 @@ bool StateStream::next(pmilc_lcm::pmilc_state_t& out) {
   }
 }
 
+std::int64_t first_replayable_trial(const LogIndex& ix) {
+  for (const auto& [t, off] : ix.buffers_offset) {
+    (void)off;
+    const auto it = ix.ticks.find(t);
+    if (it != ix.ticks.end() && it->second.first_k == 0) return t;
+  }
+  return 0;
+}
+
 std::string replayable_trials(const LogIndex& ix) {
   // Ranges of consecutive trials, "3-7, 9" (snprintf: GCC 12's -Wrestrict misfires on string +=).
   std::string s;

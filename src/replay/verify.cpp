@@ -65,14 +65,7 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
   if (ix.buffers_offset.empty())
     throw LogError("pmilc-replay: " + ix.path + ": no " + ix.prefix + "BUFFERS in the log: no trial can be replayed "
                    "(start lcm-logger before pmilcd; trials with buffers: none)");
-  std::int64_t first = o.from_trial;
-  if (first == 0) {
-    for (const auto& [t, off] : ix.buffers_offset) {
-      (void)off;
-      const auto it = ix.ticks.find(t);
-      if (it != ix.ticks.end() && it->second.first_k == 0) { first = t; break; }
-    }
-  }
+  std::int64_t first = o.from_trial != 0 ? o.from_trial : first_replayable_trial(ix);
   const auto buf = load_buffers(ix, first);
   if (!buf)
     throw LogError("pmilc-replay: trial " + std::to_string(first) + " has no logged buffers; replayable trials: " +

@@ -45,14 +45,7 @@ WhatIfResult what_if(const LogIndex& ix, const WhatIfOptions& o) {
   res.law = std::string(core::to_string(s.controller.kind));
   if (ix.ticks.empty()) throw LogError("pmilc-replay: " + ix.path + ": no " + ix.prefix + "STATE messages: nothing to start from");
 
-  std::int64_t first = o.from_trial;
-  if (first == 0) {
-    for (const auto& [t, off] : ix.buffers_offset) {
-      (void)off;
-      const auto it = ix.ticks.find(t);
-      if (it != ix.ticks.end() && it->second.first_k == 0) { first = t; break; }
-    }
-  }
+  std::int64_t first = o.from_trial != 0 ? o.from_trial : first_replayable_trial(ix);
   if (first == 0) {
     for (const auto& [t, tt] : ix.ticks)
       if (tt.first_k == 0) { first = t; break; }

@@ -95,5 +95,7 @@ std::int64_t for_each_state(const LogIndex& ix, F&& f) {
 
 // Trials that can be replayed from their own logged buffers, e.g. "3-7, 9" ("none").
 [[nodiscard]] std::string replayable_trials(const LogIndex& ix);
+// The first trial with logged buffers whose ticks are logged from k = 0; 0 if there is none.
+[[nodiscard]] std::int64_t first_replayable_trial(const LogIndex& ix);
 
 }  // namespace pmilc::replay
