@@ -452,9 +452,11 @@ def case_state_readonly():
     subprocess.run(["umount", state], check=False)
     check(p.returncode == 0, f"SIGTERM: exit 0 ({p.returncode})")
     fails = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_STATE_SAVE_FAILED]
-    check(len(fails) >= 2 and all("Read-only" in e.text or "read-only" in e.text for e in fails),
+    # Trial 3's save (at the 3→4 boundary) always meets the read-only mount; trial 4's is made after row 4
+    # is printed, i.e. it races with the remount below (measured: lost under -j3 load), so ≥ 1, one line each.
+    check(len(fails) >= 1 and all("Read-only" in e.text or "read-only" in e.text for e in fails),
           f"{len(fails)} state-save-failed events, naming the read-only file system: {fails[0].text if fails else ''}")
-    check(err.count("state not saved") >= 2, "each failed save is one warning line on stderr")
+    check(err.count("state not saved") == len(fails), "each failed save is one warning line on stderr")
     check(rows[3][1] == "" and rows[4][1] == "", "trials 3 and 4 learned (no TRIPPED/paused note)")
     bufs = bus.buffers()
     same_buffers(os.path.join(state, "learning.state"), bufs[max(bufs)], "after the disk came back")
