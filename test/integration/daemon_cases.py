@@ -13,22 +13,18 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import driver_util  # noqa: E402
+from driver_util import fail  # noqa: E402
+
 CASE, PMILCD, CFG_DIR, WORK = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4]
 os.makedirs(WORK, exist_ok=True)  # a case run alone (ctest -R) must not depend on another having created it
 CONFIG = os.path.join(CFG_DIR, "short-trial.toml")
 ROW = re.compile(r"^\s*(\d+)\s+(\S+)\s+(\S+)\s+(\d+)\s+(\d+)\s+(\S+)")
 
 
-def fail(msg):
-    print("FAIL:", msg)
-    sys.exit(1)
-
-
 def fresh_dir(name):
-    d = os.path.join(WORK, name)
-    shutil.rmtree(d, ignore_errors=True)
-    os.makedirs(d)
-    return d
+    return driver_util.fresh_dir(WORK, name)
 
 
 def run(args, timeout=60):

@@ -35,6 +35,8 @@ for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 22
     subprocess.run(cmd.split(), check=True)
 sys.path.insert(0, PYDIR)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from driver_util import check, fail  # noqa: E402
 import lcm  # noqa: E402
 from pmilc_lcm import pmilc_buffers_t, pmilc_command_t, pmilc_event_t, pmilc_state_t, pmilc_trial_t  # noqa: E402
 import state_reader  # noqa: E402
@@ -44,15 +46,6 @@ BASE = open(os.path.join(SRC, "short-trial.toml")).read()
 DEFAULT_CFG = open(os.path.join(SRC, "..", "..", "configs", "default.toml")).read()
 
 
-def fail(msg):
-    print("FAIL:", msg)
-    sys.exit(1)
-
-
-def check(cond, msg):
-    print(("ok   " if cond else "FAIL ") + msg)
-    if not cond:
-        sys.exit(1)
 
 
 def edit(text, old, new):

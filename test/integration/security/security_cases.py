@@ -43,31 +43,14 @@ if CASE != "service_unit":
     for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 224.0.0.0/4 dev lo"):
         subprocess.run(cmd.split(), check=True)
 sys.path.insert(0, PYDIR)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from driver_util import check, fail, fresh_dir, skip  # noqa: E402,F401
 import lcm  # noqa: E402
 from pmilc_lcm import pmilc_buffers_t, pmilc_command_t, pmilc_event_t  # noqa: E402
 
 
-def fail(msg):
-    print("FAIL:", msg)
-    sys.exit(1)
-
-
-def check(cond, msg):
-    print(("ok   " if cond else "FAIL ") + msg)
-    if not cond:
-        sys.exit(1)
-
-
-def skip(msg):
-    print("SKIP:", msg)
-    sys.exit(77)
-
-
 def workdir(name):
-    d = os.path.join(WORK, name)
-    shutil.rmtree(d, ignore_errors=True)
-    os.makedirs(d)
-    return d
+    return fresh_dir(WORK, name)
 
 
 def write_config(d, edits=(), base=SHORT):
