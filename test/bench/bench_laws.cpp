@@ -5,6 +5,7 @@
 // NOILC's set-up old and new (law_setup/…), side by side in the same run (issue 8).
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <memory>
 #include <string>
 #include <type_traits>
@@ -132,6 +133,27 @@ void BM_NoilcSetup(benchmark::State& st, bool dense) {
   }
 }
 
+// The trial boundary as the loop sees it: end_trial() and the first tick of the next trial (where
+// NOILC finishes its costate sweep), timed by hand around those two calls only; the other N−1
+// ticks of each trial run untimed in between (manual time; ≈ 25 ns of clock reads included;
+// 300 trials: the untimed ticks would otherwise stretch the run to minutes).
+template <typename T>
+void BM_TrialStart(benchmark::State& st, ControllerKind kind) {
+  LawUnderTest& l = law_of<T>(kind);
+  pmilc::core::Controller* law = l.law.get();
+  pmilc::core::TickOutput out;
+  for (auto _ : st) {
+    for (std::size_t k = 1; k < kN; ++k) law->step(l.in[k], out);
+    const auto t0 = std::chrono::steady_clock::now();
+    law->end_trial();
+    law->step(l.in[0], out);
+    benchmark::DoNotOptimize(out);
+    st.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  for (std::size_t k = 1; k < kN; ++k) law->step(l.in[k], out);  // back at a trial start
+  law->end_trial();
+}
+
 // The trial-boundary call alone (pointer swap of the learning buffers).
 void BM_LawEndTrial(benchmark::State& st, ControllerKind kind) {
   pmilc::core::Controller* law = law_of<LawUnderTest>(kind).law.get();
@@ -190,7 +212,12 @@ void register_all() {
     benchmark::RegisterBenchmark(("law_end_trial/" + name).c_str(), BM_LawEndTrial, k);
   }
   for (ControllerKind k : {ControllerKind::inverse_ilc, ControllerKind::noilc})
-    benchmark::RegisterBenchmark(("law_step_former/" + std::string(pmilc::core::to_string(k))).c_str(), BM_LawStep<FormerLaw>, k);
+  {
+    const std::string name(pmilc::core::to_string(k));
+    benchmark::RegisterBenchmark(("law_step_former/" + name).c_str(), BM_LawStep<FormerLaw>, k);
+    benchmark::RegisterBenchmark(("law_trial_start/" + name).c_str(), BM_TrialStart<LawUnderTest>, k)->UseManualTime()->Iterations(300);
+    benchmark::RegisterBenchmark(("law_trial_start_former/" + name).c_str(), BM_TrialStart<FormerLaw>, k)->UseManualTime()->Iterations(300);
+  }
   benchmark::RegisterBenchmark("law_setup/noilc", BM_NoilcSetup, false)->Unit(benchmark::kMicrosecond);
   benchmark::RegisterBenchmark("law_setup/noilc_former_dense", BM_NoilcSetup, true)->Unit(benchmark::kMillisecond);
 }
