@@ -58,6 +58,7 @@ class TickRig {
     si.x = x;
     si.law = out;
     si.p0_Pa = p0_;
+    si.ref = in.ref;  // as ControlLoop: the tracking and stuck checks read it
     const supervisor::SupervisorOutput so = sup_.step(si);
     if (so.newly_tripped) sim_.enter_safe_state();
     (void)sim_.write(now_ns_, so.cmd);
