@@ -26,3 +26,51 @@ def fresh_dir(root, name):
     shutil.rmtree(d, ignore_errors=True)
     os.makedirs(d)
     return d
+
+
+class TelemetryBus:
+    """Collects the daemon's telemetry on a thread (raw bytes; decoded after the run). The lcm
+    module and the generated pmilc_lcm package must be importable (the driver puts them on sys.path)."""
+    ALL = ("PMILC_STATE", "PMILC_EVENT", "PMILC_BUFFERS", "PMILC_TRIAL")
+
+    def __init__(self, url, channels=ALL):
+        import select
+        import threading
+
+        import lcm
+
+        self.lc = lcm.LCM(url)
+        self.raw = {c: [] for c in channels}
+        for c in channels:
+            self.lc.subscribe(c, lambda ch, data: self.raw[ch].append(data))
+        self.stop = False
+
+        def run():
+            while not self.stop:
+                if select.select([self.lc.fileno()], [], [], 0.05)[0]:
+                    self.lc.handle()
+
+        self.t = threading.Thread(target=run, daemon=True)
+        self.t.start()
+
+    def close(self, linger=0.3):
+        import time
+        time.sleep(linger)  # the last messages are on the loopback already
+        self.stop = True
+        self.t.join()
+
+    def states(self):
+        from pmilc_lcm import pmilc_state_t
+        return [pmilc_state_t.decode(d) for d in self.raw["PMILC_STATE"]]
+
+    def events(self):
+        from pmilc_lcm import pmilc_event_t
+        return [pmilc_event_t.decode(d) for d in self.raw["PMILC_EVENT"]]
+
+    def buffers(self):
+        from pmilc_lcm import pmilc_buffers_t
+        return {b.trial: b for b in (pmilc_buffers_t.decode(d) for d in self.raw["PMILC_BUFFERS"])}
+
+    def trials(self):
+        from pmilc_lcm import pmilc_trial_t
+        return [pmilc_trial_t.decode(d) for d in self.raw["PMILC_TRIAL"]]

@@ -11,12 +11,10 @@ garbage) have their own functions. docs/safety.md §5 lists the outcomes.
 import os
 import random
 import re
-import select
 import shutil
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 CASE, PMILCD, PYDIR, SRC, WORK = sys.argv[1:6]
@@ -36,9 +34,9 @@ for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 22
 sys.path.insert(0, PYDIR)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from driver_util import check, fail  # noqa: E402
+from driver_util import TelemetryBus, check, fail  # noqa: E402
 import lcm  # noqa: E402
-from pmilc_lcm import pmilc_buffers_t, pmilc_command_t, pmilc_event_t, pmilc_state_t, pmilc_trial_t  # noqa: E402
+from pmilc_lcm import pmilc_command_t, pmilc_event_t  # noqa: E402
 import state_reader  # noqa: E402
 
 BASE = open(os.path.join(SRC, "short-trial.toml")).read()
@@ -72,41 +70,8 @@ def config(name, edits=(), faults=(), extra="", base=None):
     return path, d
 
 
-class Bus:
-    """Collects the daemon's telemetry (raw bytes; decoded after the run) on a thread."""
-    CHANNELS = ("PMILC_STATE", "PMILC_EVENT", "PMILC_BUFFERS", "PMILC_TRIAL")
-
-    def __init__(self):
-        self.lc = lcm.LCM(URL)
-        self.raw = {c: [] for c in self.CHANNELS}
-        for c in self.CHANNELS:
-            self.lc.subscribe(c, lambda ch, data: self.raw[ch].append(data))
-        self.stop = False
-        self.t = threading.Thread(target=self.run, daemon=True)
-        self.t.start()
-
-    def run(self):
-        while not self.stop:
-            r, _, _ = select.select([self.lc.fileno()], [], [], 0.05)
-            if r:
-                self.lc.handle()
-
-    def close(self, linger=0.3):
-        time.sleep(linger)  # the last messages are on the loopback already
-        self.stop = True
-        self.t.join()
-
-    def states(self):
-        return [pmilc_state_t.decode(d) for d in self.raw["PMILC_STATE"]]
-
-    def events(self):
-        return [pmilc_event_t.decode(d) for d in self.raw["PMILC_EVENT"]]
-
-    def buffers(self):
-        return {b.trial: b for b in (pmilc_buffers_t.decode(d) for d in self.raw["PMILC_BUFFERS"])}
-
-    def trials(self):
-        return [pmilc_trial_t.decode(d) for d in self.raw["PMILC_TRIAL"]]
+def Bus():
+    return TelemetryBus(URL)
 
 
 def run_daemon(cfg, state, trials, timeout=60, env=None):

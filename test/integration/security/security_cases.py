@@ -17,7 +17,6 @@ import glob
 import hashlib
 import os
 import re
-import select
 import shutil
 import socket
 import subprocess
@@ -44,9 +43,9 @@ if CASE != "service_unit":
         subprocess.run(cmd.split(), check=True)
 sys.path.insert(0, PYDIR)
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from driver_util import check, fail, fresh_dir, skip  # noqa: E402,F401
+from driver_util import TelemetryBus, check, fail, fresh_dir, skip  # noqa: E402,F401
 import lcm  # noqa: E402
-from pmilc_lcm import pmilc_buffers_t, pmilc_command_t, pmilc_event_t  # noqa: E402
+from pmilc_lcm import pmilc_command_t, pmilc_event_t  # noqa: E402
 
 
 def workdir(name):
@@ -80,33 +79,8 @@ def finish(p, timeout=40):
     return out, err
 
 
-class Bus:
-    """Collects PMILC_EVENT / PMILC_BUFFERS on a thread (raw bytes, decoded afterwards)."""
-
-    def __init__(self):
-        self.lc = lcm.LCM(URL)
-        self.raw = {"PMILC_EVENT": [], "PMILC_BUFFERS": []}
-        for c in self.raw:
-            self.lc.subscribe(c, lambda ch, data: self.raw[ch].append(data))
-        self.stop = False
-        self.t = threading.Thread(target=self.run, daemon=True)
-        self.t.start()
-
-    def run(self):
-        while not self.stop:
-            if select.select([self.lc.fileno()], [], [], 0.05)[0]:
-                self.lc.handle()
-
-    def close(self):
-        time.sleep(0.3)
-        self.stop = True
-        self.t.join()
-
-    def events(self):
-        return [pmilc_event_t.decode(d) for d in self.raw["PMILC_EVENT"]]
-
-    def buffers(self):
-        return {b.trial: b for b in (pmilc_buffers_t.decode(d) for d in self.raw["PMILC_BUFFERS"])}
+def Bus():
+    return TelemetryBus(URL, ("PMILC_EVENT", "PMILC_BUFFERS"))
 
 
 # ------------------------------------------------------------------ 1. ttl=0
