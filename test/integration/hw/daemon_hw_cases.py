@@ -22,7 +22,7 @@ import threading
 import time
 
 import lcm
-from hw_case_common import Checks, prepare, start_emulator, stop_emulator
+from hw_case_common import Checks, prepare, realtime_allowed, rt_prefix, start_emulator, stop_emulator
 from pmilc_lcm import pmilc_event_t, pmilc_state_t, pmilc_trial_t
 
 LINK, CASE, PMILCD, PY, CONFIG, WORK = sys.argv[1:7]
@@ -60,7 +60,11 @@ th.start()
 # --- emulator, then the daemon ------------------------------------------------------
 faults = {"freeze": [f"freeze@{FAULT_AT_S}+0.3"], "heartbeat": [f"heartbeat-stop@{FAULT_AT_S}"]}.get(CASE, [])
 emu_p = start_emulator(PY, LINK, sock, URL, faults)
-d = subprocess.run([PMILCD, "--config", cfg, "--backend", "hw", "--trials", str(TRIALS), "--lcm-url", URL,
+# As on a rig: the daemon's RT thread at SCHED_FIFO 80 (--realtime), its other threads (publisher, the
+# LCM link's receive thread) at 60, where allowed; else the learning claims need an unloaded host.
+RT = realtime_allowed()
+print(f"info: realtime {'on (pmilcd --realtime, threads SCHED_FIFO 60/80; emulator 70)' if RT else 'not allowed here'}")
+d = subprocess.run(rt_prefix(60) + [PMILCD] + (["--realtime"] if RT else []) + ["--config", cfg, "--backend", "hw", "--trials", str(TRIALS), "--lcm-url", URL,
                     "--state-dir", os.path.join(WORK, "state")], capture_output=True, text=True, timeout=60)
 emu_out = stop_emulator(emu_p, LINK)
 time.sleep(0.3)  # the last datagrams

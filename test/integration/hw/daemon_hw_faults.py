@@ -49,7 +49,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "faults"))
 sys.path.insert(0, HERE)
 import lcm  # noqa: E402
-from hw_case_common import Checks, prepare, start_emulator, stop_emulator  # noqa: E402
+from hw_case_common import Checks, prepare, realtime_allowed, rt_prefix, start_emulator, stop_emulator  # noqa: E402
 import state_reader  # noqa: E402  (independent reader of the state file format)
 from pmilc_lcm import pmilc_buffers_t, pmilc_event_t, pmilc_state_t, pmilc_trial_t  # noqa: E402
 
@@ -136,7 +136,10 @@ daemon_done = threading.Event()
 sprayer = threading.Thread(target=spray, args=(daemon_done,), daemon=True) if CASE == "lcm_garbage" else None
 if sprayer:
     sprayer.start()
-d = subprocess.run([PMILCD, "--config", cfg, "--backend", "hw", "--trials", str(TRIALS), "--lcm-url", URL,
+# As on a rig (and as daemon_hw_cases.py): pmilcd --realtime with its other threads at SCHED_FIFO 60 and
+# the emulator at 70 where allowed, so a loaded CI host does not turn these tick bounds into scheduling noise.
+d = subprocess.run(rt_prefix(60) + [PMILCD] + (["--realtime"] if realtime_allowed() else []) +
+                   ["--config", cfg, "--backend", "hw", "--trials", str(TRIALS), "--lcm-url", URL,
                     "--state-dir", state_dir], capture_output=True, text=True, timeout=60)
 daemon_done.set()
 if sprayer:

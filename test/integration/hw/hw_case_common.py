@@ -32,9 +32,25 @@ def prepare(config, work, link, edits=()):
     return cfg, sock
 
 
+def realtime_allowed():
+    """True when processes started from here may run SCHED_FIFO (root or CAP_SYS_NICE): probed with chrt."""
+    if os.environ.get("PMILC_TEST_NO_RT") == "1":
+        return False
+    try:
+        return subprocess.run(["chrt", "-f", "1", "true"], capture_output=True, timeout=10).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+def rt_prefix(priority):
+    """Command prefix that starts a process (all its threads) at SCHED_FIFO priority, or [] when not allowed."""
+    return ["chrt", "-f", str(priority)] if realtime_allowed() else []
+
+
 def start_emulator(py, link, sock, url, faults=()):
-    """pmilc-rig at 1 kHz on the unix link (leaves with the host) or LCM; stdout+stderr piped."""
-    cmd = [py, "-m", "pmilc_tools.rig_emulator", "--rate-hz", "1000", "--duration", "60"]
+    """pmilc-rig at 1 kHz on the unix link (leaves with the host) or LCM; stdout+stderr piped.
+    At SCHED_FIFO 70 where allowed: it stands in for the rig's I/O node, a real-time device."""
+    cmd = rt_prefix(70) + [py, "-m", "pmilc_tools.rig_emulator", "--rate-hz", "1000", "--duration", "60"]
     cmd += ["--lcm", url] if link == "lcm" else ["--can", f"pmilc_unix:{sock}", "--exit-when-host-leaves"]
     for f in faults:
         cmd += ["--fault", f]
