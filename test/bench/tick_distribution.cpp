@@ -6,10 +6,16 @@
 // thread's CPU time per tick (CLOCK_THREAD_CPUTIME_ID, excludes time the thread was
 // preempted) goes to a third: on a shared machine the wall-clock tail is mostly other
 // processes. --priority P runs the loop SCHED_FIFO (mlockall too) so they cannot preempt it.
+// The boundary tick (k = N−1, end_trial) and the first tick of the next trial (k = 0, where
+// NOILC starts its costate sweep) are reported apart ("boundary", "tick0"). After the timed
+// trials, trials/2 (≥ 1) times: one trial held (no end_trial, as a supervisor trip or
+// pause_learning in the daemon), then tick 0 of each of the next two trials is timed
+// ("held_tick0"; a law that lost its running state may rebuild at either).
 // The supervisor's position/velocity limits are widened so no law trips: a tripped tick
 // takes the short safe path and would understate the law's cost.
 //
 // usage: pmilc_bench_ticks [--trials T] [--ticks N] [--priority P] [--json FILE]
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <ctime>
@@ -37,17 +43,23 @@ struct LawResult {
   pmilc::runtime::LatencyHistogram all{10, 100000};       // 10 ns bins up to 1 ms
   pmilc::runtime::LatencyHistogram boundary{10, 100000};
   pmilc::runtime::LatencyHistogram cpu{10, 100000};       // thread CPU time per tick
+  pmilc::runtime::LatencyHistogram tick0{10, 100000};     // k = 0 after a learned boundary
+  pmilc::runtime::LatencyHistogram held_tick0{10, 100000};      // k = 0 after a held trial
+  pmilc::runtime::LatencyHistogram held_tick0_cpu{10, 100000};  // its thread CPU time
   bool tripped = false;
   std::string trip_reason;
 };
 
 void print_row(const LawResult& r) {
   const auto& h = r.all;
-  std::printf("%-12s %9llu %7lld %7lld %7lld %7lld %8lld | boundary max %7lld | cpu p50 %6lld p99.9 %6lld max %7lld%s\n",
+  std::printf("%-12s %9llu %7lld %7lld %7lld %7lld %8lld | boundary max %7lld | cpu p50 %6lld p99.9 %6lld max %7lld"
+              " | tick0 max %7lld | held tick0 min %6lld p50 %6lld max %7lld cpu max %7lld%s\n",
               r.law.c_str(), static_cast<unsigned long long>(h.count()), static_cast<long long>(h.min()),
               static_cast<long long>(h.p50()), static_cast<long long>(h.p99()), static_cast<long long>(h.p999()),
               static_cast<long long>(h.max()), static_cast<long long>(r.boundary.max()), static_cast<long long>(r.cpu.p50()),
-              static_cast<long long>(r.cpu.p999()), static_cast<long long>(r.cpu.max()),
+              static_cast<long long>(r.cpu.p999()), static_cast<long long>(r.cpu.max()), static_cast<long long>(r.tick0.max()),
+              static_cast<long long>(r.held_tick0.min()), static_cast<long long>(r.held_tick0.p50()),
+              static_cast<long long>(r.held_tick0.max()), static_cast<long long>(r.held_tick0_cpu.max()),
               r.tripped ? ("  (supervisor tripped: " + r.trip_reason + ")").c_str() : "");
 }
 
@@ -114,6 +126,7 @@ int run(int trials, long ticks, int priority, const std::string& json) {
     r.law = std::string(pmilc::core::to_string(kind));
     for (std::size_t i = 0; i < rig.trial_length(); ++i) (void)rig.tick();  // warm-up trial
     const std::size_t total = rig.trial_length() * static_cast<std::size_t>(trials);
+    bool first = false;  // this tick is k = 0 of a trial after a learned boundary
     for (std::size_t i = 0; i < total; ++i) {
       const std::int64_t c0 = thread_cpu_ns();
       const std::int64_t t0 = pmilc::runtime::monotonic_now_ns();
@@ -122,6 +135,21 @@ int run(int trials, long ticks, int priority, const std::string& json) {
       r.cpu.record(thread_cpu_ns() - c0);
       r.all.record(dt);
       if (boundary) r.boundary.record(dt);
+      if (first) r.tick0.record(dt);
+      first = boundary;
+    }
+    for (int h = 0; h < std::max(1, trials / 2); ++h) {  // held pairs (in held_tick0 only)
+      rig.hold_learning(true);
+      for (std::size_t i = 0; i < rig.trial_length(); ++i) (void)rig.tick();
+      rig.hold_learning(false);
+      for (int t = 0; t < 2; ++t) {  // the two trial starts after the held trial
+        const std::int64_t c0 = thread_cpu_ns();
+        const std::int64_t t0 = pmilc::runtime::monotonic_now_ns();
+        (void)rig.tick();
+        r.held_tick0.record(pmilc::runtime::monotonic_now_ns() - t0);
+        r.held_tick0_cpu.record(thread_cpu_ns() - c0);
+        for (std::size_t i = 1; i < rig.trial_length(); ++i) (void)rig.tick();
+      }
     }
     r.tripped = rig.tripped();
     r.trip_reason = std::string(pmilc::supervisor::to_string(rig.trip_reason()));
@@ -142,6 +170,12 @@ int run(int trials, long ticks, int priority, const std::string& json) {
       json_hist(f, "boundary", results[i].boundary);
       std::fputs(", ", f);
       json_hist(f, "thread_cpu", results[i].cpu);
+      std::fputs(", ", f);
+      json_hist(f, "tick0", results[i].tick0);
+      std::fputs(", ", f);
+      json_hist(f, "held_tick0", results[i].held_tick0);
+      std::fputs(", ", f);
+      json_hist(f, "held_tick0_thread_cpu", results[i].held_tick0_cpu);
       std::fprintf(f, "}%s\n", i + 1 < results.size() ? "," : "");
     }
     std::fputs("]}\n", f);

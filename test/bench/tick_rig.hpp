@@ -1,6 +1,7 @@
 // One whole control tick on the sim backend, the same sequence as the daemon's loop
 // (src/daemon/control_loop.cpp): read → estimate → law → supervisor → write → record,
-// and at k = N−1 the trial boundary (end_trial). No sleeping: the benchmarks time the
+// and at k = N−1 the trial boundary (end_trial, unless tripped or held: a held trial keeps the
+// last learned buffers, as the daemon's pause / trip does). No sleeping: the benchmarks time the
 // compute part only. Everything is allocated in the constructor.
 #pragma once
 
@@ -74,13 +75,15 @@ class TickRig {
     r.valve_pressure_Pa = so.cmd.pressure_Pa;
     sup_.record(r);
     if (++k_ == ref_.size()) {
-      if (!sup_.tripped()) law_->end_trial();
+      if (!sup_.tripped() && !hold_) law_->end_trial();
       k_ = 0;
       return true;
     }
     return false;
   }
 
+  // Held: the boundaries until unheld do not learn (ControlLoop's pause_learning).
+  void hold_learning(bool h) noexcept { hold_ = h; }
   [[nodiscard]] std::size_t trial_length() const noexcept { return ref_.size(); }
   [[nodiscard]] bool tripped() const noexcept { return sup_.tripped(); }
   [[nodiscard]] supervisor::TripReason trip_reason() const noexcept { return sup_.reason(); }
@@ -96,6 +99,7 @@ class TickRig {
   std::int64_t now_ns_ = 0;
   std::size_t k_ = 0;
   double u_applied_ = 0.0;
+  bool hold_ = false;
   hal::SensorSample sample_;
 };
 
