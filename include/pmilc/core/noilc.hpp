@@ -27,7 +27,8 @@
 // they are measured (they hold the values of two trials back), as any causal NOILC must.
 // A jump in k or a restored memory (set_has_previous_trial) rebuilds the sweep from the
 // buffers (O(N n²), once); a restore of previous_trial_mutable() happens before a trial's first
-// tick, never mid-trial.
+// tick, never mid-trial. A held trial (stepped whole without end_trial: tripped, paused) does
+// not: the next tick 0 costs what any tick 0 costs (restart_after_held_trial).
 #pragma once
 
 #include <Eigen/Core>
@@ -64,11 +65,16 @@ class Noilc final : public FeedforwardIlcBase {
     blocks();
     acc_prev_.assign(nb_ * nx_, 0.0);
     acc_cur_ = acc_prev_;
+    late_at_ = static_cast<std::ptrdiff_t>((shift_ > 0 ? block_of_[n_ - shift_] : nb_) * nx_);
+    late_base_.assign(acc_prev_.size() - static_cast<std::size_t>(late_at_), 0.0);
     s_.assign((n_ + 1) * nx_, 0.0);
   }
   [[nodiscard]] ControllerKind kind() const noexcept override { return ControllerKind::noilc; }
   [[nodiscard]] const NoilcWeights& weights() const noexcept { return weights_; }
   [[nodiscard]] std::size_t block_count() const noexcept { return nb_; }
+  // O(n²) steps done so far (w accumulation, costate step, block start, Δ): lets tests count
+  // the work of one tick instead of timing it.
+  [[nodiscard]] std::uint64_t work_steps() const noexcept { return work_; }
 
  private:
   using Vec = std::array<double, max_order>;
@@ -154,7 +160,8 @@ class Noilc final : public FeedforwardIlcBase {
     return v;
   }
   // acc[block of j] += Ψ_j w_j.
-  void accumulate(std::vector<double>& acc, std::size_t j, double eps_m, double u_Pa) const noexcept {
+  void accumulate(std::vector<double>& acc, std::size_t j, double eps_m, double u_Pa) noexcept {
+    ++work_;
     const Vec v = w(j, eps_m, u_Pa);
     double* a = acc.data() + block_of_[j] * nx_;
     const double* M = Psi_.data() + j * nx_ * nx_;
@@ -166,6 +173,7 @@ class Noilc final : public FeedforwardIlcBase {
   }
   // s_j = Acl_jᵀ s_{j+1} + w_j on the previous trial's data.
   void sweep(std::size_t j) noexcept {
+    ++work_;
     const Vec v = w(j, lifted_previous(ch_e, j), memory_.previous(j, ch_u));
     const double* M = Acl_.data() + j * nx_ * nx_;
     const double* sn = s_.data() + (j + 1) * nx_;
@@ -180,15 +188,19 @@ class Noilc final : public FeedforwardIlcBase {
   void start_sweep(bool rebuild) noexcept {
     if (rebuild) {
       std::fill(acc_prev_.begin(), acc_prev_.end(), 0.0);
-      for (std::size_t j = 0; j < n_; ++j) accumulate(acc_prev_, j, lifted_previous(ch_e, j), memory_.previous(j, ch_u));
-    } else {
-      for (std::size_t j = n_ - shift_; j < n_; ++j)
+      for (std::size_t j = 0; j < n_ - shift_; ++j)
         accumulate(acc_prev_, j, lifted_previous(ch_e, j), memory_.previous(j, ch_u));
+      prev_ok_ = true;  // complete now: a held trial keeps it (restart_after_held_trial)
     }
+    std::copy(acc_prev_.begin() + late_at_, acc_prev_.end(), late_base_.begin());
+    late_added_ = true;
+    for (std::size_t j = n_ - shift_; j < n_; ++j)  // the late samples
+      accumulate(acc_prev_, j, lifted_previous(ch_e, j), memory_.previous(j, ch_u));
     std::fill(s_.end() - static_cast<std::ptrdiff_t>(nx_), s_.end(), 0.0);  // s_N = 0
     for (std::size_t b = nb_; b-- > 0;) {
       const std::size_t e = start_[b + 1];
       const double* M = Phi_.data() + b * nx_ * nx_;
+      ++work_;
       for (std::size_t i = 0; i < nx_; ++i) {
         double t = acc_prev_[b * nx_ + i];
         for (std::size_t c = 0; c < nx_; ++c) t += M[i * nx_ + c] * s_[e * nx_ + c];
@@ -199,7 +211,23 @@ class Noilc final : public FeedforwardIlcBase {
     x_.fill(0.0);
   }
 
+  // Tick 0 after a held trial (tripped or paused: the daemon stepped a whole trial but did not
+  // call end_trial). The previous-trial buffers are still the last learned trial's, and
+  // acc_prev_ (their Σ Ψ_j w_j, complete if prev_ok_) depends on nothing else, so it stays
+  // valid: this trial learns from the same trial as the held one did, and start_sweep(false)
+  // restarts the costate from it as at any tick 0. Reset is only this trial's state: acc_cur_
+  // (it summed the held trial), the share of the late samples in acc_prev_ (late_base_: they
+  // are re-read from this trial's rows) and x (start_sweep). O(nb n).
+  void restart_after_held_trial() noexcept {
+    std::fill(acc_cur_.begin(), acc_cur_.end(), 0.0);
+    if (late_added_) std::copy(late_base_.begin(), late_base_.end(), acc_prev_.begin() + late_at_);
+    late_added_ = false;
+    cur_ok_ = true;
+    fresh_trial_ = true;
+  }
+
   [[nodiscard]] double tick_input(std::size_t k) noexcept override {
+    if (k == 0 && !fresh_trial_ && last_k_ + 1 == n_) restart_after_held_trial();
     const bool in_order = k == last_k_ + 1 || (k == 0 && fresh_trial_);
     if (!in_order) cur_ok_ = false;  // this trial's accumulation misses samples: rebuilt later
     fresh_trial_ = false;
@@ -233,6 +261,7 @@ class Noilc final : public FeedforwardIlcBase {
   }
   // Δ[r] and x ← x[r+1].
   double delta(std::size_t r) noexcept {
+    ++work_;
     const double* K = K_.data() + r * nx_;
     const double* sn = s_.data() + (r + 1) * nx_;
     const double eps = lifted_previous(ch_e, r);
@@ -253,6 +282,7 @@ class Noilc final : public FeedforwardIlcBase {
   }
   void trial_ended() noexcept override {
     acc_prev_.swap(acc_cur_);  // pointer swap, no copy
+    late_added_ = false;
     std::fill(acc_cur_.begin(), acc_cur_.end(), 0.0);
     prev_ok_ = cur_ok_ && last_k_ + 1 == n_;
     cur_ok_ = true;
@@ -273,9 +303,12 @@ class Noilc final : public FeedforwardIlcBase {
   std::vector<double> Psi_, Phi_;            // Ψ_j per tick, Φ_b per block (n×n, row-major)
   std::vector<double> acc_prev_, acc_cur_;   // Σ Ψ_j w_j per block: the trial learnt from, this trial
   std::vector<double> s_;                    // costate s_0 … s_N of the trial learnt from
+  std::vector<double> late_base_;            // acc_prev_ from late_at_ before the late samples
+  std::ptrdiff_t late_at_ = 0;               // first entry of the blocks holding ε[N−d …]
   Vec x_{};                                  // state of the Δ recursion
   std::size_t last_k_ = 0;
-  bool fresh_trial_ = true, prev_ok_ = false, cur_ok_ = true, full_sweep_ = false;
+  std::uint64_t work_ = 0;                   // O(n²) steps done (work_steps())
+  bool fresh_trial_ = true, prev_ok_ = false, cur_ok_ = true, full_sweep_ = false, late_added_ = false;
 };
 
 }  // namespace pmilc::core

@@ -209,3 +209,73 @@ TEST(Noilc, HundredThousandStepsAllocateNothing) {
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_TRUE(std::isfinite(out.u));
 }
+
+// Held trials (tripped or paused: the daemon steps the law but skips end_trial) after
+// learned trial 1 change nothing the law learns from: u of the next two learned trials
+// equals, bit for bit, the run without the held ones (the same arithmetic on the same
+// numbers), and every tick does the same O(n²) steps as there, counted by work_steps():
+// tick 0 after a held trial restarts the costate from the kept accumulator, no O(N) rebuild.
+// Both laws see the same plant inputs in the compared trials (one plant, driven by the held
+// run's u); a held trial runs on a copy of the plant, valve shut (u = 0) from N/2 as after a
+// trip. d = 1 (PM,
+// alignment): no sample of the held trial is read. d = 2: tick 0 reads the not yet measured
+// ε[N−1] from row 1 of the current buffer (header), which the held trial overwrote; with
+// i.i.c. that row is r[1] − C A x0 (C B = 0) in every trial, so the runs still agree exactly.
+void expect_held_trial_changes_nothing(const DiscreteStateSpace<2>& m, bool iic, int held_trials, double min_scale,
+                                       const char* what) {
+  const auto ref = paper_reference(2.0);
+  const std::size_t N = ref.size();
+  const LiftedModel L(m, N);
+  const NoilcWeights w{1e-15, kLambda};
+  Noilc held(L, w), direct(L, w);
+  Plant p{m};
+  p.iic = iic;
+  p.x0 << 1e-3, 0.0;
+  p.x = p.x0;
+  TickOutput oh, od;
+  std::uint64_t max_steps = 0, mismatches = 0, work_differs = 0;
+  double scale = 0.0;
+  for (int trial = 0; trial < 4 + held_trials; ++trial) {
+    const bool hold = trial >= 2 && trial < 2 + held_trials, compare = trial >= 2 + held_trials;
+    Plant q = p;  // a held trial runs on a copy: the next starts where trial 1 ended
+    Plant& plant = hold ? q : p;
+    for (std::size_t k = 0; k < N; ++k) {
+      const TickInput in{k, {plant.x(0), plant.x(1)}, ref[k]};
+      if (k == 0 && plant.iic) plant.x = plant.x0;
+      const std::uint64_t wh = held.work_steps(), wd = direct.work_steps();
+      static_cast<Controller&>(held).step(in, oh);
+      if (!hold) static_cast<Controller&>(direct).step(in, od);
+      if (compare) {
+        const std::uint64_t sh = held.work_steps() - wh, sd = direct.work_steps() - wd;
+        max_steps = std::max(max_steps, sh);
+        work_differs += sh != sd;
+        mismatches += oh.u != od.u;  // bit-identical, not a tolerance
+        scale = std::max(scale, std::abs(oh.u));
+      }
+      plant.x = plant.m.next(plant.x, hold && k >= N / 2 ? 0.0 : oh.u);
+    }
+    if (!hold) {
+      static_cast<Controller&>(held).end_trial();
+      static_cast<Controller&>(direct).end_trial();
+    }
+  }
+  std::printf("[measure] NOILC after a held trial (%s, N = %zu): %llu of %zu ticks differ from the run without it,"
+              " max %llu O(n²) steps in a tick (max |u| %.3e Pa)\n",
+              what, N, static_cast<unsigned long long>(mismatches), 2 * N, static_cast<unsigned long long>(max_steps), scale);
+  EXPECT_GT(scale, min_scale) << what;  // a learned input of the model's scale: a real comparison
+  EXPECT_EQ(mismatches, 0u) << what;
+  EXPECT_EQ(work_differs, 0u) << what << ": a tick did other work than without the held trial";
+  // Tick 0, the most: d late samples + nb block starts + 7 steps of block 0's inner sweep + 2
+  // of block 1's + Δ (18 at N = 500, d = 1); the former rebuild did ≥ 2N − 2 (1008 measured).
+  EXPECT_LE(max_steps, held.shift() + held.block_count() + 7 + 2 + 1) << what;
+}
+
+TEST(Noilc, HeldTrialReusesTheSweep) {
+  expect_held_trial_changes_nothing(pm_model(), false, 1, 1e3, "PM, d = 1, alignment");
+  DiscreteStateSpace<2> m;  // C B = 0, C A B ≠ 0: relative degree 2
+  m.A << 0.9, 0.1, 0.0, 0.8;
+  m.B << 0.0, 1.0;
+  m.C << 1.0, 0.0;
+  m.dt_s = 1e-3;
+  expect_held_trial_changes_nothing(m, true, 2, 1e-3, "d = 2, i.i.c., two held trials");
+}
