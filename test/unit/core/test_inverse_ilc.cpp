@@ -178,3 +178,48 @@ TEST(InverseIlc, HundredThousandStepsAllocateNothing) {
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_TRUE(std::isfinite(out.u));
 }
+
+// A held trial (tripped or paused: stepped, no end_trial) leaves the law nothing to rebuild:
+// tick 0 restarts x from 0 as at every trial start (k = 0: the rebuild loop runs 0 times),
+// and ε[N−d …] are read at ticks N−d … of the trial itself. So u of the two learned trials
+// after it equals, bit for bit, the run without it. The held trial runs on a copy of the
+// plant (valve shut from N/2, as after a trip); d = 2 with alignment, so its rows do differ.
+TEST(InverseIlc, HeldTrialChangesNothing) {
+  DiscreteStateSpace<2> m;  // relative degree 2: two lifted samples wrap into the next trial
+  m.A << 0.9, 0.1, 0.0, 0.8;
+  m.B << 0.0, 1.0;
+  m.C << 1.0, 0.0;
+  m.dt_s = 1e-3;
+  const auto ref = paper_reference(2.0);
+  const std::size_t N = ref.size();
+  const LiftedModel L(m, N);
+  const InverseIlcOptions o{0.6, LearningSign::error, {}};
+  InverseIlc held(L, o), direct(L, o);
+  Eigen::Vector2d x(1e-3, 0.0);
+  TickOutput oh, od;
+  std::size_t mismatches = 0;
+  double scale = 0.0;
+  for (int trial = 0; trial <= 4; ++trial) {
+    const bool hold = trial == 2, compare = trial >= 3;
+    Eigen::Vector2d xh = x;  // the held trial's plant: trial 3 starts where trial 1 ended
+    Eigen::Vector2d& xp = hold ? xh : x;
+    for (std::size_t k = 0; k < N; ++k) {
+      const TickInput in{k, {xp(0), xp(1)}, ref[k]};
+      held.step(in, oh);
+      if (!hold) direct.step(in, od);
+      if (compare) {
+        mismatches += oh.u != od.u;  // bit-identical, not a tolerance
+        scale = std::max(scale, std::abs(oh.u));
+      }
+      xp = m.next(xp, hold && k >= N / 2 ? 0.0 : 0.2 * oh.u);  // not the model: e never vanishes
+    }
+    if (!hold) {
+      held.end_trial();
+      direct.end_trial();
+    }
+  }
+  std::printf("[measure] inverse ILC after a held trial (d = 2): %zu of %zu ticks differ, max |u| %.3e Pa\n", mismatches,
+              2 * N, scale);
+  EXPECT_GT(scale, 1e-3);  // a learned input of the model's scale: a real comparison
+  EXPECT_EQ(mismatches, 0u);
+}
