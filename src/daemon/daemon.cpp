@@ -256,6 +256,13 @@ int run(const RunOptions& o) {
   if (persist.save_failures() > 0) {
     std::fprintf(o.err, "pmilcd: %llu state saves failed\n", static_cast<unsigned long long>(persist.save_failures()));
   }
+  if (loop->skipped_snapshots() > 0) {  // never silent: these trials were learned but not written
+    std::fprintf(o.err,
+                 "pmilcd: %llu trial snapshots not saved (the persistence worker still held the one before); "
+                 "the state file holds trial %lld\n",
+                 static_cast<unsigned long long>(loop->skipped_snapshots()),
+                 static_cast<long long>(persist.last_saved_trial()));
+  }
   return 0;
 }
 
