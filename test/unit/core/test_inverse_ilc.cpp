@@ -85,11 +85,7 @@ void expect_recursion_equals_convolution(const DiscreteStateSpace<2>& m, double 
 
 TEST(InverseIlc, RecursionEqualsConvolutionRow) {
   expect_recursion_equals_convolution(pm_model(), 1e3, "PM, d = 1");
-  DiscreteStateSpace<2> m;
-  m.A << 0.9, 0.1, 0.0, 0.8;
-  m.B << 0.0, 1.0;
-  m.C << 1.0, 0.0;
-  m.dt_s = 1e-3;
+  const DiscreteStateSpace<2> m = degree_two_model();
   expect_recursion_equals_convolution(m, 1e-3, "d = 2");
 }
 
@@ -127,11 +123,7 @@ TEST(InverseIlc, PrintedSignDiverges) {
 // Relative degree 2 (CB = 0, CAB ≠ 0): the shift is 2, the lifted window y[2..N+1] wraps
 // two samples into the next trial, and one trial from rest still converges exactly.
 TEST(InverseIlc, HandlesRelativeDegreeTwo) {
-  DiscreteStateSpace<2> m;
-  m.A << 0.9, 0.1, 0.0, 0.8;
-  m.B << 0.0, 1.0;
-  m.C << 1.0, 0.0;
-  m.dt_s = 1e-3;
+  const DiscreteStateSpace<2> m = degree_two_model();
   const auto ref = paper_reference(2.0);
   const std::size_t N = ref.size();
   const LiftedModel L(m, N);
@@ -185,11 +177,7 @@ TEST(InverseIlc, HundredThousandStepsAllocateNothing) {
 // after it equals, bit for bit, the run without it. The held trial runs on a copy of the
 // plant (valve shut from N/2, as after a trip); d = 2 with alignment, so its rows do differ.
 TEST(InverseIlc, HeldTrialChangesNothing) {
-  DiscreteStateSpace<2> m;  // relative degree 2: two lifted samples wrap into the next trial
-  m.A << 0.9, 0.1, 0.0, 0.8;
-  m.B << 0.0, 1.0;
-  m.C << 1.0, 0.0;
-  m.dt_s = 1e-3;
+  const DiscreteStateSpace<2> m = degree_two_model();
   const auto ref = paper_reference(2.0);
   const std::size_t N = ref.size();
   const LiftedModel L(m, N);

@@ -235,6 +235,7 @@ void expect_held_trial_changes_nothing(const DiscreteStateSpace<2>& m, bool iic,
   TickOutput oh, od;
   std::uint64_t max_steps = 0, mismatches = 0, work_differs = 0;
   double scale = 0.0;
+  pmilc::test::AllocationScope scope;  // the held-trial restart is real-time code too
   for (int trial = 0; trial < 4 + held_trials; ++trial) {
     const bool hold = trial >= 2 && trial < 2 + held_trials, compare = trial >= 2 + held_trials;
     Plant q = p;  // a held trial runs on a copy: the next starts where trial 1 ended
@@ -259,9 +260,11 @@ void expect_held_trial_changes_nothing(const DiscreteStateSpace<2>& m, bool iic,
       static_cast<Controller&>(direct).end_trial();
     }
   }
+  const std::size_t allocations = scope.allocations();
   std::printf("[measure] NOILC after a held trial (%s, N = %zu): %llu of %zu ticks differ from the run without it,"
               " max %llu O(n²) steps in a tick (max |u| %.3e Pa)\n",
               what, N, static_cast<unsigned long long>(mismatches), 2 * N, static_cast<unsigned long long>(max_steps), scale);
+  EXPECT_EQ(allocations, 0u) << what;
   EXPECT_GT(scale, min_scale) << what;  // a learned input of the model's scale: a real comparison
   EXPECT_EQ(mismatches, 0u) << what;
   EXPECT_EQ(work_differs, 0u) << what << ": a tick did other work than without the held trial";
@@ -272,10 +275,6 @@ void expect_held_trial_changes_nothing(const DiscreteStateSpace<2>& m, bool iic,
 
 TEST(Noilc, HeldTrialReusesTheSweep) {
   expect_held_trial_changes_nothing(pm_model(), false, 1, 1e3, "PM, d = 1, alignment");
-  DiscreteStateSpace<2> m;  // C B = 0, C A B ≠ 0: relative degree 2
-  m.A << 0.9, 0.1, 0.0, 0.8;
-  m.B << 0.0, 1.0;
-  m.C << 1.0, 0.0;
-  m.dt_s = 1e-3;
+  const DiscreteStateSpace<2> m = degree_two_model();
   expect_held_trial_changes_nothing(m, true, 2, 1e-3, "d = 2, i.i.c., two held trials");
 }

@@ -48,6 +48,15 @@ inline pmilc::core::DiscreteStateSpace<2> pm_model(double dt = 1e-3) {
   return pmilc::core::nominal_discrete_model(pmilc::core::PhysicalParams{}, 1.8e5,
                                              pmilc::core::DampingBranch::inflation, dt);
 }
+// Relative degree 2 (C B = 0, C A B ≠ 0): two lifted samples wrap into the next trial.
+inline pmilc::core::DiscreteStateSpace<2> degree_two_model() {
+  pmilc::core::DiscreteStateSpace<2> m;
+  m.A << 0.9, 0.1, 0.0, 0.8;
+  m.B << 0.0, 1.0;
+  m.C << 1.0, 0.0;
+  m.dt_s = 1e-3;
+  return m;
+}
 // (45) at frequency f over one period, sampled at 1 ms: starts at rest at x_r1 = 0.
 inline pmilc::core::ReferenceTrajectory paper_reference(double f_Hz) {
   pmilc::core::SineReference s;
