@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 
 namespace pmilc::persistence {
 namespace {
@@ -66,6 +67,30 @@ LoadResult fail(LoadError e, const std::filesystem::path& f, const std::string& 
   r.error = e;
   r.message = "state file " + f.string() + ": " + what;
   return r;
+}
+
+// The symlink on the way to dir (any component but the last, which save_state never follows) that
+// neither root nor this process's user owns, as a one-line reason; "" when there is none. Such a
+// link is another user's: it could point our writes anywhere. Root's links (/var/run -> /run) and our
+// own are the system's or the operator's choice and are followed. (The kernel's protected_symlinks
+// covers sticky world-writable directories only.)
+std::string foreign_symlink_on_path(const std::filesystem::path& dir) {
+  std::error_code ec;
+  const std::filesystem::path abs = std::filesystem::absolute(dir, ec);
+  if (ec) return {};
+  const uid_t me = ::geteuid();
+  std::filesystem::path prefix;
+  const auto n = static_cast<std::size_t>(std::distance(abs.begin(), abs.end()));
+  std::size_t i = 0;
+  for (const auto& part : abs) {
+    if (++i == n) break;  // the last component: opened with O_NOFOLLOW by save_state
+    prefix /= part;
+    struct stat st{};
+    if (::lstat(prefix.c_str(), &st) == 0 && S_ISLNK(st.st_mode) && st.st_uid != 0 && st.st_uid != me)
+      return "path component " + prefix.string() + " is a symlink owned by uid " + std::to_string(st.st_uid) +
+             " (neither root nor this user), refusing to write through it";
+  }
+  return {};
 }
 
 }  // namespace
@@ -226,7 +251,10 @@ LoadResult load_state(const std::filesystem::path& file, const StateExpectation&
   return r;
 }
 
-SaveResult save_state(const std::filesystem::path& dir, std::string_view name, const LearningState& s) {
+SaveResult save_state(const std::filesystem::path& dir_as_given, std::string_view name, const LearningState& s) {
+  // "linkdir/" would make the kernel resolve the last component despite O_NOFOLLOW: drop trailing '/'.
+  std::filesystem::path dir = dir_as_given;
+  while (!dir.has_filename() && dir.has_relative_path()) dir = dir.parent_path();
   SaveResult r;
   auto bad = [&](int e, const std::string& what) {
     r.ok = false;
@@ -237,6 +265,7 @@ SaveResult save_state(const std::filesystem::path& dir, std::string_view name, c
   if (name.empty() || name.find('/') != std::string_view::npos || name == "." || name == "..")
     return bad(0, "invalid file name");
   if (s.data.size() != s.meta.trial_length * s.meta.channels) return bad(0, "data size is not N·C");
+  if (const std::string why = foreign_symlink_on_path(dir); !why.empty()) return bad(0, why);
   if (::mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST) return bad(errno, "cannot create directory");
   Fd d;
   d.fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);

@@ -238,6 +238,34 @@ TEST_F(StateFile, RefusesSymlinks) {
   EXPECT_TRUE(fs::is_empty(root / "elsewhere"));
 }
 
+// "linkdir/" must not slip past O_NOFOLLOW (a trailing '/' makes the kernel resolve the last component).
+TEST_F(StateFile, RefusesASymlinkedDirectoryGivenWithATrailingSlash) {
+  fs::create_directories(root / "elsewhere");
+  fs::create_directory_symlink(root / "elsewhere", root / "linkdir");
+  const SaveResult w = save_state(root.string() + "/linkdir/", "learning.state", make_state(1));
+  EXPECT_FALSE(w.ok);
+  EXPECT_NE(w.message.find("symlink"), std::string::npos) << w.message;
+  EXPECT_TRUE(fs::is_empty(root / "elsewhere"));
+}
+
+// A symlink in a parent component is followed only when root or this user owns it (/var/run -> /run
+// is root's); one another user owns is refused with one line naming it, and nothing is written.
+TEST_F(StateFile, RefusesAParentSymlinkOwnedByAnotherUser) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to give a symlink to another user (lchown)";
+  fs::create_directories(root / "elsewhere");
+  fs::create_directory_symlink(root / "elsewhere", root / "foreign");
+  ASSERT_EQ(::lchown((root / "foreign").c_str(), 65534, 65534), 0);
+  SaveResult w = save_state(root / "foreign" / "state", "learning.state", make_state(1));
+  EXPECT_FALSE(w.ok);
+  EXPECT_NE(w.message.find("symlink owned by uid 65534"), std::string::npos) << w.message;
+  EXPECT_EQ(w.message.find('\n'), std::string::npos);
+  EXPECT_TRUE(fs::is_empty(root / "elsewhere")) << "nothing created through the foreign link";
+  fs::create_directory_symlink(root / "elsewhere", root / "own");  // root's own link: followed
+  w = save_state(root / "own" / "state", "learning.state", make_state(2));
+  EXPECT_TRUE(w.ok) << w.message;
+  EXPECT_TRUE(fs::exists(root / "elsewhere" / "state" / "learning.state"));
+}
+
 // A pre-existing directory that group/others may write (no sticky bit) is refused for writing with one
 // line naming the mode, and nothing is created in it; a sticky one (like /tmp) and a 0755 one are used.
 TEST_F(StateFile, RefusesADirectoryOthersCanWrite) {
