@@ -5,8 +5,11 @@
 # a private network namespace (no packet leaves it). Prints both lateness distributions and
 # their ratios at p50 / p99 / p99.9. Target (issue 8): pmilc p99 ≤ 1.2 × cyclictest p99.
 #
-# usage: scripts/latency-vs-cyclictest.sh [BUILD] [DURATION_S] [PRIORITY] [CONTROLLER] [DMA]
-#        defaults: build 30 80 rcilc on   (PRIORITY 0 = normal scheduling for both; SCHED_FIFO needs root)
+# usage: scripts/latency-vs-cyclictest.sh [BUILD] [DURATION_S] [PRIORITY] [CONTROLLER] [DMA] [TAG]
+#        defaults: build 30 80 rcilc on ""   (PRIORITY 0 = normal scheduling for both; SCHED_FIFO needs root)
+# Output in BUILD/bench, named by DMA and TAG (so on/off runs and repeats keep their own files):
+# cyclictest_comparison_dma_<DMA><TAG>.json (both distributions, ratios, pmilc compute/overruns/
+# trips/telemetry, load averages), latency_vs_cyclictest_dma_<DMA><TAG>.json (pmilc-latency's own).
 # DMA: cyclictest holds /dev/cpu_dma_latency at 0 by default (no deep C-states), which alone
 # halves its median wake-up latency here. "on": both hold it (pmilc-latency
 # --cpu-dma-latency-zero); "off": neither (cyclictest --laptop). Same conditions either way.
@@ -16,6 +19,7 @@ DUR=${2:-30}
 PRIO=${3:-80}
 LAW=${4:-rcilc}
 DMA=${5:-on}
+TAG=${6:-}
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 PY=${PMILC_PYTHON:-$ROOT/.venv/bin/python}
 URL='udpm://239.255.76.67:7667?ttl=0'
@@ -32,30 +36,36 @@ if ! command -v cyclictest >/dev/null 2>&1; then
 fi
 if [ "${PMILC_IN_NETNS:-}" != 1 ]; then
   unshare -n true 2>/dev/null || { echo "latency-vs-cyclictest: cannot create a network namespace (unshare -n needs CAP_SYS_ADMIN)"; exit 1; }
-  PMILC_IN_NETNS=1 exec unshare -n "$0" "$BUILD" "$DUR" "$PRIO" "$LAW" "$DMA"
+  PMILC_IN_NETNS=1 exec unshare -n "$0" "$BUILD" "$DUR" "$PRIO" "$LAW" "$DMA" "$TAG"
 fi
 ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo || { echo "netns setup failed"; exit 1; }
 
 echo "== $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), kernel $(uname -r)"
-echo "== period $PERIOD_US us, priority $PRIO, $DUR s each, law $LAW; load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
+SUF="_dma_$DMA$TAG"
+LOAD0=$(cut -d' ' -f1-3 /proc/loadavg)
+echo "== $(date -u +%FT%TZ) period $PERIOD_US us, priority $PRIO, $DUR s each, law $LAW; load average before: $LOAD0"
 MLOCK=""
 [ "$PRIO" -gt 0 ] && MLOCK="-m"
 CDMA="" LDMA="--cpu-dma-latency-zero"
 [ "$DMA" = off ] && CDMA="--laptop" LDMA=""
 echo "== cyclictest -q $MLOCK $CDMA -p $PRIO -i $PERIOD_US -D $DUR -h 20000   (cpu_dma_latency 0: $DMA)"
-cyclictest -q $MLOCK $CDMA -p "$PRIO" -i "$PERIOD_US" -D "$DUR" -h 20000 --histfile="$OUT/cyclictest.hist" >/dev/null 2>&1
-echo "== pmilc-latency (telemetry $URL + subscriber)"
+cyclictest -q $MLOCK $CDMA -p "$PRIO" -i "$PERIOD_US" -D "$DUR" -h 20000 --histfile="$OUT/cyclictest$SUF.hist" \
+  >/dev/null 2>"$OUT/cyclictest$SUF.err" || { echo "latency-vs-cyclictest: cyclictest failed:"; cat "$OUT/cyclictest$SUF.err"; exit 1; }
+LOAD1=$(cut -d' ' -f1-3 /proc/loadavg)
+echo "== pmilc-latency (telemetry $URL + subscriber); load average: $LOAD1"
 LMLOCK=""
 [ "$PRIO" -gt 0 ] && LMLOCK="--mlock"
 "$LAT" --config "$CONFIG" --controller "$LAW" --duration "$DUR" --priority "$PRIO" $LMLOCK $LDMA --lcm-url "$URL" \
-  --subscriber --no-histogram --json "$OUT/latency_vs_cyclictest.json" --dump "$OUT/latency_ticks.csv"
-echo "== load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
-"$PY" - "$OUT" "$DMA" <<'PYEOF'
+  --subscriber --no-histogram --json "$OUT/latency_vs_cyclictest$SUF.json" --dump "$OUT/latency_ticks$SUF.csv"
+LOAD2=$(cut -d' ' -f1-3 /proc/loadavg)
+echo "== load average after: $LOAD2"
+"$PY" - "$OUT" "$SUF" "$LOAD0" "$LOAD1" "$LOAD2" <<'PYEOF'
 import json, sys, pathlib
-out = pathlib.Path(sys.argv[1])
+out, suf = pathlib.Path(sys.argv[1]), sys.argv[2]
+loads = {k: [float(x) for x in v.split()] for k, v in zip(("before", "between", "after"), sys.argv[3:6])}
 # cyclictest histogram: "bin_us count" lines (1 us bins) and "# Histogram Overflows: n" (≥ 20 ms).
 bins, over, cmax = [], 0, None
-for line in (out / "cyclictest.hist").read_text().splitlines():
+for line in (out / f"cyclictest{suf}.hist").read_text().splitlines():
     if line.startswith("# Histogram Overflows"):
         over = int(line.split(":")[1].split()[0])
     elif line.startswith("# Max Latencies"):
@@ -73,16 +83,17 @@ def cq(q):  # smallest bin b with ≥ ceil(q·n) samples ≤ b (1 us resolution,
     return float(cmax if cmax is not None else 20000)
 cmin = next((float(b) for b, c in bins if c), 0.0)
 cyc = {"min": cmin, "p50": cq(0.5), "p99": cq(0.99), "p999": cq(0.999), "max": float(cmax or 0)}
-j = json.loads((out / "latency_vs_cyclictest.json").read_text())
+j = json.loads((out / f"latency_vs_cyclictest{suf}.json").read_text())
 # pmilc lateness in the same 1 us resolution (floor to whole microseconds, like cyclictest).
 import math
-lat = [int(l.split(",")[0]) for l in (out / "latency_ticks.csv").read_text().splitlines()[1:]]
+lat = [int(l.split(",")[0]) for l in (out / f"latency_ticks{suf}.csv").read_text().splitlines()[1:]]
 lat.sort()
 def pq(q):
     i = max(0, math.ceil(q * len(lat)) - 1)
     return float(lat[i] // 1000)
 pm = {"min": float(lat[0] // 1000), "p50": pq(0.5), "p99": pq(0.99), "p999": pq(0.999), "max": float(lat[-1] // 1000)}
-print(f"samples: cyclictest {total}, pmilc {len(lat)} (pmilc overruns {j['overruns']}, telemetry received by subscriber {j['received']})")
+print(f"samples: cyclictest {total}, pmilc {len(lat)} (pmilc overruns {j['overruns']}, trips {j['trips']}; telemetry "
+      f"{j['published']} published, {j['dropped']} dropped, {j['received']} received by the subscriber)")
 print(f"{'wake-up lateness [us]':24s} {'min':>7s} {'p50':>7s} {'p99':>7s} {'p99.9':>7s} {'max':>7s}")
 for name, d in (("cyclictest", cyc), ("pmilc-latency", pm)):
     print(f"{name:24s} {d['min']:7.0f} {d['p50']:7.0f} {d['p99']:7.0f} {d['p999']:7.0f} {d['max']:7.0f}")
@@ -92,6 +103,7 @@ print(f"compute (pmilc): p50 {j['compute']['p50_ns']/1000:.2f} us, p99 {j['compu
       f"p99.9 {j['compute']['p999_ns']/1000:.2f} us, max {j['compute']['max_ns']/1000:.2f} us; CPU {j['cpu_per_s']:.4f} s/s")
 ok = pm["p99"] <= 1.2 * cyc["p99"]
 print("target pmilc p99 <= 1.2 x cyclictest p99:", "HOLDS" if ok else "MISSED")
-(out / f"cyclictest_comparison_dma_{sys.argv[2]}.json").write_text(json.dumps({"cyclictest_us": cyc, "pmilc_us": pm, "ratio": ratio,
-                                                            "target_holds": ok}, indent=1) + "\n")
+pmilc = {k: j[k] for k in ("overruns", "trips", "published", "dropped", "received", "cpu_per_s", "compute")}
+(out / f"cyclictest_comparison{suf}.json").write_text(json.dumps({"cyclictest_us": cyc, "pmilc_us": pm, "ratio": ratio,
+    "target_holds": ok, "pmilc": pmilc, "loadavg": loads}, indent=1) + "\n")
 PYEOF

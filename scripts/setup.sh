@@ -9,7 +9,8 @@ cd "$root"
 debs=(build-essential cmake ninja-build pkg-config git
       libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev libtomlplusplus-dev libcli11-dev
       libglib2.0-0 iproute2 util-linux python3 python3-venv
-      clang libclang-rt-14-dev)  # clang 14 + its sanitizer/libFuzzer runtimes: scripts/fuzz.sh
+      clang libclang-rt-14-dev  # clang 14 + its sanitizer/libFuzzer runtimes: scripts/fuzz.sh
+      rt-tests)                 # cyclictest: scripts/latency-vs-cyclictest.sh
 
 missing=()
 for p in "${debs[@]}"; do

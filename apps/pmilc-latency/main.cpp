@@ -24,6 +24,7 @@
 #include "pmilc/daemon/daemon_config.hpp"
 #include "pmilc/sim/sim_backend.hpp"
 #include "pmilc/study/factory.hpp"
+#include "pmilc/supervisor/supervisor.hpp"
 #include "pmilc/telemetry/publisher.hpp"
 #include "timing_probe.hpp"
 
@@ -236,9 +237,17 @@ int main(int argc, char** argv) {
   const double checkpoints[] = {10, 60, 120, 300, 600, 1200, 1800, 3600};
   std::size_t next_cp = 0;
   pmilc::daemon::TrialStats ts;
+  pmilc::daemon::EventSlot* ev = nullptr;
   while (true) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     while (loop->pop_trial(ts)) {
+    }
+    // Trip events (the daemon's worker logs them): one line each, so a trip in a long run says why.
+    while (loop->pop_event(ev)) {
+      std::printf("trip: trial %lld, k %d, reason %s, %.1f s into the run\n", static_cast<long long>(ev->trial), ev->k,
+                  std::string(pmilc::supervisor::to_string(static_cast<pmilc::supervisor::TripReason>(ev->reason))).c_str(),
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+      loop->release_event(ev);
     }
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     while (next_cp < std::size(checkpoints) && t >= checkpoints[next_cp] && checkpoints[next_cp] < duration_s) {
@@ -301,15 +310,20 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::fprintf(f, "{\"benchmark\": \"pmilc-latency\", \"law\": \"%s\", \"period_ns\": %lld, \"duration_s\": %.3f, \"priority\": %d, "
-                    "\"telemetry\": %s, \"subscriber\": %s, \"ticks\": %llu, \"overruns\": %llu, ",
+                    "\"mlock\": %s, \"cpu_dma_latency_zero\": %s, \"telemetry\": %s, \"subscriber\": %s, \"ticks\": %llu, "
+                    "\"kept\": %zu, \"trials\": %lld, \"overruns\": %llu, \"trips\": %llu, ",
                  std::string(pmilc::core::to_string(s.controller.kind)).c_str(), static_cast<long long>(period_ns), wall, priority,
-                 pub ? "true" : "false", sub_lcm ? "true" : "false", static_cast<unsigned long long>(loop->ticks()),
-                 static_cast<unsigned long long>(loop->overruns()));
+                 mlock ? "true" : "false", dma_zero ? "true" : "false", pub ? "true" : "false", sub_lcm ? "true" : "false",
+                 static_cast<unsigned long long>(loop->ticks()), n, static_cast<long long>(loop->trials_done()),
+                 static_cast<unsigned long long>(loop->overruns()), static_cast<unsigned long long>(loop->trip_count()));
     json_stats(f, "lateness", L);
     std::fputs(", ", f);
     json_stats(f, "compute", C);
-    std::fprintf(f, ", \"cpu_per_s\": %.6f, \"rt_thread_cpu_per_s\": %.6f, \"received\": %llu, \"rss_kB\": [", cpu_used / wall,
-                 rt_span > 0 ? rt_cpu / rt_span : 0.0, static_cast<unsigned long long>(received.load()));
+    std::fprintf(f, ", \"cpu_per_s\": %.6f, \"rt_thread_cpu_per_s\": %.6f, \"published\": %llu, \"dropped\": %llu, "
+                    "\"received\": %llu, \"rss_kB\": [",
+                 cpu_used / wall, rt_span > 0 ? rt_cpu / rt_span : 0.0,
+                 static_cast<unsigned long long>(pub ? pub->published_states() : 0), static_cast<unsigned long long>(pub ? pub->drops() : 0),
+                 static_cast<unsigned long long>(received.load()));
     for (std::size_t i = 0; i < rss.size(); ++i) std::fprintf(f, "%s[%.1f, %ld]", i ? ", " : "", rss[i].t_s, rss[i].kB);
     std::fputs("]}\n", f);
     std::fclose(f);
