@@ -3,75 +3,29 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "factory_parts.hpp"
 #include "pmilc/core/discretize.hpp"
-#include "pmilc/core/inverse_ilc.hpp"
-#include "pmilc/core/lifted_model.hpp"
-#include "pmilc/core/noilc.hpp"
 #include "pmilc/core/pd_ilc.hpp"
 #include "pmilc/core/rcilc.hpp"
-#include "pmilc/core/rcilc_sampled.hpp"
 
 namespace pmilc::study {
 
+namespace detail {
+core::DiscreteStateSpace<2> nominal_model(const config::Scenario& s) {
+  return core::nominal_discrete_model(s.plant.params, s.plant.P0_Pa, core::DampingBranch::inflation,
+                                      s.controller.dt_s);
+}
+}  // namespace detail
+
 namespace {
+using detail::nominal_model;
 
 [[noreturn]] void refuse(const config::Scenario& s, const std::string& key, const std::string& what) {
   throw config::ConfigError("config error: " + s.source_file + ": " + key + " = " +
                             std::string(core::to_string(s.controller.kind)) + ": " + what);
 }
 
-core::DiscreteStateSpace<2> nominal_model(const config::Scenario& s) {
-  // The nominal model the model-based laws invert: (3) at P0 on the inflation branch, ZOH at dt.
-  return core::nominal_discrete_model(s.plant.params, s.plant.P0_Pa, core::DampingBranch::inflation,
-                                      s.controller.dt_s);
-}
-
 std::unique_ptr<core::VelocityEstimator> make_estimator_unchecked(const config::Scenario& s);
-
-// The product's "rcilc" (core/rcilc_sampled.hpp): its gain limit is computed for the loop this
-// scenario runs — tick, valve lag, sensor delay and the configured velocity estimator.
-std::unique_ptr<core::Controller> make_sampled_rcilc(const config::Scenario& s) {
-  const auto& c = s.controller;
-  const auto& g = c.sampled;
-  const bool measured = s.estimator.kind != config::EstimatorKind::plant_state;
-  core::SampledRcilcSettings o;
-  o.kb1 = c.rcilc.kb1_m;
-  o.kb2 = c.rcilc.kb2_mps;
-  o.kappa1 = c.rcilc.kappa1;
-  o.kappa2 = g.kappa2;
-  o.position_ratio = g.position_ratio;
-  o.beta = g.beta;
-  o.boundary_layer_mps = g.boundary_layer_mps;
-  o.gain_margin = g.gain_margin;
-  o.learning_gain = g.learning_gain;
-  o.q_sigma_s = g.q_sigma_s;
-  o.lead_ticks = g.lead_ticks;
-  o.measurement_delay_ticks = measured ? s.sensor.delay_ticks : 0;
-  o.model_valve_lag_s = g.model_valve_lag_s >= 0.0 ? g.model_valve_lag_s : s.valve.lag_s;
-  o.warm_start = g.warm_start;
-  o.learning_gain_window_s = g.learning_gain_window_s;
-  o.switch_guard_s = g.switch_guard_s;
-  o.q_grid_ticks = g.q_grid_ticks;
-  o.P0_Pa = s.plant.P0_Pa;
-  o.valve_min_Pa = s.valve.min_Pa;
-  o.valve_max_Pa = s.valve.max_Pa;
-  const core::LoopTiming timing{c.dt_s, o.model_valve_lag_s, o.measurement_delay_ticks};
-  core::LoopEstimator le;
-  if (s.estimator.kind == config::EstimatorKind::finite_difference) {
-    le.kind = core::LoopEstimatorKind::filtered_difference;
-    le.fd_alpha = core::FilteredDifference(c.dt_s, s.estimator.fd_cutoff_Hz).alpha();
-  } else if (s.estimator.kind == config::EstimatorKind::kalman) {
-    const core::DiscreteStateSpace<2> m = nominal_model(s);
-    core::KalmanNoise n;
-    n.accel_var = s.estimator.kalman_accel_std_mps2 * s.estimator.kalman_accel_std_mps2;
-    n.meas_var = s.estimator.kalman_position_std_m * s.estimator.kalman_position_std_m;
-    le.kind = core::LoopEstimatorKind::kalman;
-    le.A = m.A;
-    le.B = m.B;
-    le.K = core::SteadyStateKalman(m, n).gain();
-  }
-  return std::make_unique<core::SampledRcilc>(o, s.plant.params, s.sampled_reference(), timing, le);
-}
 
 }  // namespace
 
@@ -80,7 +34,7 @@ std::unique_ptr<core::Controller> make_controller(const config::Scenario& s) {
   const auto& c = s.controller;
   try {
     switch (c.kind) {
-      case core::ControllerKind::rcilc: return make_sampled_rcilc(s);
+      case core::ControllerKind::rcilc: return detail::make_sampled_rcilc(s);
       case core::ControllerKind::rcilc_paper: {
         core::RcilcGains g;
         g.kb1 = c.rcilc.kb1_m;
@@ -99,14 +53,8 @@ std::unique_ptr<core::Controller> make_controller(const config::Scenario& s) {
       }
       case core::ControllerKind::pd_ilc:
         return std::make_unique<core::PdIlc>(N, core::PdIlcGains{c.pd_ilc.gamma_Pa_per_m, c.pd_ilc.upsilon_Pa_per_mps});
-      case core::ControllerKind::inverse_ilc: {
-        core::InverseIlcOptions o;
-        o.Psi = c.inverse_ilc.psi;
-        return std::make_unique<core::InverseIlc>(core::LiftedModel(nominal_model(s), N), o);
-      }
-      case core::ControllerKind::noilc:
-        return std::make_unique<core::Noilc>(core::LiftedModel(nominal_model(s), N),
-                                             core::NoilcWeights{c.noilc.rho, c.noilc.lambda});
+      case core::ControllerKind::inverse_ilc: return detail::make_inverse_ilc(s, N);
+      case core::ControllerKind::noilc: return detail::make_noilc(s, N);
     }
   } catch (const std::invalid_argument& e) {
     refuse(s, "controller.kind", e.what());
