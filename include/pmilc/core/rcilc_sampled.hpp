@@ -149,6 +149,28 @@ class SampledRcilc final : public Controller {
       kvs[j] = velocity_gain_limit(tr.local[j * S], timing, estimator, s.kappa1 + s.position_ratio).kv_max;
     kvs[nS] = kvs[0];  // periodic
     for (std::size_t k = 0; k < N; ++k) kv_limit_[k] = std::min(kvs[k / S], kvs[k / S + 1]);
+    // The smaller neighbour is conservative where kv* is monotone between two samples. It is not
+    // around a sampled local minimum (the true one may lie between samples: measured 3e-6 above at
+    // k = 11, 12 on the target loop) nor next to a branch switch of the local model (44), where kv*
+    // jumps and can dip between samples (measured 19 % above at k = 826): the ticks within one
+    // stride of either get their own kv* (test: GainLimitsConservativeAgainstTheExactEveryTickComputation).
+    std::vector<bool> dense(N, false);
+    auto mark = [&](std::size_t centre) {
+      for (std::size_t i = 1; i < 2 * S; ++i) dense[(centre + N + i - S) % N] = true;
+    };
+    for (std::size_t j = 0; j < nS; ++j)
+      if (kvs[j] <= kvs[(j + nS - 1) % nS] && kvs[j] <= kvs[j + 1]) mark(j * S);
+    for (std::size_t k = 0; k < N; ++k) {
+      const std::size_t km = (k + N - 1) % N;
+      if (model.spring_branch(tr.P_Pa[k]) != model.spring_branch(tr.P_Pa[km]) || tr.damping[k] != tr.damping[km]) {
+        mark(k);
+        mark(km);
+      }
+    }
+    for (std::size_t k = 0; k < N; ++k)
+      if (dense[k] && k % S != 0)
+        kv_limit_[k] = std::min(kv_limit_[k],
+                                velocity_gain_limit(tr.local[k], timing, estimator, s.kappa1 + s.position_ratio).kv_max);
     schedule_learning(model, tr, timing.dt_s);
     bound_learning_gain(tr, timing, estimator);
     inv_c_learn_.resize(N);
@@ -388,7 +410,7 @@ class SampledRcilc final : public Controller {
     for (std::size_t j = 0; j < nS; ++j) {
       const LoopPlant& m = tr.local[j * S];
       gs[j] = learning_convergence(m, timing, estimator, s_.kappa2 / m.c, s_.kappa1 + s_.position_ratio, m,
-                                   s_.model_valve_lag_s, c_learn_[j * S], s_.learning_gain, s_.q_sigma_s)
+                                   s_.model_valve_lag_s, c_learn_[j * S], s_.learning_gain, s_.q_sigma_s, 600, true)
                   .gamma_max;
     }
     gs[nS] = gs[0];  // periodic

@@ -3,8 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
+#include <initializer_list>
+#include <vector>
 
 #include "pmilc/core/estimator.hpp"
+#include "pmilc/core/discretize.hpp"
 #include "pmilc/core/gain_limit.hpp"
 
 namespace pc = pmilc::core;
@@ -182,5 +186,92 @@ TEST(GainLimit, LearningCheckExactAtDcAndNearTwoForAMatchedModel) {
     EXPECT_NEAR(c.dc_factor, 0.7, 0.02);  // S(0) = 1/(1 + κ2κ1/K̄) ≈ 0.98 on the high branch
     const pc::LearningCheck narrow = pc::learning_convergence(pl, rig, fd, 8.0 / pl.c, 3.0, pl, 0.01, pl.c, 0.3, 0.001);
     EXPECT_LT(narrow.gamma_max, 0.5 * c.gamma_max);
+  }
+}
+
+namespace {
+struct LoopCase {
+  pc::LoopPlant pl;
+  pc::LoopTiming t;
+  pc::LoopEstimator e;
+  double r;
+};
+// Both branches × {plant state, FD at 20 Hz, Kalman} × {no lag, 10 ms lag} × {0, 1, 3 ticks delay} × r ∈ {0, 3}.
+std::vector<LoopCase> loop_cases() {
+  pc::LoopEstimator fd;
+  fd.kind = pc::LoopEstimatorKind::filtered_difference;
+  fd.fd_alpha = pc::FilteredDifference(1e-3, 20.0).alpha();
+  const pc::PhysicalParams p;
+  const auto m = pc::nominal_discrete_model(p, 1.8e5, pc::DampingBranch::inflation, 1e-3);
+  pc::LoopEstimator kf;
+  kf.kind = pc::LoopEstimatorKind::kalman;
+  kf.A = m.A;
+  kf.B = m.B;
+  kf.K = pc::SteadyStateKalman(m, pc::KalmanNoise{}).gain();
+  std::vector<LoopCase> cases;
+  for (const pc::LoopPlant& pl : {high_branch(), low_branch()})
+    for (const pc::LoopEstimator& e : {pc::LoopEstimator{}, fd, kf})
+      for (const double lag : {0.0, 0.01})
+        for (const int d : {0, 1, 3})
+          for (const double r : {0.0, 3.0}) cases.push_back({pl, {1e-3, lag, d}, e, r});
+  return cases;
+}
+}  // namespace
+
+// The Schur–Cohn search (velocity_gain_limit) against the eigenvalue search it replaced, on 72
+// loops: the same first crossing within the bisection bracket (rel_tol = 1e-6: both stop inside a
+// bracket that wide around the same ρ = 1 crossing), and conservative: ρ(Φ(kv*)) < 1 by eigenvalues.
+TEST(GainLimit, SchurCohnSearchEqualsTheEigenvalueSearch) {
+  for (const LoopCase& c : loop_cases()) {
+    const pc::GainLimit fast = pc::velocity_gain_limit(c.pl, c.t, c.e, c.r);
+    const pc::GainLimit ref = pc::velocity_gain_limit_by_eigenvalues(c.pl, c.t, c.e, c.r);
+    ASSERT_TRUE(fast.bounded && ref.bounded);
+    ASSERT_NEAR(fast.kv_max, ref.kv_max, 1e-6 * ref.kv_max) << "lag " << c.t.valve_lag_s << " d " << c.t.sensor_delay_ticks;
+    ASSERT_LT(pc::spectral_radius(pc::closed_loop_matrix(c.pl, c.t, c.e, fast.kv_max, c.r)), 1.0);
+    ASSERT_GE(pc::spectral_radius(pc::closed_loop_matrix(c.pl, c.t, c.e, fast.kv_max * (1 + 2e-6), c.r)), 1.0);
+  }
+}
+
+// Schur–Cohn on polynomials with known roots: inside, on and outside the unit circle.
+TEST(GainLimit, SchurCohnDecidesKnownRoots) {
+  auto poly = [](std::initializer_list<std::complex<double>> roots) {
+    Eigen::VectorXcd c = Eigen::VectorXcd::Zero(static_cast<Eigen::Index>(roots.size()) + 1);
+    c(0) = 1.0;
+    Eigen::Index i = 0;
+    for (const auto l : roots) {
+      for (Eigen::Index j = ++i; j > 0; --j) c(j) = c(j - 1) - l * c(j);
+      c(0) = -l * c(0);
+    }
+    return Eigen::VectorXd(c.real());
+  };
+  auto stable = [](Eigen::VectorXd a) {
+    Eigen::VectorXd w(a.size());
+    return pc::schur_stable(a, w);
+  };
+  const std::complex<double> j(0.0, 1.0);
+  EXPECT_TRUE(stable(poly({0.5, -0.9, 0.99 * j, -0.99 * j, 0.0})));
+  EXPECT_TRUE(stable(poly({0.965, 0.97, 0.6 + 0.7 * j, 0.6 - 0.7 * j})));  // the PM loop's slow poles near 1
+  EXPECT_FALSE(stable(poly({0.5, 1.01})));
+  EXPECT_FALSE(stable(poly({0.5, -1.0})));  // on the circle is not stable
+  EXPECT_FALSE(stable(poly({0.2, 0.7 + 0.72 * j, 0.7 - 0.72 * j})));  // |λ| = 1.004
+}
+
+// The modal learning check (learning_convergence) against the LU form it replaced on the same 72
+// loops (kv = κ2/c = 8/c, r, the law's own settings): γ*, the DC and worst factors agree to 1e-9
+// relative (both evaluate the same T(e^{jωdt}); the modal sum and the LU differ by rounding, and
+// the form checks itself against the LU at four frequencies with that tolerance).
+TEST(GainLimit, ModalLearningCheckEqualsTheLuForm) {
+  for (const LoopCase& c : loop_cases()) {
+    const double kv = 8.0 / c.pl.c;
+    const pc::LearningCheck fast =
+        pc::learning_convergence(c.pl, c.t, c.e, kv, c.r, c.pl, c.t.valve_lag_s, c.pl.c, 0.3, 0.05);
+    const pc::LearningCheck ref =
+        pc::learning_convergence_by_lu(c.pl, c.t, c.e, kv, c.r, c.pl, c.t.valve_lag_s, c.pl.c, 0.3, 0.05);
+    ASSERT_NEAR(fast.gamma_max, ref.gamma_max, 1e-9 * std::abs(ref.gamma_max)) << "d " << c.t.sensor_delay_ticks;
+    ASSERT_NEAR(fast.dc_factor, ref.dc_factor, 1e-9);
+    ASSERT_NEAR(fast.worst_factor, ref.worst_factor, 1e-9);
+    const pc::LearningCheck band =
+        pc::learning_convergence(c.pl, c.t, c.e, kv, c.r, c.pl, c.t.valve_lag_s, c.pl.c, 0.3, 0.05, 600, true);
+    ASSERT_EQ(band.gamma_max, fast.gamma_max);  // the band Q ≥ 1e-6 is all γ* reads
   }
 }

@@ -351,3 +351,36 @@ TEST(SampledRcilc, GridLearningRowMatchesExactRowsWithinItsBound) {
     exact.end_trial();
   }
 }
+
+// The limits the law uses against the exact every-tick computation. kv*_k (a search every
+// gain_limit_stride_ticks, each tick the smaller neighbour, every tick near sampled minima and
+// branch switches) is never above velocity_gain_limit of that tick's own local model (1e-6: the
+// bisection bracket; before the dense ticks it was 19 % above at k = 826). The fast forms stand in
+// for the exact ones (equal within 1e-6 / 1e-9: GainLimit.SchurCohnSearchEqualsTheEigenvalueSearch,
+// ModalLearningCheckEqualsTheLuForm) to keep this test short under ASan. γ*_k (check every 50 ticks,
+// smaller neighbour; unchanged by this work but for rounding) is NOT strictly conservative: measured
+// ≤ 1.8e-5 above the tick's own check (every 5th tick), near the switches; asserted ≤ 5e-5. γ = 0.3
+// of the shipped configs is ~3× below η·γ* ≈ 1.0, so γ* does not bind there.
+TEST(SampledRcilc, GainLimitsConservativeAgainstTheExactEveryTickComputation) {
+  const pc::SampledRcilc law = make_law();
+  const pc::SampledRcilcSettings s = settings();
+  const pc::InverseTrace tr = pc::invert_along_reference(pc::PhysicalParams{}, s.P0_Pa, target_reference());
+  pc::LoopEstimator fd;
+  fd.kind = pc::LoopEstimatorKind::filtered_difference;
+  fd.fd_alpha = pc::FilteredDifference(1e-3, 20.0).alpha();
+  const pc::LoopTiming t{1e-3, 0.01, 1};
+  double worst_kv = 0.0, worst_gamma = 0.0;  // max of limit/exact
+  for (std::size_t k = 0; k < target_reference().size(); ++k) {
+    const double exact = pc::velocity_gain_limit(tr.local[k], t, fd, s.kappa1).kv_max;
+    worst_kv = std::max(worst_kv, law.gain_limit(k) / exact);
+    ASSERT_LE(law.gain_limit(k), exact * (1 + 1e-6)) << "k = " << k;
+    if (k % 5 != 0) continue;
+    const pc::LoopPlant& m = tr.local[k];
+    const double g = pc::learning_convergence(m, t, fd, s.kappa2 / m.c, s.kappa1, m, s.model_valve_lag_s,
+                                              law.learning_input_gain(k), s.learning_gain, s.q_sigma_s, 600, true)
+                         .gamma_max;
+    worst_gamma = std::max(worst_gamma, law.learning_gain_limit(k) / g);
+    ASSERT_LE(law.learning_gain_limit(k), g * (1 + 5e-5)) << "k = " << k;
+  }
+  std::printf("limit/exact, worst tick: kv* %.9f, gamma* %.9f\n", worst_kv, worst_gamma);
+}
