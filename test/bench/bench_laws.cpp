@@ -14,6 +14,7 @@
 #include "bench_setup.hpp"
 #include "pmilc/core/discretize.hpp"
 #include "pmilc/core/estimator.hpp"
+#include "pmilc/core/gain_limit.hpp"
 #include "pmilc/core/lifted_reference.hpp"
 #include "pmilc/core/q_filter_rows.hpp"
 #include "pmilc/core/rcilc_sampled.hpp"
@@ -163,6 +164,49 @@ void BM_LawEndTrial(benchmark::State& st, ControllerKind kind) {
   }
 }
 
+// rcilc's construction pieces old and new, side by side (issue 8): one kv* search (eigenvalues at
+// every tested gain vs Schur–Cohn on p0 + kv·p1) and one frozen-phase learning check (an LU per
+// frequency vs the modal form), on the high branch of (44) at P0, κ1 = 3: plant-state loop of
+// configs/default.toml and the rig's loop (FD 20 Hz, 10 ms lag, 1 tick); and the whole law set-up.
+struct BenchLoop {
+  pmilc::core::LoopPlant pl;
+  pmilc::core::LoopTiming t;
+  pmilc::core::LoopEstimator e;
+};
+BenchLoop bench_loop(bool rig) {
+  const pmilc::core::PhysicalParams p;
+  BenchLoop l{pmilc::core::local_plant(p, p.equilibrium_contraction(1.8e5), 0.0, 1.8e5,
+                                       pmilc::core::DampingBranch::inflation),
+              {1e-3, 0.0, 0}, {}};
+  if (rig) {
+    l.t = {1e-3, 0.01, 1};
+    l.e.kind = pmilc::core::LoopEstimatorKind::filtered_difference;
+    l.e.fd_alpha = pmilc::core::FilteredDifference(1e-3, 20.0).alpha();
+  }
+  return l;
+}
+void BM_GainLimit(benchmark::State& st, bool rig, bool eigen) {
+  const BenchLoop l = bench_loop(rig);
+  for (auto _ : st)
+    benchmark::DoNotOptimize(eigen ? pmilc::core::velocity_gain_limit_by_eigenvalues(l.pl, l.t, l.e, 3.0).kv_max
+                                   : pmilc::core::velocity_gain_limit(l.pl, l.t, l.e, 3.0).kv_max);
+}
+void BM_LearningCheck(benchmark::State& st, bool rig, bool lu) {
+  const BenchLoop l = bench_loop(rig);
+  const double kv = 8.0 / l.pl.c;
+  for (auto _ : st)
+    benchmark::DoNotOptimize(
+        lu ? pmilc::core::learning_convergence_by_lu(l.pl, l.t, l.e, kv, 3.0, l.pl, l.t.valve_lag_s, l.pl.c, 0.3, 0.05)
+                 .gamma_max
+           : pmilc::core::learning_convergence(l.pl, l.t, l.e, kv, 3.0, l.pl, l.t.valve_lag_s, l.pl.c, 0.3, 0.05, 600,
+                                               true)
+                 .gamma_max);
+}
+void BM_RcilcSetup(benchmark::State& st) {
+  const pmilc::config::Scenario s = pmilc::bench::scenario(ControllerKind::rcilc, kN);
+  for (auto _ : st) benchmark::DoNotOptimize(pmilc::study::make_controller(s));
+}
+
 void BM_FilteredDifference(benchmark::State& st) {
   pmilc::core::FilteredDifference est(1e-3, 100.0);
   est.reset(0.0);
@@ -226,6 +270,15 @@ void register_all() {
 
 BENCHMARK_CAPTURE(BM_LearningRow, plain_3x601, false);
 BENCHMARK_CAPTURE(BM_LearningRow, q_filter_rows, true);
+BENCHMARK_CAPTURE(BM_GainLimit, default_eigenvalues, false, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_GainLimit, default_schur_cohn, false, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_GainLimit, rig_eigenvalues, true, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_GainLimit, rig_schur_cohn, true, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_LearningCheck, default_lu, false, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_LearningCheck, default_modal, false, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_LearningCheck, rig_lu, true, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_LearningCheck, rig_modal, true, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RcilcSetup)->Name("law_setup/rcilc")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FilteredDifference);
 BENCHMARK(BM_SteadyStateKalman);
 BENCHMARK(BM_SupervisorStep);

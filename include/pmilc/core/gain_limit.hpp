@@ -226,13 +226,15 @@ void first_crossing(GainLimit& g, double lo, double kv_search_max, double rel_to
 }
 
 namespace detail {
-// Ascending coefficients of det(zI − Φ) (monic, degree n), expanded from Φ's eigenvalues.
-inline Eigen::VectorXd characteristic_polynomial(const Eigen::MatrixXd& Phi) {
+// Ascending coefficients of det(zI − Φ) (monic, degree n), expanded from Φ's eigenvalues;
+// rho (optional): the spectral radius, from the same eigenvalues.
+inline Eigen::VectorXd characteristic_polynomial(const Eigen::MatrixXd& Phi, double* rho = nullptr) {
   Eigen::EigenSolver<Eigen::MatrixXd> es(balanced(Phi), false);
   if (es.info() != Eigen::Success) throw std::invalid_argument("gain limit: eigenvalue computation failed");
   const Eigen::Index n = Phi.rows();
   Eigen::VectorXcd c = Eigen::VectorXcd::Zero(n + 1);
   c(0) = 1.0;
+  if (rho) *rho = es.eigenvalues().cwiseAbs().maxCoeff();
   for (Eigen::Index i = 0; i < n; ++i) {  // × (z − λ_i)
     const std::complex<double> l = es.eigenvalues()(i);
     for (Eigen::Index j = i + 1; j > 0; --j) c(j) = c(j - 1) - l * c(j);
@@ -268,11 +270,10 @@ inline Eigen::VectorXd characteristic_polynomial(const Eigen::MatrixXd& Phi) {
   detail::check_gain_limit_input(pl, t, r);
   GainLimit g;
   const Eigen::MatrixXd Phi0 = closed_loop_matrix(pl, t, est, 0.0, r);
-  g.rho_at_zero = spectral_radius(Phi0);
+  const Eigen::VectorXd p0 = detail::characteristic_polynomial(Phi0, &g.rho_at_zero);
   if (!(g.rho_at_zero < 1.0))
     throw std::invalid_argument("gain limit: the open loop is not stable (rho = " + std::to_string(g.rho_at_zero) + ")");
   const double kappa = 1.0 / (pl.c * t.dt_s);  // loop gain c·dt·κ = 1: p(κ) − p0 without cancellation
-  const Eigen::VectorXd p0 = detail::characteristic_polynomial(Phi0);
   const Eigen::VectorXd p1 = (detail::characteristic_polynomial(closed_loop_matrix(pl, t, est, kappa, r)) - p0) / kappa;
   Eigen::VectorXd a(p0.size()), work(p0.size());
   detail::first_crossing(g, 1e-6 / (pl.c * t.dt_s), kv_search_max, rel_tol, [&](double kv) {
@@ -325,14 +326,16 @@ LearningCheck learning_sweep(const LoopTiming& t, const LoopPlant& model, double
   c.gamma_max = INFINITY;
   c.dc_factor = std::abs(1.0 - gamma * X(1e-6));
   const double w_lo = 1e-2, w_hi = 3.14159265358979 / t.dt_s;
+  double worst2 = 0.0;  // worst_factor² (|·|² needs no hypot)
   for (int i = 0; i < n_freq; ++i) {
     const double w = w_lo * std::pow(w_hi / w_lo, static_cast<double>(i) / (n_freq - 1));
     const double q = std::exp(-0.5 * w * w * q_sigma_s * q_sigma_s);
     if (gamma_max_only && q < 1e-6) break;  // ω increases, Q decreases: nothing left that γ* reads
     const std::complex<double> x = X(w);
-    c.worst_factor = std::max(c.worst_factor, std::abs(1.0 - gamma * q * x));
+    worst2 = std::max(worst2, std::norm(1.0 - gamma * q * x));
     if (q >= 1e-6) c.gamma_max = std::min(c.gamma_max, 2.0 * x.real() / (q * std::norm(x)));
   }
+  c.worst_factor = std::sqrt(worst2);
   return c;
 }
 inline void check_learning_input(double c_hat, double q_sigma_s, int n_freq) {

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "pmilc/core/barrier.hpp"
+#include "pmilc/core/barrier_cos.hpp"
 #include "pmilc/core/controller.hpp"
 #include "pmilc/core/gain_limit.hpp"
 #include "pmilc/core/model_inverse.hpp"
@@ -153,18 +154,22 @@ class SampledRcilc final : public Controller {
     // around a sampled local minimum (the true one may lie between samples: measured 3e-6 above at
     // k = 11, 12 on the target loop) nor next to a branch switch of the local model (44), where kv*
     // jumps and can dip between samples (measured 19 % above at k = 826): the ticks within one
-    // stride of either get their own kv* (test: GainLimitsConservativeAgainstTheExactEveryTickComputation).
+    // interval next to either get their own kv* (test: GainLimitsConservativeAgainstTheExactEveryTickComputation).
     std::vector<bool> dense(N, false);
-    auto mark = [&](std::size_t centre) {
-      for (std::size_t i = 1; i < 2 * S; ++i) dense[(centre + N + i - S) % N] = true;
+    auto mark_interval = [&](std::size_t k) {  // the ticks strictly between the samples around k
+      const std::size_t j0 = k / S * S;
+      for (std::size_t i = j0 + 1; i < std::min(j0 + S, N); ++i) dense[i] = true;
     };
     for (std::size_t j = 0; j < nS; ++j)
-      if (kvs[j] <= kvs[(j + nS - 1) % nS] && kvs[j] <= kvs[j + 1]) mark(j * S);
+      if (kvs[j] <= kvs[(j + nS - 1) % nS] && kvs[j] <= kvs[j + 1]) {
+        mark_interval(j * S);
+        mark_interval(j == 0 ? N - 1 : j * S - 1);
+      }
     for (std::size_t k = 0; k < N; ++k) {
       const std::size_t km = (k + N - 1) % N;
       if (model.spring_branch(tr.P_Pa[k]) != model.spring_branch(tr.P_Pa[km]) || tr.damping[k] != tr.damping[km]) {
-        mark(k);
-        mark(km);
+        mark_interval(k);
+        mark_interval(km);
       }
     }
     for (std::size_t k = 0; k < N; ++k)
@@ -175,10 +180,15 @@ class SampledRcilc final : public Controller {
     bound_learning_gain(tr, timing, estimator);
     inv_c_learn_.resize(N);
     kv_nominal_.resize(N);
+    inv_kv_limit_.resize(N);
     for (std::size_t k = 0; k < N; ++k) {
       inv_c_learn_[k] = 1.0 / c_learn_[k];
       kv_nominal_[k] = s.kappa2 / c_[k];
+      inv_kv_limit_[k] = 1.0 / kv_limit_[k];
     }
+    inv_kb1_ = 1.0 / s.kb1;
+    inv_kb2_ = 1.0 / s.kb2;
+    inv_w_ = 1.0 / s.boundary_layer_mps;
     // Warm start: u_ilc,0 = P_k + τ̂·dP/dt − P0 (central difference, periodic), in the valve range.
     u_lo_ = s.valve_min_Pa - s.P0_Pa;
     u_hi_ = s.valve_max_Pa - s.P0_Pa;
@@ -214,32 +224,42 @@ class SampledRcilc final : public Controller {
       o.z1 = in.x.x1 - r.x1;
       o.z1dot = in.x.x2 - r.x2;
       // σ's factor cos²(φ1) (II.B, squared form) and the barrier cos⁻²(φ1) share φ1 = π z1²/(2kb1²): one cos
-      // (same values as sigma_factor() and barrier_sec2(), which would take three trig calls).
-      double phi1 = 0.0;
-      const bool inside1 = detail::barrier_angle(o.z1, s_.kb1, phi1);
-      const double co1 = inside1 ? std::cos(phi1) : 0.0;
+      // per barrier, inline (barrier_cos.hpp: ≤ 4e-16 relative, also next to the barrier, where std::cos of
+      // the rounded φ was off by up to 3.5e-11), and r = z/kb by the reciprocal: the same values as
+      // sigma_factor(), barrier_sec2() and barrier_margin() up to rounding (x, ref finite here, so z is).
+      const double r1 = o.z1 * inv_kb1_;
+      const bool inside1 = std::abs(r1) < 1.0;
+      const double co1 = inside1 ? barrier_cos(r1 * r1) : 0.0;
       const double sigma_c = co1 * co1;  // 0 at/beyond the barrier, as sigma_factor
       o.sigma = r.x2 - s_.kappa1 * o.z1 * sigma_c;  // II.B
       o.z2 = in.x.x2 - o.sigma;
-      const BarrierValue b1 = inside1 ? BarrierValue{detail::cap(1.0 / sigma_c), false} : BarrierValue{kBarrierSaturation, true};
-      const BarrierValue b2 = barrier_sec2(o.z2, s_.kb2);
-      o.breached1 = b1.breached;
-      o.breached2 = b2.breached;
-      o.margin1 = barrier_margin(o.z1, s_.kb1);
-      o.margin2 = barrier_margin(o.z2, s_.kb2);
+      const double r2 = o.z2 * inv_kb2_;
+      const bool inside2 = std::abs(r2) < 1.0;
+      const double co2 = inside2 ? barrier_cos(r2 * r2) : 0.0;
+      o.breached1 = !inside1;
+      o.breached2 = !inside2;
+      o.margin1 = 1.0 - std::abs(r1);
+      o.margin2 = 1.0 - std::abs(r2);
       // (16a) sampled: barrier-shaped gain κ2·cos⁻²(z1)·cos⁻²(z2)/c_k, plus the boundary-layer term's
-      // slope β‖z̄‖/(c_k·w); the sum is capped at η·kv*_k (both scaled alike).
+      // slope β‖z̄‖/(c_k·w); the sum is capped at η·kv*_k (both scaled alike). Each cos⁻² saturates at
+      // kBarrierSaturation as barrier_sec2 (breached or within ~1e-15 of the barrier); otherwise one
+      // division for both.
+      const double s2 = co2 * co2;
+      const double sec12 = sigma_c >= 1e-15 && s2 >= 1e-15
+                               ? 1.0 / (sigma_c * s2)
+                               : (inside1 ? detail::cap(1.0 / sigma_c) : kBarrierSaturation) *
+                                     (inside2 ? detail::cap(1.0 / s2) : kBarrierSaturation);
       const double ck = c_[kd];
-      const double kv_lin = kv_nominal_[kd] * b1.value * b2.value;  // κ2/c_k precomputed: same bits
+      const double kv_lin = kv_nominal_[kd] * sec12;  // κ2/c_k precomputed
       const double rho = s_.beta > 0.0 ? s_.beta * std::hypot(o.z1, o.z1dot) / ck : 0.0;  // [Pa] (hypot is slow: skip at β = 0)
-      const double kv_sat = s_.beta > 0.0 ? rho / s_.boundary_layer_mps : 0.0;
+      const double kv_sat = rho * inv_w_;
       const double kv_cap = s_.gain_margin * o.kv_limit;
       const double total = kv_lin + kv_sat;
       const double scale = total > kv_cap ? kv_cap / total : 1.0;
       o.capped = total > kv_cap;
       o.kv_eff = scale * total;
-      o.gain_ratio = o.kv_eff / o.kv_limit;
-      const double sat = std::clamp(o.z2 / s_.boundary_layer_mps, -1.0, 1.0);
+      o.gain_ratio = o.kv_eff * inv_kv_limit_[k];
+      const double sat = std::clamp(o.z2 * inv_w_, -1.0, 1.0);
       o.u_r = -scale * (kv_lin * (o.z2 + s_.position_ratio * o.z1) + rho * sat);
       o.u = std::clamp(o.u_ilc + o.u_r, u_lo_, u_hi_);
       memory_.current(kd, kChannelZ1) = o.z1;
@@ -454,6 +474,8 @@ class SampledRcilc final : public Controller {
   std::optional<QFilterRows> rows_;   // the grid evaluator (absent when M = 1)
   std::vector<double> inv_c_learn_;   // 1/c̃_k (the grid path multiplies)
   std::vector<double> kv_nominal_;    // κ2/c_k [Pa/(m/s)]: the barrier gain's nominal part at phase k
+  std::vector<double> inv_kv_limit_;  // 1/kv*_k (the step multiplies)
+  double inv_kb1_ = 0.0, inv_kb2_ = 0.0, inv_w_ = 0.0;  // 1/kb1 [1/m], 1/kb2, 1/w [s/m]
   std::size_t delay_ = 0;             // d mod N [ticks]
   double u_lo_ = 0.0, u_hi_ = 0.0;
   double c_max_ = 0.0;  // largest local input gain along the reference [(m/s²)/Pa]
