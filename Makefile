@@ -9,8 +9,9 @@ VENV       := .venv
 PY         := $(VENV)/bin/python
 SITE        = $(shell $(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')
 CMAKE_ARGS ?=
-# make test also runs the TSan and fuzz passes of issue 7 (docs/safety.md), each in its own
-# build directory; SAFETY=0 skips them. `make sanitize` adds the full ASan+UBSan pass (~17 min).
+# make test also runs the sanitizer passes (TSan of the threaded parts, ASan+UBSan of every C++
+# unit and integration test) and the fuzz pass of issue 7 (docs/safety.md), each in its own build
+# directory; SAFETY=0 skips them (a quick local run).
 SAFETY     ?= 1
 
 help:

@@ -6,9 +6,10 @@
 #         and the daemon's RT/persistence/telemetry threads (pmilcd under the integration
 #         drivers pmilcd_sigkill|corrupt|mismatch|bad_input, and test_daemon_rt).
 #   scripts/sanitize.sh [asan|tsan|all|ci] [build-root]     (defaults: all build-san)
-# ci is what make test runs: TSan only. The ASan+UBSan pass of everything (run_asan) takes
-# ~17 min on 2 cores (a second full build at -O1 + tests), which would put .ci/run at ~28 min
-# against its 30 min budget; run it with `make sanitize` (= all) before landing C++ changes.
+# ci is what make test runs: both passes (ci = all; the name says who calls it). The ASan build
+# is -O1 -g1: -O0 makes the Eigen-heavy tests 5-10x slower under ASan, -O2 took 22.5 CPU-minutes
+# to build here (checks nothing more), and -g1 (line tables) keeps file:line in every report at
+# a fraction of -g's compile and link time.
 # Exit status non-zero if any build or test fails. Prints the wall time of each part.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -21,7 +22,7 @@ site="$("$py" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
 
 configure() {  # dir sanitizers [extra CXX flags]
   cmake -S . -B "$1" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DPMILC_WERROR=ON -DPMILC_SANITIZE="$2" \
-    -DCMAKE_CXX_FLAGS="${3:-}" -DPMILC_BUILD_BENCH=OFF -Dlcm_DIR="$site/lib/lcm/cmake" -DPMILC_PYTHON="$py" >/dev/null
+    -DCMAKE_CXX_FLAGS="${3:-}" -DCMAKE_CXX_FLAGS_DEBUG=-g1 -DPMILC_BUILD_BENCH=OFF -Dlcm_DIR="$site/lib/lcm/cmake" -DPMILC_PYTHON="$py" >/dev/null
 }
 
 # halt on the first report; leak checking on (ASan); UBSan with stack traces.
@@ -74,6 +75,6 @@ case "$what" in
   asan) run_asan ;;
   tsan) run_tsan ;;
   all) run_asan; run_tsan ;;
-  ci) run_tsan ;;
+  ci) run_tsan; run_asan ;;
   *) echo "usage: $0 [asan|tsan|all|ci] [build-root]" >&2; exit 2 ;;
 esac
