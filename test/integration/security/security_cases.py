@@ -48,6 +48,14 @@ import lcm  # noqa: E402
 from pmilc_lcm import pmilc_command_t, pmilc_event_t  # noqa: E402
 
 
+
+def asan_build(binary):
+    """True when binary links the AddressSanitizer runtime (the make test ASan pass)."""
+    try:
+        return "libasan" in subprocess.run(["ldd", binary], capture_output=True, text=True, timeout=10).stdout
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
 def workdir(name):
     return fresh_dir(WORK, name)
 
@@ -399,7 +407,10 @@ def case_nonroot():
     check(set(st["Uid"]) == {str(NOBODY)} and int(st["CapEff"][0], 16) == want and int(st["CapBnd"][0], 16) == want,
           f"uid {NOBODY} with CapEff = CapBnd = CAP_SYS_NICE|CAP_IPC_LOCK ({st['CapEff'][0]}, {st['CapBnd'][0]})")
     check(p.returncode == 0 and "stopped after 3 trials" in out, f"3 trials, exit 0 ({p.returncode})")
-    check(int(st["VmLck"][0]) > 0, f"memory really locked: VmLck {' '.join(st['VmLck'])}")
+    if asan_build(PMILCD):  # ASan's mlockall interceptor is a no-op that returns 0 (its shadow cannot be locked)
+        print(f"skip memory really locked: an ASan build locks nothing by design (VmLck {' '.join(st['VmLck'])})")
+    else:
+        check(int(st["VmLck"][0]) > 0, f"memory really locked: VmLck {' '.join(st['VmLck'])}")
     check("realtime: memory locked" in err and "realtime: SCHED_FIFO priority 80" in err and "refused" not in err,
           "stderr: memory locked, SCHED_FIFO 80 granted, nothing refused")
     print(f"RESULT nonroot: runs as nobody; refused --realtime = exit 3 + 1 line, nothing written; "
