@@ -1,15 +1,19 @@
 #!/bin/sh
 # pmilc-latency (the daemon's RT loop on the sim, telemetry publishing over LCM udpm with a
 # subscriber attached) and cyclictest (rt-tests: the kernel's wake-up floor on this machine)
-# at the same period, priority and duration, one after the other in the same session, inside
-# a private network namespace (no packet leaves it). Prints both lateness distributions and
-# their ratios at p50 / p99 / p99.9. Target (issue 8): pmilc p99 ≤ 1.2 × cyclictest p99.
+# at the same period, priority and duration, in the same session (one after the other, or at
+# once: MODE below), inside a private network namespace (no packet leaves it). Prints both
+# lateness distributions and their ratios at p50 / p99 / p99.9. Target (issue 8): pmilc p99
+# ≤ 1.2 × cyclictest p99.
 #
-# usage: scripts/latency-vs-cyclictest.sh [BUILD] [DURATION_S] [PRIORITY] [CONTROLLER] [DMA] [TAG]
-#        defaults: build 30 80 rcilc on ""   (PRIORITY 0 = normal scheduling for both; SCHED_FIFO needs root)
-# Output in BUILD/bench, named by DMA and TAG (so on/off runs and repeats keep their own files):
-# cyclictest_comparison_dma_<DMA><TAG>.json (both distributions, ratios, pmilc compute/overruns/
-# trips/telemetry, load averages), latency_vs_cyclictest_dma_<DMA><TAG>.json (pmilc-latency's own).
+# usage: scripts/latency-vs-cyclictest.sh [BUILD] [DURATION_S] [PRIORITY] [CONTROLLER] [DMA] [TAG] [MODE]
+#        defaults: build 30 80 rcilc on "" seq   (PRIORITY 0 = normal scheduling for both; SCHED_FIFO needs root)
+# MODE seq: one after the other (neither disturbs the other; but on a shared machine the load
+# changes between the two halves). MODE par: both at once, so both see the same load; the two
+# RT threads may then delay each other by one tick's work (a few us) when they share a CPU.
+# Output in BUILD/bench, named by DMA, TAG and MODE (on/off runs and repeats keep their own files):
+# cyclictest_comparison_dma_<DMA><TAG>[_par].json (both distributions, ratios, pmilc compute/overruns/
+# trips/telemetry, load averages), latency_vs_cyclictest_dma_<DMA><TAG>[_par].json (pmilc-latency's own).
 # DMA: cyclictest holds /dev/cpu_dma_latency at 0 by default (no deep C-states), which alone
 # halves its median wake-up latency here. "on": both hold it (pmilc-latency
 # --cpu-dma-latency-zero); "off": neither (cyclictest --laptop). Same conditions either way.
@@ -20,6 +24,8 @@ PRIO=${3:-80}
 LAW=${4:-rcilc}
 DMA=${5:-on}
 TAG=${6:-}
+MODE=${7:-seq}
+case $MODE in seq|par) ;; *) echo "latency-vs-cyclictest: MODE must be seq or par, got '$MODE'"; exit 2;; esac
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 PY=${PMILC_PYTHON:-$ROOT/.venv/bin/python}
 URL='udpm://239.255.76.67:7667?ttl=0'
@@ -36,27 +42,37 @@ if ! command -v cyclictest >/dev/null 2>&1; then
 fi
 if [ "${PMILC_IN_NETNS:-}" != 1 ]; then
   unshare -n true 2>/dev/null || { echo "latency-vs-cyclictest: cannot create a network namespace (unshare -n needs CAP_SYS_ADMIN)"; exit 1; }
-  PMILC_IN_NETNS=1 exec unshare -n "$0" "$BUILD" "$DUR" "$PRIO" "$LAW" "$DMA" "$TAG"
+  PMILC_IN_NETNS=1 exec unshare -n "$0" "$BUILD" "$DUR" "$PRIO" "$LAW" "$DMA" "$TAG" "$MODE"
 fi
 ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo || { echo "netns setup failed"; exit 1; }
 
 echo "== $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), kernel $(uname -r)"
 SUF="_dma_$DMA$TAG"
+[ "$MODE" = par ] && SUF="${SUF}_par"
 LOAD0=$(cut -d' ' -f1-3 /proc/loadavg)
 echo "== $(date -u +%FT%TZ) period $PERIOD_US us, priority $PRIO, $DUR s each, law $LAW; load average before: $LOAD0"
 MLOCK=""
 [ "$PRIO" -gt 0 ] && MLOCK="-m"
 CDMA="" LDMA="--cpu-dma-latency-zero"
 [ "$DMA" = off ] && CDMA="--laptop" LDMA=""
-echo "== cyclictest -q $MLOCK $CDMA -p $PRIO -i $PERIOD_US -D $DUR -h 20000   (cpu_dma_latency 0: $DMA)"
-cyclictest -q $MLOCK $CDMA -p "$PRIO" -i "$PERIOD_US" -D "$DUR" -h 20000 --histfile="$OUT/cyclictest$SUF.hist" \
-  >/dev/null 2>"$OUT/cyclictest$SUF.err" || { echo "latency-vs-cyclictest: cyclictest failed:"; cat "$OUT/cyclictest$SUF.err"; exit 1; }
+echo "== cyclictest -q $MLOCK $CDMA -p $PRIO -i $PERIOD_US -D $DUR -h 20000   (cpu_dma_latency 0: $DMA; $MODE)"
+cyclic() {
+  cyclictest -q $MLOCK $CDMA -p "$PRIO" -i "$PERIOD_US" -D "$DUR" -h 20000 --histfile="$OUT/cyclictest$SUF.hist" \
+    >/dev/null 2>"$OUT/cyclictest$SUF.err" || { echo "latency-vs-cyclictest: cyclictest failed:"; cat "$OUT/cyclictest$SUF.err"; return 1; }
+}
+if [ "$MODE" = par ]; then
+  cyclic &
+  CPID=$!
+else
+  cyclic
+fi
 LOAD1=$(cut -d' ' -f1-3 /proc/loadavg)
 echo "== pmilc-latency (telemetry $URL + subscriber); load average: $LOAD1"
 LMLOCK=""
 [ "$PRIO" -gt 0 ] && LMLOCK="--mlock"
 "$LAT" --config "$CONFIG" --controller "$LAW" --duration "$DUR" --priority "$PRIO" $LMLOCK $LDMA --lcm-url "$URL" \
   --subscriber --no-histogram --json "$OUT/latency_vs_cyclictest$SUF.json" --dump "$OUT/latency_ticks$SUF.csv"
+[ "$MODE" = par ] && { wait "$CPID" || exit 1; }
 LOAD2=$(cut -d' ' -f1-3 /proc/loadavg)
 echo "== load average after: $LOAD2"
 "$PY" - "$OUT" "$SUF" "$LOAD0" "$LOAD1" "$LOAD2" <<'PYEOF'
