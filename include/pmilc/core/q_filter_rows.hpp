@@ -49,6 +49,7 @@ class QFilterRows {
     if (grid_step < 1 || static_cast<std::size_t>(grid_step) > N)
       throw std::invalid_argument("Q-filter rows: grid step M must be 1 … N ticks");
     W_ = static_cast<std::ptrdiff_t>(L / 2);
+    len_ = 2 * W_ + 1;
     chunk_ = ((static_cast<std::ptrdiff_t>(L) + M_ - 1) / M_ + 3) / 4 * 4;  // whole packets: no peeling
     weights_.resize(static_cast<std::size_t>(M_));
     for (int i = 0; i < M_; ++i) {  // Lagrange weights of the points −1, 0, 1, 2 at u = i/M
@@ -72,7 +73,9 @@ class QFilterRows {
       qb[t] = q.h1[i] + tau_s * q.h2[i];
       qg[t] = q.h2[i] + tau_s * q.h3[i];
     }
-    return QFilterRows(std::move(qa), std::move(qb), std::move(qg), N, lead, grid_step);
+    QFilterRows r(std::move(qa), std::move(qb), std::move(qg), N, lead, grid_step);
+    r.use_symmetry(q.h0, q.h1, q.h2, q.h3, tau_s);
+    return r;
   }
   [[nodiscard]] const std::vector<double>& kernel_a() const noexcept { return qa_; }
   [[nodiscard]] const std::vector<double>& kernel_b() const noexcept { return qb_; }
@@ -141,6 +144,7 @@ class QFilterRows {
     std::ptrdiff_t m = kNone;  // grid index held (kNone: empty)
     std::ptrdiff_t done = 0;   // taps accumulated so far (complete at 2W+1)
     std::array<double, 4> a{}, b{}, g{};  // partial sums, lane = tap index mod 4
+    std::array<double, 8> h{};            // symmetric path: Σh0·S, Σh1·D, Σh2·S, Σh3·D, two lanes each
     double A = 0.0, B = 0.0, G = 0.0;     // totals, set when done
   };
 
@@ -191,28 +195,124 @@ class QFilterRows {
   // Grid point m, completed now if the spread work has not finished it.
   const Slot& point(std::ptrdiff_t m, const double* e) noexcept {
     Slot& s = slot(m);
-    if (s.m != m) s = Slot{m, 0, {}, {}, {}, 0.0, 0.0, 0.0};
-    if (s.done < 2 * W_ + 1) finish(s, kc(m), s.done, 2 * W_ + 1, e);
+    if (s.m != m) s = Slot{m, 0, {}, {}, {}, {}, 0.0, 0.0, 0.0};
+    if (s.done < len_) finish(s, kc(m), s.done, len_, e);
     return s;
   }
   // One chunk (⌈(2W+1)/M⌉ taps) of grid point m.
   void advance(std::ptrdiff_t m, const double* e) noexcept {
     Slot& s = slot(m);
-    if (s.m != m) s = Slot{m, 0, {}, {}, {}, 0.0, 0.0, 0.0};
-    if (s.done == 2 * W_ + 1) return;
-    const std::ptrdiff_t end = std::min(s.done + chunk_, 2 * W_ + 1);
-    if (end == 2 * W_ + 1) finish(s, kc(m), s.done, end, e);
+    if (s.m != m) s = Slot{m, 0, {}, {}, {}, {}, 0.0, 0.0, 0.0};
+    if (s.done == len_) return;
+    const std::ptrdiff_t end = std::min(s.done + chunk_, len_);
+    if (end == len_) finish(s, kc(m), s.done, end, e);
     else {
-      accumulate(s, kc(m), s.done, end, e);
+      add_taps(s, kc(m), s.done, end, e);
       s.done = end;
     }
   }
+  void add_taps(Slot& s, std::ptrdiff_t p, std::ptrdiff_t t0, std::ptrdiff_t t1, const double* e) const noexcept {
+    if (sym_) accumulate_symmetric(s, p, t0 + 1, t1 + 1, e);
+    else accumulate(s, p, t0, t1, e);
+  }
   void finish(Slot& s, std::ptrdiff_t p, std::ptrdiff_t t0, std::ptrdiff_t t1, const double* e) const noexcept {
-    accumulate(s, p, t0, t1, e);
+    add_taps(s, p, t0, t1, e);
     s.done = t1;
-    s.A = total(s.a);
-    s.B = total(s.b);
-    s.G = total(s.g);
+    if (!sym_) {
+      s.A = total(s.a);
+      s.B = total(s.b);
+      s.G = total(s.g);
+      return;
+    }
+    const double ep = e[wrap(p)];  // the centre tap j = 0 (odd kernels vanish there)
+    const double P0 = s.h[0] + s.h[1], P1 = s.h[2] + s.h[3], P2 = s.h[4] + s.h[5], P3 = s.h[6] + s.h[7];
+    const double E2 = h2_0_ * ep + P2;
+    s.A = (h0_0_ * ep + P0) + tau_ * P1;  // (h0 + τh1)⋆e
+    s.B = P1 + tau_ * E2;                 // (h1 + τh2)⋆e
+    s.G = E2 + tau_ * P3;                 // (h2 + τh3)⋆e
+  }
+  [[nodiscard]] std::ptrdiff_t wrap(std::ptrdiff_t i) const noexcept {
+    while (i < 0) i += n_;
+    while (i >= n_) i -= n_;
+    return i;
+  }
+
+  // Symmetric path (from_gaussian): h0, h2 are even and h1, h3 odd in the lag j, so with
+  // S_j = e[p−j] + e[p+j] and D_j = e[p−j] − e[p+j] (j = 1 … W) the three sums need Σh0·S, Σh1·D,
+  // Σh2·S (and Σh3·D if τ̂ ≠ 0) over W lags instead of three over 2W+1 taps: at τ̂ = 0, 3 instead
+  // of 6 multiply-adds per lag pair (plus the S, D add/sub). Lags j, j+1 (j odd) are one SSE2
+  // packet; each lane sums its lags in increasing order whatever the chunks, so a grid value has
+  // the same bits however its lags were split (same argument as accumulate).
+  void use_symmetry(const std::vector<double>& h0, const std::vector<double>& h1, const std::vector<double>& h2,
+                    const std::vector<double>& h3, double tau) {
+    const auto W = static_cast<std::size_t>(W_);
+    if (W == 0 || h0.size() != 2 * W + 1) return;
+    for (std::size_t j = 1; j <= W; ++j)  // the symmetry the path relies on, exactly (GaussianKernels builds it so)
+      if (h0[W + j] != h0[W - j] || h2[W + j] != h2[W - j] || h1[W + j] != -h1[W - j] || h3[W + j] != -h3[W - j])
+        return;
+    sym_ = true;
+    tau_ = tau;
+    h0_0_ = h0[W];
+    h2_0_ = h2[W];
+    for (std::vector<double>* k : {&k0_, &k1_, &k2_, &k3_}) k->assign(W + 2, 0.0);
+    for (std::size_t j = 1; j <= W; ++j) {  // lane order of a packet (j, j+1), j odd: (j+1, j)
+      const std::size_t i = (j - 1) / 2 * 2 + ((j - 1) % 2 == 0 ? 1 : 0);
+      k0_[i] = h0[W + j];
+      k1_[i] = h1[W + j];
+      k2_[i] = h2[W + j];
+      k3_[i] = h3[W + j];
+    }
+    len_ = W_;
+    chunk_ = ((W_ + M_ - 1) / M_ + 1) / 2 * 2;  // whole packets
+  }
+  // Lags [j0, j1) of the grid point at kc = p into s.h.
+  void accumulate_symmetric(Slot& s, std::ptrdiff_t p, std::ptrdiff_t j0, std::ptrdiff_t j1,
+                            const double* e) const noexcept {
+    p = wrap(p);
+    std::ptrdiff_t a = j0;  // e[p − j], e[p + j]: each side wraps at most once over j ≤ W < N/2
+    for (const std::ptrdiff_t cut : {std::min(p + 1, n_ - p), std::max(p + 1, n_ - p)}) {
+      if (cut > a && cut < j1) {
+        symmetric_run(s, p, a, cut, e);
+        a = cut;
+      }
+    }
+    symmetric_run(s, p, a, j1, e);
+  }
+  void symmetric_run(Slot& s, std::ptrdiff_t p, std::ptrdiff_t ja, std::ptrdiff_t jb, const double* e) const noexcept {
+    if (tau_ != 0.0) symmetric_lags<true>(s, e + (ja > p ? p + n_ : p), e + (ja >= n_ - p ? p - n_ : p), ja, jb);
+    else symmetric_lags<false>(s, e + (ja > p ? p + n_ : p), e + (ja >= n_ - p ? p - n_ : p), ja, jb);
+  }
+  // Lags [ja, jb) with e[p − j] = em[−j] and e[p + j] = ep[j] (no wrap inside).
+  template <bool Odd3>
+  void symmetric_lags(Slot& s, const double* em, const double* ep, std::ptrdiff_t ja, std::ptrdiff_t jb) const noexcept {
+    using P = Eigen::Array2d;
+    using Map = Eigen::Map<const P>;
+    P s0(s.h[0], s.h[1]), s1(s.h[2], s.h[3]), s2(s.h[4], s.h[5]), s3(s.h[6], s.h[7]);
+    const double *k0 = k0_.data(), *k1 = k1_.data(), *k2 = k2_.data(), *k3 = k3_.data();
+    auto one = [&](std::ptrdiff_t j) noexcept {  // a single lag into its lane (0 added to the other: exact)
+      const double S = em[-j] + ep[j], D = em[-j] - ep[j];
+      const auto i = static_cast<std::size_t>((j - 1) / 2 * 2 + ((j - 1) % 2 == 0 ? 1 : 0));
+      const P mS = (i & 1) ? P(0.0, S) : P(S, 0.0), mD = (i & 1) ? P(0.0, D) : P(D, 0.0);
+      const std::size_t i0 = i & ~std::size_t{1};
+      s0 += Map(k0 + i0) * mS;
+      s1 += Map(k1 + i0) * mD;
+      s2 += Map(k2 + i0) * mS;
+      if constexpr (Odd3) s3 += Map(k3 + i0) * mD;
+    };
+    std::ptrdiff_t j = ja;
+    if (j < jb && (j - 1) % 2 != 0) one(j++);
+    for (; j + 1 < jb; j += 2) {  // lanes (j+1, j)
+      const Map m(em - j - 1);
+      const P pl = Map(ep + j).reverse();
+      const P S = m + pl, D = m - pl;
+      const auto i = static_cast<std::size_t>(j - 1);
+      s0 += Map(k0 + i) * S;
+      s1 += Map(k1 + i) * D;
+      s2 += Map(k2 + i) * S;
+      if constexpr (Odd3) s3 += Map(k3 + i) * D;
+    }
+    if (j < jb) one(j);
+    s.h = {s0[0], s0[1], s1[0], s1[1], s2[0], s2[1], s3[0], s3[1]};
   }
 
   std::vector<double> qa_, qb_, qg_;
@@ -221,6 +321,10 @@ class QFilterRows {
   int M_;
   std::ptrdiff_t W_ = 0;
   std::ptrdiff_t chunk_ = 1;
+  std::ptrdiff_t len_ = 0;  // taps (generic path: 2W+1) or lags (symmetric: W) per grid point
+  bool sym_ = false;        // the symmetric path (from_gaussian)
+  double tau_ = 0.0, h0_0_ = 0.0, h2_0_ = 0.0;  // τ̂ [s], h0 and h2 at lag 0
+  std::vector<double> k0_, k1_, k2_, k3_;        // h0 … h3 at lags 1 … W, in packet lane order
   std::vector<std::array<double, 4>> weights_;
   std::array<Slot, 5> slots_{};  // points m−1 … m+3 of the current interval m
   std::ptrdiff_t last_k_ = -1;

@@ -131,7 +131,7 @@ class SampledRcilc final : public Controller {
     if (q_.half_width * 2 + 1 > static_cast<int>(N)) throw std::invalid_argument("rcilc: Q-filter longer than the trial");
     combine_kernels(s.model_valve_lag_s);
     const int M = s.q_grid_ticks > 0 ? s.q_grid_ticks : QFilterRows::grid_step_for(s.q_sigma_s / timing.dt_s);
-    if (M > 1) rows_.emplace(qa_, qb_, qg_, N, s.lead_ticks, M);
+    if (M > 1) rows_.emplace(QFilterRows::from_gaussian(q_, s.model_valve_lag_s, N, s.lead_ticks, M));
     delay_ = static_cast<std::size_t>(s.measurement_delay_ticks) % N;
     const InverseTrace tr = invert_along_reference(model, s.P0_Pa, ref);
     c_.resize(N); Kbar_.resize(N); Bbar_.resize(N); kv_limit_.resize(N);

@@ -4,6 +4,8 @@
 // previous-trial column is rewritten, and no allocation per tick.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -183,4 +185,40 @@ TEST(QFilterRows, BadShapesAreRefused) {
   EXPECT_THROW(core::QFilterRows(k.qa, k.qb, k.qg, 100, 0, 6), std::invalid_argument);  // N < 2W+1
   EXPECT_THROW(core::QFilterRows(k.qa, k.qb, k.qg, 2000, 0, 0), std::invalid_argument);
   EXPECT_THROW(core::QFilterRows({1.0, 2.0}, {1.0, 2.0}, {1.0, 2.0}, 2000, 0, 1), std::invalid_argument);
+}
+
+// The symmetric path of from_gaussian (Σh0·S, Σh1·D, Σh2·S, Σh3·D over the W lags) against the
+// generic 3 × (2W+1)-tap sums (exact_sums) at every grid point k = m·M, where the cubic weights are
+// (0, 1, 0, 0) and the row is the grid value itself: τ̂ = 0 and 10 ms, lead 0 and 7 (grid points next
+// to both trial ends, where one side of the window wraps). The two differ only by the association of
+// the same products: tolerance 1e-12 × Σ|q|·|e| (the sums' ℓ1 size; measured ≲ 1e-15 of it).
+TEST(QFilterRows, SymmetricGridValuesEqualTheFullTapSums) {
+  const std::size_t N = 2000;
+  std::vector<double> e(N);
+  for (std::size_t i = 0; i < N; ++i)  // a smooth part and a hostile ±1 mm sawtooth
+    e[i] = 3e-3 * std::sin(0.0123 * static_cast<double>(i)) + 1e-3 * ((i * 7919u) % 13u == 0 ? 1.0 : -0.3);
+  for (const double tau : {0.0, 0.01}) {
+    for (const int lead : {0, 7}) {
+      core::QFilterRows ra = core::QFilterRows::from_gaussian(core::GaussianKernels(0.05, kDt), tau, N, lead, 5);
+      core::QFilterRows rb = ra, rg = ra;
+      const Kernels q = kernels(0.05, tau);
+      double l1 = 0.0;
+      for (std::size_t t = 0; t < q.qa.size(); ++t)
+        l1 = std::max({l1, std::abs(q.qa[t]), std::abs(q.qb[t]), std::abs(q.qg[t])});
+      l1 *= static_cast<double>(q.qa.size()) * 4e-3;  // ≥ Σ|q|·|e|, |e| ≤ 4 mm
+      std::size_t checked = 0;
+      for (std::size_t k = 0; k < N; ++k) {
+        // evaluate returns K̄·A + B̄·B + G (× 1/c = 1): (1, 0), (0, 1), (0, 0) give A + G, B + G, G
+        const double G = rg.evaluate(k, e.data(), 0.0, 0.0, 1.0), A = ra.evaluate(k, e.data(), 1.0, 0.0, 1.0) - G,
+                     B = rb.evaluate(k, e.data(), 0.0, 1.0, 1.0) - G;
+        if (k % 5 != 0) continue;
+        const std::array<double, 3> x = ra.exact_sums(static_cast<std::ptrdiff_t>(k) + lead, e.data());
+        ASSERT_NEAR(A, x[0], 1e-12 * l1) << "k " << k << " tau " << tau << " lead " << lead;
+        ASSERT_NEAR(B, x[1], 1e-12 * l1) << "k " << k;
+        ASSERT_NEAR(G, x[2], 1e-12 * l1) << "k " << k;
+        ++checked;
+      }
+      EXPECT_EQ(checked, N / 5);
+    }
+  }
 }
