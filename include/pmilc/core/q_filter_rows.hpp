@@ -9,7 +9,8 @@
 // test_q_filter_rows computes for the kernels (≈ 1.8e-6 m position-equivalent for |e| ≤ 10 mm
 // at σ = 50 ms, M = 5).
 //
-// Cost: one exact grid point (3 × (2W+1) multiply-adds) per M ticks, computed in M chunks
+// Cost: one exact grid point (3 × (2W+1) multiply-adds; from_gaussian: 3 over the W lag pairs at
+// τ̂ = 0, 4 otherwise, by the kernels' symmetry, see use_symmetry) per M ticks, computed in M chunks
 // during the interval before it is needed (the lead is inside kc, so "ahead of need"
 // includes it), plus 12 multiply-adds of interpolation per tick. At a trial start (k not
 // following the last k: a new trial, a jump) the four points of the first interval are
