@@ -35,3 +35,11 @@ set_tests_properties(bench.laws.smoke bench.sim.smoke bench.study.smoke bench.ti
 if(NOT TARGET pmilc-latency AND EXISTS ${PROJECT_SOURCE_DIR}/apps/pmilc-latency/CMakeLists.txt)
   add_subdirectory(${PROJECT_SOURCE_DIR}/apps/pmilc-latency ${PROJECT_BINARY_DIR}/apps/pmilc-latency)
 endif()
+
+# pmilc-latency: 1 s on memq://, the JSON's contract checked (apps/pmilc-latency/check_latency_json.py).
+if(TARGET pmilc-latency)
+  add_test(NAME bench.latency.smoke
+           COMMAND ${PMILC_PYTHON} ${PROJECT_SOURCE_DIR}/apps/pmilc-latency/check_latency_json.py $<TARGET_FILE:pmilc-latency>
+                   ${PROJECT_SOURCE_DIR}/configs/default.toml ${CMAKE_CURRENT_BINARY_DIR}/latency_smoke)
+  set_tests_properties(bench.latency.smoke PROPERTIES LABELS bench TIMEOUT 120)
+endif()
