@@ -7,7 +7,7 @@
 #         drivers pmilcd_sigkill|corrupt|mismatch|bad_input, and test_daemon_rt).
 #   scripts/sanitize.sh [asan|tsan|all|ci] [build-root]     (defaults: all build-san)
 # ci is what make test runs: both passes (ci = all; the name says who calls it). The ASan build
-# is -O1 -g1: -O0 makes the Eigen-heavy tests 5-10x slower under ASan, -O2 took 22.5 CPU-minutes
+# is clang -O1 -g1 (GCC for TSan): -O0 makes the Eigen-heavy tests 5-10x slower under ASan, -O2 took 22.5 CPU-minutes
 # to build here (checks nothing more), and -g1 (line tables) keeps file:line in every report at
 # a fraction of -g's compile and link time.
 # Exit status non-zero if any build or test fails. Prints the wall time of each part.
@@ -20,8 +20,9 @@ jobs="${JOBS:-$(nproc)}"
 py="$root/.venv/bin/python"
 site="$("$py" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
 
-configure() {  # dir sanitizers [extra CXX flags]
+configure() {  # dir sanitizers [extra CXX flags] [C++ compiler]
   cmake -S . -B "$1" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DPMILC_WERROR=ON -DPMILC_SANITIZE="$2" \
+    ${4:+-DCMAKE_CXX_COMPILER="$4"} \
     -DCMAKE_CXX_FLAGS="${3:-}" -DCMAKE_CXX_FLAGS_DEBUG=-g1 -DPMILC_BUILD_BENCH=OFF -Dlcm_DIR="$site/lib/lcm/cmake" -DPMILC_PYTHON="$py" >/dev/null
 }
 
@@ -34,7 +35,10 @@ export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/
 run_asan() {
   local b="$broot/asan" t0=$SECONDS
   # -O1: Debug -O0 makes the Eigen-heavy tests 5-10x slower under ASan (SampledRcilc: minutes).
-  configure "$b" address,undefined -O1
+  # clang 14 (Debian's, also the fuzzers' compiler): the whole build took 8.7 CPU-min (4.6 min on 2
+  # cores) against ≈ 16 CPU-min with GCC 12 (an Eigen-heavy source: 44 s vs 70 s), and its UBSan
+  # has no vptr bug (pmilc_gcc_vptr_pmf_workaround is GCC-only).
+  configure "$b" address,undefined -O1 clang++
   cmake --build "$b" -j "$jobs"
   # The lcm-cpp cb_func "invalid vptr" reports were GCC 12's -fsanitize=vptr miscompiling a
   # pointer-to-member call; the two sources that subscribe a member function build without the

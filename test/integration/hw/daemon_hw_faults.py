@@ -244,10 +244,11 @@ else:
             check(STALE_AFTER_S * 1e9 <= first.sample_age_ns <= (STALE_AFTER_S + 0.05) * 1e9,
                   f"sensor-stale within stale_after_s (+50 ms) of the last accepted sample")
             # The onset is when the emulator's fault began, but its last real frame may have gone out earlier if
-            # the (Python) emulator stalled just before: the sample age above is the exact criterion; here 20 ms
-            # of emulator slack below (measured once under -j2 load: 194.5 ms with a sample age of 200.6 ms).
-            check(STALE_AFTER_S - 0.02 <= late_s <= STALE_AFTER_S + 0.05,
-                  f"trip {late_s * 1e3:.1f} ms after the onset, in [{STALE_AFTER_S * 1e3 - 20:.0f}, {STALE_AFTER_S * 1e3 + 50:.0f}] ms")
+            # the (Python) emulator or the VM stalled just before: the sample age above is the exact criterion;
+            # here 60 ms of slack below (measured: 194.5 ms under -j2 load; 160.2 ms once in the ASan pass, a
+            # ≈ 40 ms stall right before the onset; this VM shows host stalls of 8-250 ms, docs/performance.md).
+            check(STALE_AFTER_S - 0.06 <= late_s <= STALE_AFTER_S + 0.05,
+                  f"trip {late_s * 1e3:.1f} ms after the onset, in [{STALE_AFTER_S * 1e3 - 60:.0f}, {STALE_AFTER_S * 1e3 + 50:.0f}] ms")
         after = [s for s in states if s.utime >= first.utime]
         before = [s for s in states if s.utime < first.utime]
         check(all(s.valve_pressure == SAFE_PA and s.supervisor_state == 1 for s in after),

@@ -50,10 +50,12 @@ from pmilc_lcm import pmilc_command_t, pmilc_event_t  # noqa: E402
 
 
 def asan_build(binary):
-    """True when binary links the AddressSanitizer runtime (the make test ASan pass)."""
+    """True when binary carries the AddressSanitizer runtime (the make test ASan pass): GCC links
+    libasan.so, clang links it statically; both leave __asan_init in the binary."""
     try:
-        return "libasan" in subprocess.run(["ldd", binary], capture_output=True, text=True, timeout=10).stdout
-    except (OSError, subprocess.TimeoutExpired):
+        with open(binary, "rb") as f:
+            return b"__asan_init" in f.read()
+    except OSError:
         return False
 
 def workdir(name):

@@ -4,6 +4,16 @@
 #include <cstdlib>
 #include <new>
 
+// GCC says __SANITIZE_ADDRESS__ / __SANITIZE_THREAD__; clang says __has_feature(...). Under either
+// sanitizer malloc belongs to its runtime: wrapping it breaks the runtime's start-up.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define PMILC_SANITIZED_MALLOC 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define PMILC_SANITIZED_MALLOC 1
+#endif
+#endif
+
 namespace {
 std::atomic<std::uint64_t> g_allocations{0};
 // Constant-initialised, so reading it inside malloc never allocates itself.
@@ -18,7 +28,7 @@ namespace pmilc::test {
 std::uint64_t allocation_count() noexcept { return g_allocations.load(std::memory_order_relaxed); }
 std::uint64_t thread_allocation_count() noexcept { return t_allocations; }
 bool counts_malloc() noexcept {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#if defined(PMILC_SANITIZED_MALLOC)
   return false;
 #else
   return true;
@@ -26,7 +36,7 @@ bool counts_malloc() noexcept {
 }
 }  // namespace pmilc::test
 
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#if !defined(PMILC_SANITIZED_MALLOC)
 // glibc's own entry points; wrapping malloc catches Eigen and every std container.
 extern "C" {
 void* __libc_malloc(std::size_t);
