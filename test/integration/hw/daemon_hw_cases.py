@@ -81,14 +81,34 @@ for line in d.stdout.splitlines():
     if m:
         rows[int(m.group(1))] = (float(m.group(2)), int(m.group(4)), "TRIPPED" in m.group(7))
 check(sorted(rows) == list(range(1, TRIALS + 1)), f"table rows {sorted(rows)}")
-check(all(v[1] == 0 for v in rows.values()), "no constraint violation (9) in any trial")
+tripped = [s for s in states if s.supervisor_state == pmilc_state_t.SUPERVISOR_TRIPPED]
+GAP_S = 0.02  # a sample older than this: the link (or the host) delivered nothing for 20 ticks
+
+
+def gap_before_trip():
+    """(age, trial, k) of a link gap ≥ GAP_S in the 100 ticks before the first trip, or None. After such
+    a gap the finite-difference velocity sees the whole gap's motion in one tick (a spike the velocity
+    limit may trip on: the daemon then did the safe thing; the learning claim cannot be judged)."""
+    if not tripped:
+        return None
+    t = tripped[0]
+    before = [s for s in states if (s.trial, s.k) <= (t.trial, t.k) and
+              (t.trial - s.trial) * N + t.k - s.k <= 100 and s.sample_age_ns >= GAP_S * 1e9]
+    return max(((s.sample_age_ns * 1e-9, s.trial, s.k) for s in before), default=None)
+
+
+gap = gap_before_trip() if CASE == "learn" else None
+# (9) is judged on the estimated state here (the rig has no true state): after a link gap the estimate spikes.
+if gap is None:
+    check(all(v[1] == 0 for v in rows.values()), "no constraint violation (9) in any trial")
 # UDP on loopback in a private namespace: ≥ 95 % arrive (the Python subscriber competes for 2 cores).
 check(len(states) >= 0.95 * TRIALS * N, f"received {len(states)} of {TRIALS * N} PMILC_STATE")
 ages = sorted(s.sample_age_ns for s in states)
-tripped = [s for s in states if s.supervisor_state == pmilc_state_t.SUPERVISOR_TRIPPED]
 if ages:
+    oldest = max(states, key=lambda s: s.sample_age_ns)
     print(f"info: sample age median {ages[len(ages) // 2] * 1e-6:.3f} ms, p99 {ages[len(ages) * 99 // 100] * 1e-6:.3f} ms,"
-          f" max {ages[-1] * 1e-6:.3f} ms")
+          f" max {ages[-1] * 1e-6:.3f} ms (trial {oldest.trial} k {oldest.k});"
+          f" ticks with age > 5 ms: {sum(1 for a in ages if a > 5e6)}")
     # Every tick reports the age of the sample it used (now = the tick's wake-up − receipt stamp): > 0
     # except when the frame arrived between the wake-up and the read (HwBackend clamps that to 0),
     # which is rare: ≥ 95 % of ticks > 0, none negative.
@@ -97,10 +117,20 @@ if ages:
     # One node period plus the hop: the median well under 5 ms (unix) / 10 ms (LCM's receive thread).
     check(ages[len(ages) // 2] < (10e6 if LINK == "lcm" else 5e6), "median sample age plausible")
 
+if gap is not None:
+    # Measured over LCM in the netns (2026-12-14): 30-50 ms gaps in SENSOR delivery about once per run
+    # (unix link: ≤ 9 ms), release and ASan alike; docs/hardware.md. Safety is still checked here.
+    t = tripped[0]
+    after = [s for s in states if s.utime >= t.utime]
+    check(all(s.valve_pressure == SAFE_PA for s in after), "every tick after the trip commands the safe pressure")
+    check(d.returncode == 0 and all(v[2] for tr, v in rows.items() if tr > t.trial), "later trials held (TRIPPED)")
+    print(f"SKIP learning not judged: a {gap[0] * 1e3:.1f} ms link gap at trial {gap[1]} k {gap[2]}, then a "
+          f"{t.trip_reason} trip at trial {t.trial} k {t.k} (velocity from a finite difference across the gap)")
+    sys.exit(77 if check.ok else 1)
 if CASE == "learn":
     if sorted(rows) == list(range(1, TRIALS + 1)):
         z1, z5 = rows[1][0], rows[TRIALS][0]
-        # Measured on this box: trial 1 1.0e-2 m (u_ilc = 0), trial 5 ≈ 3-4e-3 m. 0.8 leaves room for the
+        # Measured on this box (Γ = 1.5e6): trial 1 1.0e-2 m (u_ilc = 0), trial 5 ≈ 4.5-5.3e-3 m. 0.8 leaves room for the
         # emulator's scheduling jitter while still failing if learning does nothing or diverges.
         check(z5 < 0.8 * z1, f"learning: max|z1| trial 5 {z5:.3e} m < 0.8 × trial 1 {z1:.3e} m")
         check(not any(v[2] for v in rows.values()), "no trial tripped")
