@@ -36,6 +36,7 @@ import argparse
 import collections
 import math
 import random
+import select
 import signal
 import sys
 import threading
@@ -323,8 +324,13 @@ class LcmLink:
 
     def recv(self, timeout: float):
         if not self.inbox:
+            # select() with the float timeout, not handle_timeout(int ms): below 1 ms that rounded to 0
+            # and the node spun through its whole period, which at SCHED_FIFO ran into the kernel's RT
+            # throttling (sched_rt_runtime_us 950 000: 50 ms without the CPU every second).
             try:
-                self.lc.handle_timeout(max(0, int(timeout * 1000)))
+                ready, _, _ = select.select([self.lc.fileno()], [], [], max(0.0, timeout))
+                if ready:
+                    self.lc.handle()
             except OSError:
                 return None  # the wait was interrupted by a signal (SIGTERM: we are stopping)
         return self.inbox.popleft() if self.inbox else None

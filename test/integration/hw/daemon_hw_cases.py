@@ -118,8 +118,8 @@ if ages:
     check(ages[len(ages) // 2] < (10e6 if LINK == "lcm" else 5e6), "median sample age plausible")
 
 if gap is not None:
-    # Measured over LCM in the netns (2026-12-14): 30-50 ms gaps in SENSOR delivery about once per run
-    # (unix link: ≤ 9 ms), release and ASan alike; docs/hardware.md. Safety is still checked here.
+    # A node (or host) stall, not the daemon: e.g. the emulator's spin-wait under RT throttling gave 30-50 ms
+    # gaps over LCM about once per run until it waited in select() (docs/hardware.md). Safety still checked.
     t = tripped[0]
     after = [s for s in states if s.utime >= t.utime]
     check(all(s.valve_pressure == SAFE_PA for s in after), "every tick after the trip commands the safe pressure")
