@@ -1,5 +1,6 @@
 """Shared by the pmilcd ↔ pmilc-rig drivers (daemon_hw_cases.py, daemon_hw_faults.py): the
 check printer, the per-case work dir and config (link rewritten), the emulator process."""
+import functools
 import os
 import re
 import shutil
@@ -32,8 +33,9 @@ def prepare(config, work, link, edits=()):
     return cfg, sock
 
 
+@functools.cache
 def realtime_allowed():
-    """True when processes started from here may run SCHED_FIFO (root or CAP_SYS_NICE): probed with chrt."""
+    """True when processes started from here may run SCHED_FIFO (root or CAP_SYS_NICE): probed once, with chrt."""
     if os.environ.get("PMILC_TEST_NO_RT") == "1":
         return False
     try:
