@@ -7,6 +7,7 @@
 #include <memory>
 #include <ostream>
 
+#include "pmilc/core/barrier_cos.hpp"
 #include "pmilc/core/cef.hpp"
 #include "pmilc/core/rcilc.hpp"
 #include "pmilc/sim/sim_backend.hpp"
@@ -48,6 +49,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
   const auto& rc = s.controller.rcilc;
   const bool rcilc_law = s.controller.kind == core::ControllerKind::rcilc ||
                          s.controller.kind == core::ControllerKind::rcilc_paper;
+  const double inv_kb1 = 1.0 / rc.kb1_m;  // [1/m] (kb1 > 0: validated config)
   core::CefMonitor cef(rc.kb1_m, rc.kb2_mps, rc.p > 0 ? rc.p : 1.0, rc.q > 0 ? rc.q : 1.0);
   const auto tick_ns = static_cast<std::int64_t>(std::llround(dt * 1e9));
   std::int64_t now_ns = 0;
@@ -101,8 +103,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
       // Metrics on the true state at tick k (the one the law acted on).
       const double z1 = ts.x_m - ref[k].x1;
       const double z1dot = ts.v_mps - ref[k].x2;
-      const core::SigmaFactor sf = core::sigma_factor(z1, rc.kb1_m, core::SigmaForm::squared);
-      const double sigma = ref[k].x2 - rc.kappa1 * z1 * sf.c;
+      const double sigma = ref[k].x2 - rc.kappa1 * z1 * core::sigma_cos2(z1, inv_kb1);  // II.B, squared form
       const double z2 = ts.v_mps - sigma;
       if (!std::isfinite(ts.x_m) || !std::isfinite(ts.v_mps)) m.non_finite = true;
       m.max_abs_z1 = std::max(m.max_abs_z1, std::abs(z1));
@@ -117,7 +118,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
       m.max_abs_u_applied = std::max(m.max_abs_u_applied, std::abs(after.applied_pressure_Pa - P0));
       if (have_u_prev && k > 0) m.tv_u += std::abs(out.u - u_prev);
       sum_z1_sq += z1 * z1;
-      if (rcilc_law) (void)cef.tick(z1, z2);
+      if (rcilc_law) cef.observe(z1, z2);
       u_prev = std::isfinite(out.u) ? out.u : 0.0;
       have_u_prev = true;
       if (csv.f || o.on_tick) {

@@ -8,6 +8,7 @@
 // Measured against std::cos (long double reference) in test_barrier_cos.
 #pragma once
 
+#include <cmath>
 #include <numbers>
 
 namespace pmilc::core {
@@ -32,6 +33,16 @@ namespace pmilc::core {
   const double d = 1.0 / 6227020800.0 - y2 * (1.0 / 1307674368000.0);
   const double e = 1.0 / 355687428096000.0;
   return y * ((a + y4 * b) + y8 * ((c + y4 * d) + y8 * e));
+}
+
+// σ's factor cos²(π z²/(2kb²)) of II.B (squared form): sigma_factor(z, kb, squared).c up to
+// rounding, without libm; 0 at/beyond the barrier and for a non-finite z (as sigma_factor).
+// inv_kb = 1/kb > 0 [1/(unit of z)]. For the per-tick metrics (study runner, daemon trial stats).
+[[nodiscard]] inline double sigma_cos2(double z, double inv_kb) noexcept {
+  const double r = z * inv_kb;
+  if (!(std::abs(r) < 1.0)) return 0.0;
+  const double c = barrier_cos(r * r);
+  return c * c;
 }
 
 }  // namespace pmilc::core

@@ -29,16 +29,23 @@ class CefMonitor {
  public:
   CefMonitor() = default;
   // kb [m], [m/s]; p, q the learning gains of (16b)/(16c) (> 0, validated).
-  CefMonitor(double kb1, double kb2, double p, double q) noexcept : kb1_(kb1), kb2_(kb2), p_(p), q_(q) {}
+  CefMonitor(double kb1, double kb2, double p, double q) noexcept
+      : kb1_(kb1), kb2_(kb2), p_(p), q_(q), kb1_limit_(valid_kb(kb1)), kb2_limit_(valid_kb(kb2)) {}
 
   // (23) from measured signals. Returns V¹.
   double tick(double z1, double z2) noexcept {
-    const BarrierValue v1 = blf(z1, kb1_);
-    const BarrierValue v2 = blf(z2, kb2_);
-    V1_ = v1.value + v2.value;
-    breached_ = breached_ || v1.breached || v2.breached;
+    observe(z1, z2);
+    return V1();
+  }
+  // tick() without evaluating V¹ now: E_i(T) needs V¹ at the trial's last tick only, so a per-tick
+  // caller that discards the value (study runner, daemon trial stats) skips the two tan calls
+  // (≈ 5 % of a 20-trial rcilc study, issue 8); V1(), energy() and end_trial() evaluate it.
+  void observe(double z1, double z2) noexcept {
+    z1_ = z1;
+    z2_ = z2;
+    // |z| ≥ kb or z not finite: breached, as blf() reports it (kb validity folded in at construction).
+    breached_ = breached_ || !(std::abs(z1) < kb1_limit_) || !(std::abs(z2) < kb2_limit_);
     partial_ = true;  // this tick lacked V², V³
-    return V1_;
   }
 
   // (23)–(25): V¹ plus one rectangle-rule step of the integrals over [t, t + dt].
@@ -46,7 +53,7 @@ class CefMonitor {
   double tick_full(double z1, double z2, double u_ilc, double u_r, double g_r, const Eigen::Vector2d& theta,
                    const Eigen::Vector2d& theta_hat, double dt_s) noexcept {
     const bool was_partial = partial_;
-    tick(z1, z2);
+    observe(z1, z2);
     partial_ = was_partial;
     const double du = u_ilc - u_r;
     V2_ += dt_s * g_r * du * du / (2.0 * p_);
@@ -55,10 +62,10 @@ class CefMonitor {
     return energy();
   }
 
-  [[nodiscard]] double V1() const noexcept { return V1_; }
+  [[nodiscard]] double V1() const noexcept { return blf(z1_, kb1_).value + blf(z2_, kb2_).value; }  // at the last tick
   [[nodiscard]] double V2() const noexcept { return V2_; }
   [[nodiscard]] double V3() const noexcept { return V3_; }
-  [[nodiscard]] double energy() const noexcept { return V1_ + V2_ + V3_; }  // E_i(t), (22)
+  [[nodiscard]] double energy() const noexcept { return V1() + V2_ + V3_; }  // E_i(t), (22)
 
   // At t = T: E_i(T), ΔE_i(T) (34); then the integrals restart for trial i+1.
   CefTrialSummary end_trial() noexcept {
@@ -81,7 +88,11 @@ class CefMonitor {
 
  private:
   double kb1_ = 1.0, kb2_ = 1.0, p_ = 1.0, q_ = 1.0;
-  double V1_ = 0.0, V2_ = 0.0, V3_ = 0.0;
+  // kb if usable by blf (finite, > 0), else 0 (every |z| breaches, as blf says).
+  static double valid_kb(double kb) noexcept { return kb > 0.0 && std::isfinite(kb) ? kb : 0.0; }
+  double kb1_limit_ = 1.0, kb2_limit_ = 1.0;
+  double z1_ = 0.0, z2_ = 0.0;  // the errors of the last tick (V¹ is evaluated from them on demand)
+  double V2_ = 0.0, V3_ = 0.0;
   double previous_E_T_ = 0.0;
   bool has_previous_ = false;
   bool partial_ = false;   // some tick of this trial had V¹ only

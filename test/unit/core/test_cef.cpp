@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "pmilc/core/barrier.hpp"
@@ -72,4 +73,28 @@ TEST(Cef, AllocationFreePerTick) {
   }
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_TRUE(std::isfinite(acc));
+}
+
+// observe() is tick() without evaluating V¹ per tick: the same V¹/E(T) from the last tick's errors,
+// and the same per-trial breach flag for |z| ≥ kb, NaN and inf (exact equality: the same blf calls).
+TEST(Cef, ObserveDefersV1ButMatchesTick) {
+  const double kb1 = 0.01, kb2 = 0.024;
+  CefMonitor a(kb1, kb2, 1e6, 5e4), b(kb1, kb2, 1e6, 5e4);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const double z1s[] = {0.0, 0.004, -0.009, 0.01, nan, 0.002, -inf, 0.003};
+  const double z2s[] = {0.0, 0.01, 0.02, 0.0, 0.001, -0.03, 0.0, 0.001};
+  for (int trial = 0; trial < 8; ++trial) {
+    for (int k = 0; k <= trial; ++k) {
+      (void)a.tick(z1s[k], z2s[k]);
+      b.observe(z1s[k], z2s[k]);
+    }
+    EXPECT_EQ(a.V1(), b.V1()) << trial;
+    const CefTrialSummary sa = a.end_trial(), sb = b.end_trial();
+    EXPECT_EQ(sa.E_T, sb.E_T) << trial;
+    EXPECT_EQ(sa.breached, sb.breached) << trial;
+    EXPECT_EQ(sa.delta_E, sb.delta_E) << trial;
+  }
+  CefMonitor bad(0.0, kb2, 1e6, 5e4);  // kb1 = 0: every z1 breaches, as blf says
+  bad.observe(0.0, 0.0);
+  EXPECT_TRUE(bad.end_trial().breached);
 }

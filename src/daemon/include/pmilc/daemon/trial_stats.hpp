@@ -7,10 +7,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <type_traits>
 
+#include "pmilc/core/barrier_cos.hpp"
 #include "pmilc/core/cef.hpp"
-#include "pmilc/core/rcilc.hpp"
+#include "pmilc/core/reference.hpp"
 
 namespace pmilc::daemon {
 
@@ -41,15 +43,15 @@ static_assert(std::is_trivially_copyable_v<TrialStats>);
 class TrialAccumulator {
  public:
   TrialAccumulator(double ks1_m, double ks2_mps, double kb1_m, double kb2_mps, double kappa1, double p, double q) noexcept
-      : ks1_(ks1_m), ks2_(ks2_mps), kb1_(kb1_m), kb2_(kb2_mps), kappa1_(kappa1), cef_(kb1_m, kb2_mps, p, q) {}
+      : ks1_(ks1_m), ks2_(ks2_mps), kb1_(kb1_m), kb2_(kb2_mps), kappa1_(kappa1),
+        inv_kb1_(kb1_m > 0.0 ? 1.0 / kb1_m : std::numeric_limits<double>::quiet_NaN()), cef_(kb1_m, kb2_mps, p, q) {}
 
   // x: state the law used; r: reference at k; u: commanded deviation P − P0 [Pa].
   void tick(double x1, double x2, const core::RefSample& r, double u, bool clamped) noexcept {
     const double z1 = x1 - r.x1;
     const double z1dot = x2 - r.x2;
     // σ of Section II.B with the squared form the law uses; z2 = x2 − σ.
-    const core::SigmaFactor sf = core::sigma_factor(z1, kb1_, core::SigmaForm::squared);
-    const double z2 = x2 - (r.x2 - kappa1_ * z1 * sf.c);
+    const double z2 = x2 - (r.x2 - kappa1_ * z1 * core::sigma_cos2(z1, inv_kb1_));
     s_.max_abs_z1 = std::max(s_.max_abs_z1, std::abs(z1));
     s_.max_abs_z1dot = std::max(s_.max_abs_z1dot, std::abs(z1dot));
     s_.max_abs_x1 = std::max(s_.max_abs_x1, std::abs(x1));
@@ -61,7 +63,7 @@ class TrialAccumulator {
     if (n_ > 0) s_.tv_u += std::abs(u - u_prev_);
     u_prev_ = u;
     ++n_;
-    (void)cef_.tick(std::isfinite(z1) ? z1 : 0.0, std::isfinite(z2) ? z2 : 0.0);
+    cef_.observe(std::isfinite(z1) ? z1 : 0.0, std::isfinite(z2) ? z2 : 0.0);
   }
 
   // Closes the trial and starts the next one.
@@ -76,6 +78,7 @@ class TrialAccumulator {
 
  private:
   double ks1_, ks2_, kb1_, kb2_, kappa1_;
+  double inv_kb1_;  // 1/kb1 [1/m]; NaN for kb1 ≤ 0, so σ's factor is 0 there as sigma_factor's
   core::CefMonitor cef_;
   TrialStats s_{};
   std::size_t n_ = 0;
