@@ -169,7 +169,13 @@ void ControlLoop::run_ticks() noexcept {
   hal::SensorSample sample;
   const std::int64_t t0 = runtime::monotonic_now_ns();
   (void)be.read(t0, sample);
-  if (s_.estimator) s_.estimator->reset(sample.position_m);
+  if (s_.estimator) {
+    // Bridge the sensor gaps the supervisor tolerates (a new sample up to stale_after after the
+    // last one); a longer one has tripped sensor-stale, and the estimator restarts at the next sample.
+    const std::int64_t gap_ticks = s_.supervisor->config().stale_after_ns / s_.period_ns + 1;
+    s_.estimator->set_max_gap_ticks(static_cast<std::uint32_t>(std::min<std::int64_t>(gap_ticks, 1 << 30)));
+    s_.estimator->reset(sample.position_m);
+  }
   clock_.start(t0);
 
   std::size_t k = 0;
@@ -190,7 +196,8 @@ void ControlLoop::run_ticks() noexcept {
 
     core::MeasuredState x;
     if (s_.estimator) {
-      const core::StateEstimate e = s_.estimator->update(sample.position_m, u_applied);
+      // The backend's newest sample may be a repeat (same sequence) across a link gap: not a measurement.
+      const core::StateEstimate e = s_.estimator->update_sample(sample.position_m, sample.sequence, u_applied);
       x = {e.x1_hat, e.x2_hat};
     } else {
       const sim::TrueState ts = s_.truth->true_state();  // "plant-state": the paper's full-state feedback
