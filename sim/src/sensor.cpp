@@ -49,7 +49,8 @@ Measurement Sensor::sample(double x_s_true_m, double pressure_true_Pa, std::uint
   line_[head_] = measure(x_s_true_m, pressure_true_Pa);
   const std::size_t delay =
       std::min<std::size_t>(static_cast<std::size_t>(s_.delay_ticks) + extra_delay_ticks, n - 1);
-  return line_[(head_ + n - delay) % n];
+  const std::size_t at = head_ >= delay ? head_ - delay : head_ + n - delay;  // (head − delay) mod n, no division
+  return line_[at];
 }
 
 }  // namespace pmilc::sim

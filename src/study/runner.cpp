@@ -65,6 +65,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
   const auto loop0 = std::chrono::steady_clock::now();
   const int last_trial = o.first_trial + o.iterations - 1;
   TickRecord rec;
+  sim::TrueState state = plant.true_state();  // read once per tick: the state after tick k starts tick k + 1
   for (int trial = o.first_trial; trial <= last_trial; ++trial) {
     TrialMetrics m;
     m.iteration = trial;
@@ -80,7 +81,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
     std::int64_t saturated = 0;
     double sum_z1_sq = 0.0;
     for (std::size_t k = 0; k < N; ++k) {
-      const sim::TrueState ts = plant.true_state();  // the state at the start of tick k
+      const sim::TrueState ts = state;  // the state at the start of tick k
       (void)plant.read(now_ns, sample);
       core::TickInput in;
       in.k = k;
@@ -99,6 +100,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
       (void)plant.write(now_ns, hal::ValveCommand{P_cmd, true});
       now_ns += tick_ns;
       const sim::TrueState after = plant.true_state();
+      state = after;  // the start of tick k + 1 (end_trial() does not touch the plant)
 
       // Metrics on the true state at tick k (the one the law acted on).
       const double z1 = ts.x_m - ref[k].x1;
