@@ -188,6 +188,11 @@ void ControlLoop::run_ticks() noexcept {
   std::int64_t trial_compute_max = 0;
   std::uint64_t tick = 0;
   bool trial_tripped = false;  // the supervisor was tripped at some tick of this trial
+  // Periods a tick spans, for the estimator: the period-grid slot of its wake-up minus the last
+  // one's (1, more after a stall of this thread: the clock skipped deadlines). On the hardware the
+  // plant moved on meanwhile; the sim's plant steps once per tick whatever the wall clock did.
+  const bool plant_in_real_time = be.name() != "sim";
+  std::int64_t prev_slot = 0;
 
   while (!stop_.load(std::memory_order_relaxed)) {
     runtime::TickTiming t = clock_.wait();
@@ -197,7 +202,11 @@ void ControlLoop::run_ticks() noexcept {
     core::MeasuredState x;
     if (s_.estimator) {
       // The backend's newest sample may be a repeat (same sequence) across a link gap: not a measurement.
-      const core::StateEstimate e = s_.estimator->update_sample(sample.position_m, sample.sequence, u_applied);
+      const std::int64_t slot = (t.wake_ns - t0) / s_.period_ns;
+      const std::int64_t periods = plant_in_real_time ? std::clamp<std::int64_t>(slot - prev_slot, 1, 1 << 30) : 1;
+      prev_slot = slot;
+      const core::StateEstimate e =
+          s_.estimator->update_sample(sample.position_m, sample.sequence, u_applied, static_cast<std::uint32_t>(periods));
       x = {e.x1_hat, e.x2_hat};
     } else {
       const sim::TrueState ts = s_.truth->true_state();  // "plant-state": the paper's full-state feedback

@@ -19,15 +19,16 @@
 // a late wake-up would read as a longer interval), and pmilc-replay --verify replays the
 // estimator per tick bit-exactly. With exactly one new sample per tick update_sample() is
 // bit-identical to update(). On the hardware a gap is measured to within the sample's
-// phase against the tick (±1 tick, as before). Not seen: a stall of the daemon itself
-// (deadlines skipped: one tick spans several periods); the clock counts it as an overrun.
+// phase against the tick (±1 tick, as before). A stall of the daemon itself (the clock
+// skipped deadlines: one tick spans several periods) is passed in as `periods` by the
+// daemon on the hardware backend (1 on the sim, whose plant steps once per tick).
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -57,13 +58,22 @@ class VelocityEstimator {
   }
   virtual StateEstimate update(double measured_x1_m, double applied_u_Pa) noexcept = 0;
 
-  StateEstimate update_sample(double measured_x1_m, std::uint64_t sequence, double applied_u_Pa) noexcept {
-    if (ticks_ < std::numeric_limits<std::uint32_t>::max()) ++ticks_;  // ticks since the last new sample
+  // periods: control periods this tick spans, 1 + the deadlines the clock skipped before it (a stall
+  // of the daemon itself); on the hardware the plant moved on under the held input meanwhile.
+  StateEstimate update_sample(double measured_x1_m, std::uint64_t sequence, double applied_u_Pa,
+                              std::uint32_t periods = 1) noexcept {
+    periods = std::clamp<std::uint32_t>(periods, 1, max_gap_ticks_ + 1);
+    const std::uint32_t before = ticks_;
+    ticks_ = before > max_gap_ticks_ ? before : before + periods;  // ticks since the last new sample (capped)
     const bool repeat = have_seq_ && sequence == last_seq_;
     const bool rejected = !repeat && !accepts(measured_x1_m, applied_u_Pa);
     rejected_ += rejected ? 1u : 0u;
-    // No measurement this tick (a repeat, or rejected: the next good sample spans this tick too).
-    if (repeat || rejected) return ticks_ > max_gap_ticks_ ? estimate() : predict(applied_u_Pa);
+    // No measurement this tick (a repeat, or rejected: the next good sample spans this tick too);
+    // predicted up to max_gap_ticks after the last sample, held from there.
+    if (repeat || rejected) {
+      for (std::uint32_t t = before + 1; t <= ticks_ && t <= max_gap_ticks_; ++t) (void)predict(applied_u_Pa);
+      return estimate();
+    }
     const std::uint32_t n = have_seq_ ? ticks_ : 1;  // the first sample after reset: one tick, as update()
     have_seq_ = true;
     last_seq_ = sequence;
@@ -72,10 +82,11 @@ class VelocityEstimator {
       restart(measured_x1_m);
       return estimate();
     }
+    for (std::uint32_t t = 1; t < periods && n > 1; ++t) (void)predict(applied_u_Pa);  // the periods before this one
     return correct(measured_x1_m, applied_u_Pa, n);
   }
 
-  void set_max_gap_ticks(std::uint32_t n) noexcept { max_gap_ticks_ = n < 1 ? 1 : n; }
+  void set_max_gap_ticks(std::uint32_t n) noexcept { max_gap_ticks_ = std::clamp<std::uint32_t>(n, 1, 1u << 30); }
   [[nodiscard]] std::uint32_t max_gap_ticks() const noexcept { return max_gap_ticks_; }
   [[nodiscard]] std::size_t rejected_samples() const noexcept { return rejected_; }
 

@@ -296,6 +296,31 @@ TEST(Kalman, RampWithGapsHasNoSpike) {
   }
 }
 
+// A tick that spans several control periods (the daemon's thread stalled, the clock skipped
+// deadlines: `periods` > 1) on a ramp, with a new sample and as a repeat: the interval is the
+// periods, not the ticks; the converged estimates stay at v (1e-6·v, as the gap test above).
+TEST(Estimators, TickSpanningSeveralPeriodsHasNoSpike) {
+  const double v = 0.05, dt = 1e-3;
+  FilteredDifference fd(dt, 20.0);
+  SteadyStateKalman kf(double_integrator(dt), KalmanNoise{1.0, 1e-10});
+  VelocityEstimator* es[] = {&fd, &kf};
+  for (VelocityEstimator* e : es) {
+    e->reset(0.0);
+    std::uint64_t seq = 0;
+    int k = 0;
+    for (; k < 1500; ++k) (void)e->update_sample(v * (k + 1) * dt, ++seq, 0.0);
+    k += 30;  // one tick 30 periods late, with a new sample
+    StateEstimate s = e->update_sample(v * k * dt, ++seq, 0.0, 30);
+    EXPECT_NEAR(s.x2_hat, v, 1e-6 * v);
+    EXPECT_NEAR(s.x1_hat, v * k * dt, 1e-9);
+    s = e->update_sample(v * k * dt, seq, 0.0, 10);  // a repeat that spans 10 periods …
+    k += 11;
+    s = e->update_sample(v * k * dt, ++seq, 0.0);  // … then a new sample one period later: 11 ticks
+    EXPECT_NEAR(s.x2_hat, v, 1e-6 * v);
+    EXPECT_NEAR(s.x1_hat, v * k * dt, 1e-9);
+  }
+}
+
 // A 1 mm displacement the model did not predict, seen after a 30-tick gap: the gap's
 // time-varying gain spreads it over the gap's time. Bound: the velocity jump is < 2 × the mean
 // velocity of that displacement over the gap (1 mm / 30 ms = 33 mm/s) and > 0.5 × (it is
