@@ -16,7 +16,7 @@ endif()
 add_library(pmilc_clock_jump_shim MODULE ${CMAKE_CURRENT_LIST_DIR}/clock_jump_shim.cpp)
 target_link_libraries(pmilc_clock_jump_shim PRIVATE ${CMAKE_DL_LIBS})
 set(_fc ${CMAKE_CURRENT_LIST_DIR}/fault_campaign.py)
-set(_fc_cases fault_nan fault_out_of_range fault_dropout fault_spike_small fault_stuck fault_valve_stuck
+set(_fc_cases fault_nan fault_out_of_range fault_dropout fault_dropout_fd_bridged fault_spike_small fault_stuck fault_valve_stuck
     fault_added_delay fault_stuck_fd fault_valve_stuck_default fault_valve_stuck_shipped_default fault_valve_stuck_pressure overrun_burst overrun_cpu_load trip_reset_not_learned state_readonly state_disk_full sigkill_random sigterm sigint clock_jump
     lcm_garbage)
 foreach(c ${_fc_cases})

@@ -139,6 +139,10 @@ FAULTS = {
     # "finite-difference" it does (the old velocity-limit trip came only at unstick, 251).
     "stuck": dict(faults=[("sensor-stuck", 3, 0.2, 0.25, 0.0)], reason=12, ticks=(2, 60)),
     "stuck_fd": dict(faults=[("sensor-stuck", 3, 0.2, 0.25, 0.0)], reason=12, ticks=(2, 60), edits=FD),
+    # A 30 ms sensor dropout (the sample repeated, its sequence held: a link gap) under the 1 ms FD,
+    # well inside stale_after_s = 0.2 s: bridged by the estimator (v̂ held, the next sample differenced
+    # over the 30 ticks). Before VelocityEstimator::update_sample: velocity-limit 31 ticks after k0, max|x2| 0.32 m/s.
+    "dropout_fd_bridged": dict(faults=[("sensor-dropout", 3, 0.2, 0.03, 0.0)], reason="bridged", edits=FD),
     # 20 ticks of extra sensor delay: the sample steps back 20 ms of motion → FD velocity spike.
     "added_delay": dict(faults=[("added-delay", 3, 0.2, 0.25, 20)], reason=2, ticks=(1, 1), edits=FD),
     # Valve stuck at its k0 value: the sim's valve raises no flag; the law keeps deflating
@@ -177,6 +181,17 @@ def gap_case(name, spec, r, bus, state):
     print(f"RESULT {name}: NO TRIP (gap); faulty trial learned; file = trial 4")
 
 
+def bridged_case(name, bus, state):
+    check(not any(e.severity == pmilc_event_t.SEVERITY_TRIP for e in bus.events()), "no trip: the gap was bridged")
+    tr = {t.trial: t for t in bus.trials()}
+    # Measured: max|x2| (estimated) of trial 3 0.067 m/s (the reference's peak velocity is 0.063); the
+    # spike it replaces reached 0.32 m/s. 0.1 m/s: well under ks2 − margin2 = 0.17 m/s.
+    check(tr[3].max_abs_x2 < 0.1, f"no velocity spike: max|x2| trial 3 {tr[3].max_abs_x2:.3f} m/s < 0.1 m/s")
+    st = state_reader.load(os.path.join(state, "learning.state"))
+    check(st["trial"] == 4, f"state file = trial {st['trial']}: every trial learned")
+    print(f"RESULT {name}: NO TRIP (bridged); max|x2| trial 3 {tr[3].max_abs_x2:.3f} m/s; file = trial 4")
+
+
 def fault_case(name):
     spec = FAULTS[name]
     cfg, d = config(name, spec.get("edits", []), spec["faults"], base=spec.get("base"))
@@ -186,6 +201,8 @@ def fault_case(name):
     check(r.returncode == 0, f"daemon ran all 4 trials and exited 0 (got {r.returncode}: {r.stderr.strip()[-300:]})")
     if spec["reason"] is None:
         return gap_case(name, spec, r, bus, state)
+    if spec["reason"] == "bridged":
+        return bridged_case(name, bus, state)
     trips = [e for e in bus.events() if e.severity == pmilc_event_t.SEVERITY_TRIP]
     reason = spec["reason"]
     check(len(trips) == 1, f"one trip event published (got {[(e.reason, e.trial, e.k) for e in trips]})")

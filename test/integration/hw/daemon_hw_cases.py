@@ -1,13 +1,19 @@
 """pmilcd --backend hw ↔ the rig emulator (pmilc-rig), end to end (issue 5), one case per ctest test.
 
-usage: daemon_hw_cases.py LINK CASE PMILCD PYTHON CONFIG WORK     LINK = unix | lcm, CASE = learn | freeze | heartbeat
+usage: daemon_hw_cases.py LINK CASE PMILCD PYTHON CONFIG WORK     LINK = unix | lcm, CASE = learn | learngaps | freeze | heartbeat
 Runs inside a private network namespace (run_netns_daemon_hw.sh): pmilcd's telemetry goes to
 udpm://239.255.76.67:7667?ttl=0 there, where this script subscribes to PMILC_STATE/_TRIAL/_EVENT
 (and, over LCM, to the valve setpoints the node receives, PMILC_IO_SETPOINT).
 The config's [backend] kind is rewritten to "sim": `--backend hw` must override it.
 Scenario: daemon-hw.toml (PD-ILC, T = 0.5 s, 0-10 mm at 2 Hz; emulator plant (1)/(44), 49 N).
   learn:     5 clean trials; max|z1| of trial 5 < 0.8 × trial 1's; no constraint violation, no trip;
-             every PMILC_STATE has 0 < sample_age_ns < max_sample_age_s.
+             every PMILC_STATE has 0 < sample_age_ns < max_sample_age_s. A link gap shorter than
+             supervisor.stale_after_s is bridged by the estimator (no trip allowed); a longer one
+             (sensor-stale) is a failed link: the safe outcome is checked and learning reported SKIP.
+  learngaps: learn with three link gaps of 30, 40 and 50 ms (the node drops its SENSOR frames at 0.7,
+             1.4, 2.1 s): bridged by the estimator, the same checks as learn. Before the estimators took the
+             sample's sequence, the 40 ms gap (trial 3, where the reference is fast) tripped velocity-limit
+             in 8 of 8 runs (docs/hardware.md "Sample gaps").
   freeze:    sensor frozen at 0.9 s for 0.3 s → sensor-stale trip once the sample is older than
              supervisor.stale_after_s; valve at the safe pressure afterwards.
   heartbeat: heartbeats stop at 0.9 s → sensor-fault trip ≈ heartbeat_timeout_s later; valve safe.
@@ -26,6 +32,7 @@ from hw_case_common import Checks, prepare, realtime_allowed, rt_prefix, start_e
 from pmilc_lcm import pmilc_event_t, pmilc_state_t, pmilc_trial_t
 
 LINK, CASE, PMILCD, PY, CONFIG, WORK = sys.argv[1:7]
+LEARN = CASE in ("learn", "learngaps")
 URL = "udpm://239.255.76.67:7667?ttl=0"  # only ever inside the test's network namespace
 TRIALS, N = 5, 500
 STALE_AFTER_S, MAX_AGE_S, HEARTBEAT_S, SAFE_PA = 0.2, 0.1, 0.35, 1.8e5  # as in daemon-hw.toml
@@ -58,7 +65,8 @@ th = threading.Thread(target=pump, daemon=True)
 th.start()
 
 # --- emulator, then the daemon ------------------------------------------------------
-faults = {"freeze": [f"freeze@{FAULT_AT_S}+0.3"], "heartbeat": [f"heartbeat-stop@{FAULT_AT_S}"]}.get(CASE, [])
+faults = {"freeze": [f"freeze@{FAULT_AT_S}+0.3"], "heartbeat": [f"heartbeat-stop@{FAULT_AT_S}"],
+          "learngaps": ["drop@0.7+0.03", "drop@1.4+0.04", "drop@2.1+0.05"]}.get(CASE, [])
 emu_p = start_emulator(PY, LINK, sock, URL, faults)
 # As on a rig: the daemon's RT thread at SCHED_FIFO 80 (--realtime), its other threads (publisher, the
 # LCM link's receive thread) at 60, where allowed; else the learning claims need an unloaded host.
@@ -86,9 +94,9 @@ GAP_S = 0.02  # a sample older than this: the link (or the host) delivered nothi
 
 
 def gap_before_trip():
-    """(age, trial, k) of a link gap ≥ GAP_S in the 100 ticks before the first trip, or None. After such
-    a gap the finite-difference velocity sees the whole gap's motion in one tick (a spike the velocity
-    limit may trip on: the daemon then did the safe thing; the learning claim cannot be judged)."""
+    """(age, trial, k) of a link gap ≥ GAP_S in the 100 ticks before the first trip, or None (diagnostics:
+    until the estimators took the sample's sequence, the finite difference saw such a gap's whole motion
+    in one tick and the velocity limit tripped; docs/hardware.md "Sample gaps")."""
     if not tripped:
         return None
     t = tripped[0]
@@ -97,9 +105,13 @@ def gap_before_trip():
     return max(((s.sample_age_ns * 1e-9, s.trial, s.k) for s in before), default=None)
 
 
-gap = gap_before_trip() if CASE == "learn" else None
-# (9) is judged on the estimated state here (the rig has no true state): after a link gap the estimate spikes.
-if gap is None:
+gap = gap_before_trip() if LEARN else None
+if gap is not None:
+    print(f"info: a {gap[0] * 1e3:.1f} ms link gap at trial {gap[1]} k {gap[2]} preceded the first trip")
+# Longer than stale_after_s without a new sample: the link failed (not bridged, not a learning result).
+link_failed = LEARN and bool(tripped) and tripped[0].trip_reason == pmilc_event_t.REASON_SENSOR_STALE
+# (9) is judged on the estimated state here (the rig has no true state).
+if not link_failed:
     check(all(v[1] == 0 for v in rows.values()), "no constraint violation (9) in any trial")
 # UDP on loopback in a private namespace: ≥ 95 % arrive (the Python subscriber competes for 2 cores).
 check(len(states) >= 0.95 * TRIALS * N, f"received {len(states)} of {TRIALS * N} PMILC_STATE")
@@ -117,17 +129,16 @@ if ages:
     # One node period plus the hop: the median well under 5 ms (unix) / 10 ms (LCM's receive thread).
     check(ages[len(ages) // 2] < (10e6 if LINK == "lcm" else 5e6), "median sample age plausible")
 
-if gap is not None:
-    # A node (or host) stall, not the daemon: e.g. the emulator's spin-wait under RT throttling gave 30-50 ms
-    # gaps over LCM about once per run until it waited in select() (docs/hardware.md). Safety still checked.
+if link_failed:
+    # A node (or host) stall longer than stale_after_s, not the daemon. Safety still checked.
     t = tripped[0]
     after = [s for s in states if s.utime >= t.utime]
     check(all(s.valve_pressure == SAFE_PA for s in after), "every tick after the trip commands the safe pressure")
     check(d.returncode == 0 and all(v[2] for tr, v in rows.items() if tr > t.trial), "later trials held (TRIPPED)")
-    print(f"SKIP learning not judged: a {gap[0] * 1e3:.1f} ms link gap at trial {gap[1]} k {gap[2]}, then a "
-          f"{t.trip_reason} trip at trial {t.trial} k {t.k} (velocity from a finite difference across the gap)")
+    print(f"SKIP learning not judged: no new sample for > {STALE_AFTER_S} s (the link failed), sensor-stale at "
+          f"trial {t.trial} k {t.k}")
     sys.exit(77 if check.ok else 1)
-if CASE == "learn":
+if LEARN:
     if sorted(rows) == list(range(1, TRIALS + 1)):
         z1, z5 = rows[1][0], rows[TRIALS][0]
         # Measured on this box (Γ = 1.5e6): trial 1 1.0e-2 m (u_ilc = 0), trial 5 ≈ 4.5-5.3e-3 m. 0.8 leaves room for the
