@@ -168,10 +168,13 @@ TEST(Estimators, HundredThousandUpdatesAllocateNothing) {
   VelocityEstimator& a = kf;
   VelocityEstimator& b = fd;
   double acc = 0.0;
+  std::uint64_t seq = 0;
   pmilc::test::AllocationScope scope;
   for (int k = 0; k < 100000; ++k) {
     const double y = 0.02 * std::sin(1e-3 * k);
     acc += a.update(y, 1e3).x2_hat + b.update(y, 1e3).x2_hat;
+    seq += (k % 37) < 30 ? 1 : 0;  // the daemon's path, with 7-tick gaps and a 3-period tick
+    acc += a.update_sample(y, seq, 1e3, k % 101 == 0 ? 3 : 1).x2_hat + b.update_sample(y, seq, 1e3).x2_hat;
   }
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_TRUE(std::isfinite(acc));
@@ -424,21 +427,4 @@ TEST(Estimators, LongGapRestartsAtTheNextSample) {
     for (int k = 0; k < 19; ++k) (void)e->update_sample(9e-3, 51, 1e3);
     EXPECT_NE(e->update_sample(9.5e-3, 52, 1e3).x2_hat, 0.0);
   }
-}
-
-TEST(Estimators, SamplePathWithGapsAllocatesNothing) {
-  SteadyStateKalman kf(pm_model(), KalmanNoise{1.0, 1e-10});
-  FilteredDifference fd(1e-3, 30.0);
-  VelocityEstimator& a = kf;
-  VelocityEstimator& b = fd;
-  double acc = 0.0;
-  std::uint64_t seq = 0;
-  pmilc::test::AllocationScope scope;
-  for (int k = 0; k < 100000; ++k) {
-    seq += (k % 37) < 30 ? 1 : 0;  // 7-tick gaps
-    const double y = 0.02 * std::sin(1e-3 * static_cast<double>(seq));
-    acc += a.update_sample(y, seq, 1e3).x2_hat + b.update_sample(y, seq, 1e3).x2_hat;
-  }
-  EXPECT_EQ(scope.allocations(), 0u);
-  EXPECT_TRUE(std::isfinite(acc));
 }
