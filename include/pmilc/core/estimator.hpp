@@ -5,23 +5,20 @@
 //     one → {x̂1 [m], x̂2 [m/s]} (the study runner and the sim: one sample per tick);
 //     applied_u [Pa] is the input held over the interval that ends at this sample
 //     (the previous tick's command), which is what moved the state since the last one.
-//   update_sample(measured_x1, sequence, applied_u) — the daemon's call, once per tick
-//     with the backend's newest sample, which may be a repeat (same sequence: a link or
-//     node gap). A repeat is not a measurement: FilteredDifference holds, the Kalman filter
-//     predicts only. A new sample is used over the whole ticks since the last new one.
+//   update_sample(measured_x1, sequence, applied_u, periods = 1) — the daemon's call, once
+//     per tick with the backend's newest sample, which may be a repeat (same sequence: a
+//     link or node gap). A repeat is not a measurement: FilteredDifference holds, the
+//     Kalman filter predicts only. A new sample spans the periods since the last new one.
+//     `periods` > 1: this tick came late (the daemon's thread stalled, deadlines skipped).
 // A non-finite sample or input is rejected (state held, counted), so NaN never
 // enters the filter state; the supervisor is the one to act on a bad sensor.
 //
-// The interval of a new sample is counted in ticks (calls since the last new sample), not
-// taken from stamp_ns. Why: both filters are discrete on the control tick (the Kalman model
-// is (3) sampled at dt, predicted with each tick's applied input), the sim backend delivers
-// one sample per plant step whatever the wall clock does (its stamps follow the wake-ups:
-// a late wake-up would read as a longer interval), and pmilc-replay --verify replays the
-// estimator per tick bit-exactly. With exactly one new sample per tick update_sample() is
-// bit-identical to update(). On the hardware a gap is measured to within the sample's
-// phase against the tick (±1 tick, as before). A stall of the daemon itself (the clock
-// skipped deadlines: one tick spans several periods) is passed in as `periods` by the
-// daemon on the hardware backend (1 on the sim, whose plant steps once per tick).
+// Intervals are counted in control periods, not taken from stamp_ns: both filters are
+// discrete on the tick (the Kalman model is (3) sampled at dt, predicted with each tick's
+// applied input), the sim delivers one sample per plant step whatever the wall clock does
+// (its stamps follow the wake-ups), and pmilc-replay --verify replays per tick bit-exactly:
+// with one new sample per tick update_sample() is bit-identical to update(). On the
+// hardware a gap is then measured to within the sample's phase against the tick (±1 tick).
 #pragma once
 
 #include <Eigen/Core>
@@ -58,8 +55,8 @@ class VelocityEstimator {
   }
   virtual StateEstimate update(double measured_x1_m, double applied_u_Pa) noexcept = 0;
 
-  // periods: control periods this tick spans, 1 + the deadlines the clock skipped before it (a stall
-  // of the daemon itself); on the hardware the plant moved on under the held input meanwhile.
+  // periods: control periods since the last call (1; more after a stall of the caller, during
+  // which the plant moved on under the held input). Bounded work: ≤ max_gap_ticks() predictions.
   StateEstimate update_sample(double measured_x1_m, std::uint64_t sequence, double applied_u_Pa,
                               std::uint32_t periods = 1) noexcept {
     periods = std::clamp<std::uint32_t>(periods, 1, max_gap_ticks_ + 1);
