@@ -24,10 +24,13 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <complex>
+#include <initializer_list>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "pmilc/core/discretize.hpp"
 
@@ -88,21 +91,19 @@ inline void plant_zoh(const LoopPlant& pl, const LoopTiming& t, Eigen::MatrixXd&
 }
 }  // namespace detail
 
-// Φ(kv) of the loop above for u = −kv·(x̂2 + r·x̂1).
-[[nodiscard]] inline Eigen::MatrixXd closed_loop_matrix(const LoopPlant& pl, const LoopTiming& t,
-                                                        const LoopEstimator& est, double kv, double r) {
-  if (t.sensor_delay_ticks < 0) throw std::invalid_argument("gain limit: sensor delay must be >= 0 ticks");
-  Eigen::MatrixXd Ad;
-  Eigen::VectorXd Bd;
-  detail::plant_zoh(pl, t, Ad, Bd);
+namespace detail {
+// Φ(kv) from the plant's ZOH (Ad, Bd): the columns advance each unit vector through one tick (the
+// map is linear). Two work vectors for all columns (was two allocations per column).
+inline Eigen::MatrixXd closed_loop_matrix_from(const Eigen::MatrixXd& Ad, const Eigen::VectorXd& Bd, const LoopTiming& t,
+                                               const LoopEstimator& est, double kv, double r) {
   const Eigen::Index np = Ad.rows();
   const Eigen::Index nd = t.sensor_delay_ticks;
   const Eigen::Index ne = est.kind == LoopEstimatorKind::plant_state ? 0 : 2;
   const Eigen::Index iy = np, ie = np + nd, iu = np + nd + ne, n = iu + 1;
   Eigen::MatrixXd Phi = Eigen::MatrixXd::Zero(n, n);
-  // Columns of Φ: advance each unit vector through one tick (the map is linear).
+  Eigen::VectorXd xi = Eigen::VectorXd::Zero(n), next(n);
   for (Eigen::Index j = 0; j < n; ++j) {
-    Eigen::VectorXd xi = Eigen::VectorXd::Zero(n);
+    if (j > 0) xi(j - 1) = 0.0;
     xi(j) = 1.0;
     const double y = nd == 0 ? xi(0) : xi(iy + nd - 1);  // x1(t_{k−d})
     const double u_prev = xi(iu);
@@ -123,7 +124,7 @@ inline void plant_zoh(const LoopPlant& pl, const LoopTiming& t, Eigen::MatrixXd&
       }
     }
     const double u = -kv * (xhat(1) + r * xhat(0));
-    Eigen::VectorXd next = Eigen::VectorXd::Zero(n);
+    next.setZero();
     next.head(np) = Ad * xi.head(np) + Bd * u;
     if (nd > 0) {
       next(iy) = xi(0);
@@ -134,6 +135,17 @@ inline void plant_zoh(const LoopPlant& pl, const LoopTiming& t, Eigen::MatrixXd&
     Phi.col(j) = next;
   }
   return Phi;
+}
+}  // namespace detail
+
+// Φ(kv) of the loop above for u = −kv·(x̂2 + r·x̂1).
+[[nodiscard]] inline Eigen::MatrixXd closed_loop_matrix(const LoopPlant& pl, const LoopTiming& t,
+                                                        const LoopEstimator& est, double kv, double r) {
+  if (t.sensor_delay_ticks < 0) throw std::invalid_argument("gain limit: sensor delay must be >= 0 ticks");
+  Eigen::MatrixXd Ad;
+  Eigen::VectorXd Bd;
+  detail::plant_zoh(pl, t, Ad, Bd);
+  return detail::closed_loop_matrix_from(Ad, Bd, t, est, kv, r);
 }
 
 // Φ balanced by a diagonal similarity of powers of 2 (Osborne / Parlett–Reinsch, as LAPACK's
@@ -188,13 +200,29 @@ inline void check_gain_limit_input(const LoopPlant& pl, const LoopTiming& t, dou
 }
 // The search both velocity_gain_limit forms share: a geometric scan from a gain far below any PM
 // loop's limit (loop gain c·kv ≈ 1e-6·dt⁻¹), then bisection of the first unstable step.
-template <typename Stable>
-void first_crossing(GainLimit& g, double lo, double kv_search_max, double rel_tol, Stable&& stable) {
+// stable(kv, ok, m): ok[i] = kv[i] is stable, i < m ≤ W. With W ≥ 3 the scan tests W points per
+// call and the bisection two levels per call (its mid and both quarter points: the same points
+// and decisions as one level at a time, so the same answer); W independent Schur–Cohn tests
+// interleave (each one is a chain of dependent divisions). stable_below: every kv below it is known
+// stable (the scan's points there are not tested: the same sequence of points, the same answer).
+template <int W, typename Stable>
+void first_crossing(GainLimit& g, double lo, double kv_search_max, double rel_tol, Stable&& stable,
+                    double stable_below = 0.0) {
+  static_assert(W == 1 || W >= 3, "first_crossing: one test, or a mid and two quarter points");
+  std::array<double, W> kv{};
+  std::array<bool, W> ok{};
   double hi = lo;
-  while (hi < kv_search_max) {
-    hi = std::min(hi * 1.25, kv_search_max);
-    if (!stable(hi)) break;
-    lo = hi;
+  while (hi < kv_search_max && std::min(hi * 1.25, kv_search_max) < stable_below)
+    lo = hi = std::min(hi * 1.25, kv_search_max);
+  for (bool crossed = false; !crossed && hi < kv_search_max;) {
+    int m = 0;
+    for (double h = hi; m < W && h < kv_search_max; ++m) kv[static_cast<std::size_t>(m)] = h = std::min(h * 1.25, kv_search_max);
+    stable(kv.data(), ok.data(), m);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(m) && !crossed; ++i) {
+      hi = kv[i];
+      crossed = !ok[i];
+      if (!crossed) lo = hi;
+    }
   }
   if (lo >= kv_search_max) {
     g.kv_max = kv_search_max;
@@ -203,7 +231,17 @@ void first_crossing(GainLimit& g, double lo, double kv_search_max, double rel_to
   }
   while (hi - lo > rel_tol * hi) {
     const double mid = 0.5 * (lo + hi);
-    (stable(mid) ? lo : hi) = mid;
+    kv[0] = mid;
+    if constexpr (W == 1) {
+      stable(kv.data(), ok.data(), 1);
+      (ok[0] ? lo : hi) = mid;
+    } else {
+      kv[1] = 0.5 * (lo + mid);
+      kv[2] = 0.5 * (mid + hi);
+      stable(kv.data(), ok.data(), 3);
+      (ok[0] ? lo : hi) = mid;
+      if (hi - lo > rel_tol * hi) (ok[ok[0] ? 2 : 1] ? lo : hi) = kv[ok[0] ? 2 : 1];  // = 0.5·(lo + hi) now
+    }
   }
   g.kv_max = lo;
 }
@@ -220,8 +258,12 @@ void first_crossing(GainLimit& g, double lo, double kv_search_max, double rel_to
   g.rho_at_zero = spectral_radius(closed_loop_matrix(pl, t, est, 0.0, r));
   if (!(g.rho_at_zero < 1.0))
     throw std::invalid_argument("gain limit: the open loop is not stable (rho = " + std::to_string(g.rho_at_zero) + ")");
-  detail::first_crossing(g, 1e-6 / (pl.c * t.dt_s), kv_search_max, rel_tol,
-                         [&](double kv) { return spectral_radius(closed_loop_matrix(pl, t, est, kv, r)) < 1.0; });
+  Eigen::MatrixXd Ad;
+  Eigen::VectorXd Bd;
+  detail::plant_zoh(pl, t, Ad, Bd);
+  detail::first_crossing<1>(g, 1e-6 / (pl.c * t.dt_s), kv_search_max, rel_tol, [&](const double* kv, bool* ok, int) {
+    ok[0] = spectral_radius(detail::closed_loop_matrix_from(Ad, Bd, t, est, kv[0], r)) < 1.0;
+  });
   return g;
 }
 
@@ -242,48 +284,231 @@ inline Eigen::VectorXd characteristic_polynomial(const Eigen::MatrixXd& Phi, dou
   }
   return c.real();  // complex roots come in conjugate pairs: the imaginary parts are rounding
 }
+
+// A small polynomial, ascending coefficients (the loop's blocks: degree ≤ 5 here).
+struct SmallPoly {
+  std::array<double, 8> c{};
+  int deg = 0;
+};
+inline SmallPoly small_poly(std::initializer_list<double> coeffs) {
+  SmallPoly p;
+  int i = 0;
+  for (const double x : coeffs) p.c[static_cast<std::size_t>(i++)] = x;
+  p.deg = i - 1;
+  return p;
+}
+inline SmallPoly operator*(const SmallPoly& a, const SmallPoly& b) {
+  SmallPoly p;
+  p.deg = a.deg + b.deg;
+  if (p.deg >= static_cast<int>(p.c.size())) throw std::logic_error("gain limit: small polynomial overflow");
+  for (int i = 0; i <= a.deg; ++i)
+    for (int j = 0; j <= b.deg; ++j) p.c[static_cast<std::size_t>(i + j)] += a.c[static_cast<std::size_t>(i)] * b.c[static_cast<std::size_t>(j)];
+  return p;
+}
+// out += zˢ·a (out sized by the caller).
+inline void add_shifted(Eigen::VectorXd& out, const SmallPoly& a, Eigen::Index s) {
+  for (int i = 0; i <= a.deg; ++i) out(s + i) += a.c[static_cast<std::size_t>(i)];
+}
+// |λ1| ≥ |λ2| of [[a, b], [c, d]] from its trace and determinant.
+inline std::array<double, 2> root_moduli_2x2(double a, double b, double c, double d) noexcept {
+  const double h = 0.5 * (a + d), det = a * d - b * c, disc = h * h - det;
+  if (disc < 0.0) return {std::sqrt(det), std::sqrt(det)};
+  return {std::abs(h) + std::sqrt(disc), std::abs(std::abs(h) - std::sqrt(disc))};
+}
+
+// det(zI − Φ(kv)) = p0(z) + kv·p1(z) in closed form from the loop's blocks (no eigenvalue solve).
+// At kv = 0 nothing drives u, so Φ(0) is block triangular in the order [u[k−1] | plant | delay
+// line | estimator]: p0 = z·Dp(z)·z^d·De(z), Dp = det(zI − Ad), De = the estimator's own block
+// (none; FD: z·(z − (1−α)); Kalman: det(zI − (I − K e1ᵀ)A)). With the loop transfer
+// L(z) = S/U from u to s = −(x̂2 + r x̂1) (u = kv·s), p0 + kv·p1 = p0·(1 − kv·L), so p1 = −p0·L:
+//   plant state: p1 = z^{1+d}·(N2 + r·N1)
+//   FD:          p1 = z²·N1·((α/dt)(z − 1) + r(z − (1−α)))        (V = (α/dt)(z − 1)/(z − 1 + α)·Y)
+//   Kalman:      p1 = z^{1+d}·Dp·hᵀw_u + z²·N1·hᵀw_y             (X̂ = (zI − E)⁻¹(F B U + z K Y))
+// with Ni = e_iᵀ adj(zI − Ad) Bd (X_i = Ni/Dp·U), Y = z^{−d}X1, hᵀ = [r, 1], E = F·A, F = I − K e1ᵀ,
+// w_u = adj(zI − E) F B, w_y = adj(zI − E) K. Checked against the eigenvalue expansion of Φ(kv)
+// (test_gain_limit: ClosedFormPolynomialEqualsTheEigenvalueExpansion).
+struct LoopPolynomial {
+  Eigen::VectorXd p0, p1;    // ascending, p0 monic of degree n, p1 of degree < n
+  double rho_at_zero = 0.0;  // ρ(Φ(0)) = the largest |root| of the blocks
+  double p0_floor = 1.0;     // Π(1 − |μ_i|) over p0's roots μ_i: |p0(z)| ≥ p0_floor on |z| = 1
+  void roots(std::initializer_list<double> moduli) noexcept {
+    for (const double m : moduli) {
+      rho_at_zero = std::max(rho_at_zero, m);
+      p0_floor *= 1.0 - m;
+    }
+  }
+};
+inline void loop_polynomial(const Eigen::MatrixXd& Ad, const Eigen::VectorXd& Bd, const LoopTiming& t,
+                            const LoopEstimator& est, double r, LoopPolynomial& out) {
+  const Eigen::Index np = Ad.rows(), nd = t.sensor_delay_ticks;
+  const Eigen::Index n = np + nd + (est.kind == LoopEstimatorKind::plant_state ? 0 : 2) + 1;
+  // Faddeev–LeVerrier on Ad (np ≤ 3): adj(zI − Ad) = Σ_k z^k M_k, M_{np−1} = I,
+  // M_{k−1} = Ad·M_k + c_k·I, c_k = −tr(Ad·M_k)/(np − k); N1, N2 from M_k·Bd.
+  SmallPoly Dp, N1, N2;
+  Dp.deg = static_cast<int>(np);
+  N1.deg = N2.deg = static_cast<int>(np) - 1;
+  Dp.c[static_cast<std::size_t>(np)] = 1.0;
+  Eigen::MatrixXd M = Eigen::MatrixXd::Identity(np, np);
+  for (Eigen::Index k = np - 1; k >= 0; --k) {
+    const Eigen::VectorXd v = M * Bd;
+    N1.c[static_cast<std::size_t>(k)] = v(0);
+    N2.c[static_cast<std::size_t>(k)] = v(1);
+    const Eigen::MatrixXd AM = Ad * M;
+    const double ck = -AM.trace() / static_cast<double>(np - k);
+    Dp.c[static_cast<std::size_t>(k)] = ck;
+    if (k > 0) M = AM + ck * Eigen::MatrixXd::Identity(np, np);
+  }
+  // ρ of Ad: its 2×2 plant block and, with the valve lag, the lag's own pole (Ad is block upper
+  // triangular: the lag state is driven by u only).
+  out.rho_at_zero = 0.0;
+  out.p0_floor = 1.0;
+  const std::array<double, 2> mp = root_moduli_2x2(Ad(0, 0), Ad(0, 1), Ad(1, 0), Ad(1, 1));
+  out.roots({mp[0], mp[1]});
+  if (np == 3) out.roots({std::abs(Ad(2, 2))});
+  out.p0 = Eigen::VectorXd::Zero(n + 1);
+  out.p1 = Eigen::VectorXd::Zero(n + 1);
+  switch (est.kind) {
+    case LoopEstimatorKind::plant_state: {
+      add_shifted(out.p0, Dp, 1 + nd);
+      SmallPoly s = N2;
+      for (int i = 0; i <= s.deg; ++i) s.c[static_cast<std::size_t>(i)] += r * N1.c[static_cast<std::size_t>(i)];
+      add_shifted(out.p1, s, 1 + nd);
+      break;
+    }
+    case LoopEstimatorKind::filtered_difference: {
+      const double a = est.fd_alpha, beta = 1.0 - a, g = a / t.dt_s;
+      add_shifted(out.p0, Dp * small_poly({-beta, 1.0}), 2 + nd);
+      add_shifted(out.p1, N1 * small_poly({-(g + r * beta), g + r}), 2);
+      out.roots({std::abs(beta)});
+      break;
+    }
+    case LoopEstimatorKind::kalman: {
+      Eigen::Matrix2d F = Eigen::Matrix2d::Identity();
+      F.col(0) -= est.K;
+      const Eigen::Matrix2d E = F * est.A;
+      const Eigen::Vector2d FB = F * est.B;
+      const SmallPoly De = small_poly({E.determinant(), -E.trace(), 1.0});
+      // hᵀ adj(zI − E) v = z·(r v0 + v1) + (−r e11 v0 + r e01 v1 + e10 v0 − e00 v1)
+      auto h_adj = [&](const Eigen::Vector2d& v) {
+        return small_poly({-r * E(1, 1) * v(0) + r * E(0, 1) * v(1) + E(1, 0) * v(0) - E(0, 0) * v(1), r * v(0) + v(1)});
+      };
+      add_shifted(out.p0, Dp * De, 1 + nd);
+      add_shifted(out.p1, Dp * h_adj(FB), 1 + nd);
+      add_shifted(out.p1, N1 * h_adj(est.K), 2);
+      const std::array<double, 2> me = root_moduli_2x2(E(0, 0), E(0, 1), E(1, 0), E(1, 1));
+      out.roots({me[0], me[1]});
+      break;
+    }
+  }
+}
 }  // namespace detail
 
 // Schur–Cohn: true iff every root of a(z) = a[0] + a[1]z + … + a[n]zⁿ lies strictly inside the
 // unit circle. With k = a0/an, |k| < 1 is necessary, and then a(z) and (a(z) − k·zⁿa(1/z))/z
 // (degree n − 1) have the same number of roots inside (Rouché), so n steps of O(n) decide.
 // a is overwritten; work: scratch of the same size (no allocation here).
-[[nodiscard]] inline bool schur_stable(Eigen::VectorXd& a, Eigen::VectorXd& work) noexcept {
-  for (Eigen::Index n = a.size() - 1; n > 0; --n) {
-    const double k = a(0) / a(n);
+// The same on raw storage: a[0…n] (degree n), work[0…n−1].
+[[nodiscard]] inline bool schur_stable(double* a, double* work, Eigen::Index n) noexcept {
+  for (; n > 0; --n) {
+    const double k = a[0] / a[n];
     if (!(std::abs(k) < 1.0)) return false;
-    for (Eigen::Index i = 0; i < n; ++i) work(i) = a(i + 1) - k * a(n - 1 - i);
-    a.swap(work);  // the first n entries are the reduced polynomial
+    for (Eigen::Index i = 0; i < n; ++i) work[i] = a[i + 1] - k * a[n - 1 - i];
+    std::swap(a, work);  // the first n entries are the reduced polynomial
   }
   return true;
 }
+[[nodiscard]] inline bool schur_stable(Eigen::VectorXd& a, Eigen::VectorXd& work) noexcept {
+  return schur_stable(a.data(), work.data(), a.size() - 1);
+}
+
+namespace detail {
+// W Schur–Cohn tests of p0 + kv[l]·p1 (degree n) side by side, the same arithmetic per lane as
+// schur_stable: ok[l] for l < m. buf: 2·W·(n + 1) doubles (lane-interleaved a and work).
+template <int W>
+void schur_stable_lanes(const double* p0, const double* p1, Eigen::Index n, const double* kv, bool* ok, int m,
+                        double* buf) noexcept {
+  double* a = buf;
+  double* w = buf + W * (n + 1);
+  std::array<double, W> gain{}, k{};
+  std::array<bool, W> alive{};
+  for (int l = 0; l < W; ++l) {
+    gain[static_cast<std::size_t>(l)] = kv[l < m ? l : 0];
+    alive[static_cast<std::size_t>(l)] = true;
+  }
+  for (Eigen::Index i = 0; i <= n; ++i)
+    for (int l = 0; l < W; ++l) a[i * W + l] = p0[i] + gain[static_cast<std::size_t>(l)] * p1[i];
+  for (Eigen::Index d = n; d > 0; --d) {
+    bool any = false;
+    for (int l = 0; l < W; ++l) {
+      const auto L = static_cast<std::size_t>(l);
+      k[L] = a[l] / a[d * W + l];
+      alive[L] = alive[L] && std::abs(k[L]) < 1.0;
+      any = any || alive[L];
+    }
+    if (!any) break;
+    for (Eigen::Index i = 0; i < d; ++i)
+      for (int l = 0; l < W; ++l) w[i * W + l] = a[(i + 1) * W + l] - k[static_cast<std::size_t>(l)] * a[(d - 1 - i) * W + l];
+    std::swap(a, w);
+  }
+  for (int l = 0; l < m; ++l) ok[l] = alive[static_cast<std::size_t>(l)];
+}
+}  // namespace detail
 
 // kv* for the direction u = −kv·(x̂2 + r·x̂1). Throws if the open loop is not stable.
 // rel_tol: relative width of the final bisection bracket.
 // u enters Φ as a rank-one term, Φ(kv) = Φ(0) + kv·b·hᵀ, so det(zI − Φ(kv)) = p0(z) + kv·p1(z)
-// (matrix determinant lemma): two eigenvalue solves give p0 and p1, and every gain the search
-// tests is a Schur–Cohn test of p0 + kv·p1 (O(n²), ≈ 40× cheaper than an eigenvalue solve). The
-// same search as velocity_gain_limit_by_eigenvalues; its answer is verified with the eigenvalues
-// of Φ(kv*) and, should they disagree (rounding at ρ = 1), the eigenvalue search is returned.
+// (matrix determinant lemma), p0 and p1 in closed form (detail::loop_polynomial), and every gain
+// the search tests is a Schur–Cohn test of p0 + kv·p1 (O(n²), ≈ 40× cheaper than an eigenvalue
+// solve). The same search as velocity_gain_limit_by_eigenvalues; its answer is verified with the
+// eigenvalues of Φ(kv*) and, should they disagree (rounding at ρ = 1), the eigenvalue search is returned.
 [[nodiscard]] inline GainLimit velocity_gain_limit(const LoopPlant& pl, const LoopTiming& t, const LoopEstimator& est,
                                                    double r, double kv_search_max = 1e12, double rel_tol = 1e-6) {
   detail::check_gain_limit_input(pl, t, r);
+  if (t.sensor_delay_ticks < 0) throw std::invalid_argument("gain limit: sensor delay must be >= 0 ticks");
   GainLimit g;
-  const Eigen::MatrixXd Phi0 = closed_loop_matrix(pl, t, est, 0.0, r);
-  const Eigen::VectorXd p0 = detail::characteristic_polynomial(Phi0, &g.rho_at_zero);
+  Eigen::MatrixXd Ad;
+  Eigen::VectorXd Bd;
+  detail::plant_zoh(pl, t, Ad, Bd);
+  detail::LoopPolynomial lp;
+  detail::loop_polynomial(Ad, Bd, t, est, r, lp);
+  g.rho_at_zero = lp.rho_at_zero;
   if (!(g.rho_at_zero < 1.0))
     throw std::invalid_argument("gain limit: the open loop is not stable (rho = " + std::to_string(g.rho_at_zero) + ")");
-  const double kappa = 1.0 / (pl.c * t.dt_s);  // loop gain c·dt·κ = 1: p(κ) − p0 without cancellation
-  const Eigen::VectorXd p1 = (detail::characteristic_polynomial(closed_loop_matrix(pl, t, est, kappa, r)) - p0) / kappa;
-  Eigen::VectorXd a(p0.size()), work(p0.size());
-  detail::first_crossing(g, 1e-6 / (pl.c * t.dt_s), kv_search_max, rel_tol, [&](double kv) {
-    a = p0 + kv * p1;
-    return schur_stable(a, work);
-  });
-  if (!(spectral_radius(closed_loop_matrix(pl, t, est, g.kv_max, r)) < 1.0))
+  const Eigen::Index n = lp.p0.size() - 1;
+  const double* p0 = lp.p0.data();
+  const double* p1 = lp.p1.data();
+  constexpr int W = 4;
+  Eigen::VectorXd buf(2 * W * (n + 1));
+  // Rouché: |kv·p1| < |p0| on the unit circle keeps all n roots inside, so every kv below
+  // p0_floor/Σ|p1_i| is stable (the scan's points there need no test).
+  const double stable_below = 0.99 * lp.p0_floor / lp.p1.cwiseAbs().sum();
+  detail::first_crossing<W>(
+      g, 1e-6 / (pl.c * t.dt_s), kv_search_max, rel_tol,
+      [&](const double* kv, bool* ok, int m) { detail::schur_stable_lanes<W>(p0, p1, n, kv, ok, m, buf.data()); },
+      stable_below);
+  // A coefficient error δ moves a crossing at z_c by |δ(z_c)|/|p0(z_c)| ≤ ‖δ‖₁/p0_floor (relative
+  // in kv). With δ ≤ 1e-14·‖p(kv*)‖₁ (closed form: a few roundings per coefficient; measured
+  // ≤ 3.4e-15 against the eigenvalue expansion) that bound is below 1e-3·rel_tol on the shipped
+  // loops: the answer stands. Otherwise (poles clustered at z = 1, e.g. a 20 µs tick) it is verified
+  // with the eigenvalues of Φ(kv*).
+  const double coeff_norm = lp.p0.cwiseAbs().sum() + g.kv_max * lp.p1.cwiseAbs().sum();
+  if (1e-14 * coeff_norm / lp.p0_floor > 1e-3 * rel_tol &&
+      !(spectral_radius(detail::closed_loop_matrix_from(Ad, Bd, t, est, g.kv_max, r)) < 1.0))
     return velocity_gain_limit_by_eigenvalues(pl, t, est, r, kv_search_max, rel_tol);
   return g;
 }
+
+namespace detail {
+// Γ of the loop above from the plant's ZOH input column Bd.
+inline Eigen::VectorXd closed_loop_input_from(const Eigen::VectorXd& Bd, const LoopTiming& t, const LoopEstimator& est) {
+  const Eigen::Index ne = est.kind == LoopEstimatorKind::plant_state ? 0 : 2;
+  const Eigen::Index n = Bd.size() + t.sensor_delay_ticks + ne + 1;
+  Eigen::VectorXd G = Eigen::VectorXd::Zero(n);
+  G.head(Bd.size()) = Bd;
+  G(n - 1) = 1.0;
+  return G;
+}
+}  // namespace detail
 
 // Feed-forward input of the loop above: ξ[k+1] = Φ ξ[k] + Γ u_ff[k], u = u_ff − kv(x̂2 + r x̂1)
 // (u_ff enters the valve like u and the u[k−1] register the Kalman filter reads).
@@ -291,12 +516,7 @@ inline Eigen::VectorXd characteristic_polynomial(const Eigen::MatrixXd& Phi, dou
   Eigen::MatrixXd Ad;
   Eigen::VectorXd Bd;
   detail::plant_zoh(pl, t, Ad, Bd);
-  const Eigen::Index ne = est.kind == LoopEstimatorKind::plant_state ? 0 : 2;
-  const Eigen::Index n = Ad.rows() + t.sensor_delay_ticks + ne + 1;
-  Eigen::VectorXd G = Eigen::VectorXd::Zero(n);
-  G.head(Ad.rows()) = Bd;
-  G(n - 1) = 1.0;
-  return G;
+  return detail::closed_loop_input_from(Bd, t, est);
 }
 
 // Frozen-phase check of the inverse-model learning of rcilc_sampled.hpp (docs/control.md,
@@ -313,77 +533,126 @@ struct LearningCheck {
 };
 
 namespace detail {
-// The frequency sweep both learning_convergence forms share; T(ω) = the loop's u_ff → x1 response
-// at z = e^{jωdt}. 2cos φ/(Qρ) is evaluated as 2·Re X/(Q·|X|²), X = ρe^{jφ} (no atan2/hypot).
-template <typename Transfer>
-LearningCheck learning_sweep(const LoopTiming& t, const LoopPlant& model, double model_lag_s, double c_hat,
-                             double gamma, double q_sigma_s, int n_freq, bool gamma_max_only, Transfer&& T) {
-  auto X = [&](double w) {
-    const std::complex<double> s(0.0, w);
-    return T(w) * ((1.0 + model_lag_s * s) * (s * s + model.Bbar * s + model.Kbar) / c_hat);
-  };
-  LearningCheck c;
-  c.gamma_max = INFINITY;
-  c.dc_factor = std::abs(1.0 - gamma * X(1e-6));
-  const double w_lo = 1e-2, w_hi = 3.14159265358979 / t.dt_s;
-  double worst2 = 0.0;  // worst_factor² (|·|² needs no hypot)
-  for (int i = 0; i < n_freq; ++i) {
-    const double w = w_lo * std::pow(w_hi / w_lo, static_cast<double>(i) / (n_freq - 1));
-    const double q = std::exp(-0.5 * w * w * q_sigma_s * q_sigma_s);
-    if (gamma_max_only && q < 1e-6) break;  // ω increases, Q decreases: nothing left that γ* reads
-    const std::complex<double> x = X(w);
-    worst2 = std::max(worst2, std::norm(1.0 - gamma * q * x));
-    if (q >= 1e-6) c.gamma_max = std::min(c.gamma_max, 2.0 * x.real() / (q * std::norm(x)));
-  }
-  c.worst_factor = std::sqrt(worst2);
-  return c;
-}
 inline void check_learning_input(double c_hat, double q_sigma_s, int n_freq) {
   if (!(c_hat > 0.0) || !(q_sigma_s > 0.0) || n_freq < 2)
     throw std::invalid_argument("learning check: need c_hat > 0, q_sigma > 0 and >= 2 frequencies");
 }
 }  // namespace detail
 
+// The check's frequencies ω_i = ω_lo·(ω_hi/ω_lo)^{i/(n−1)} on [1e-2, π/dt] rad/s with Q(ω_i) and
+// z_i = e^{jω_i·dt}: the pow, exp and sincos per frequency (60 % of a check), computed once for all
+// the checks of one loop (the law runs 40 per trial at N = 2000). gamma_max_only: the grid stops
+// where Q < 1e-6 (what γ* reads; worst_factor then covers only that band).
+struct LearningGrid {
+  double dt_s = 0.0;
+  std::vector<double> w, q;            // [rad/s], [1]
+  std::vector<double> z_re, z_im;      // z = e^{jω·dt}, split for the vectorised modal sum
+  std::complex<double> z_dc;           // z at ω = 1e-6 rad/s (the DC factor)
+  [[nodiscard]] std::complex<double> z(std::size_t i) const noexcept { return {z_re[i], z_im[i]}; }
+  [[nodiscard]] std::size_t size() const noexcept { return w.size(); }
+  LearningGrid(double dt, double q_sigma_s, int n_freq = 600, bool gamma_max_only = false) : dt_s(dt) {
+    detail::check_learning_input(1.0, q_sigma_s, n_freq);
+    if (!(dt > 0.0)) throw std::invalid_argument("learning check: need dt > 0");
+    const double w_lo = 1e-2, w_hi = 3.14159265358979 / dt;
+    for (int i = 0; i < n_freq; ++i) {
+      const double wi = w_lo * std::pow(w_hi / w_lo, static_cast<double>(i) / (n_freq - 1));
+      const double qi = std::exp(-0.5 * wi * wi * q_sigma_s * q_sigma_s);
+      if (gamma_max_only && qi < 1e-6) break;  // ω increases, Q decreases: nothing left that γ* reads
+      w.push_back(wi);
+      q.push_back(qi);
+      const std::complex<double> zi = std::polar(1.0, wi * dt);
+      z_re.push_back(zi.real());
+      z_im.push_back(zi.imag());
+    }
+    z_dc = std::polar(1.0, 1e-6 * dt);
+  }
+};
+
+namespace detail {
+// The frequency sweep both learning_convergence forms share, on T_i = the loop's u_ff → x1
+// response at the grid's z_i (T_dc at ω = 1e-6). 2cos φ/(Qρ) is evaluated as 2·Re X/(Q·|X|²),
+// X = ρe^{jφ} (no atan2/hypot).
+inline LearningCheck learning_sweep(const LearningGrid& g, const LoopPlant& model, double model_lag_s, double c_hat,
+                                    double gamma, const double* T_re, const double* T_im, std::complex<double> T_dc) {
+  auto X = [&](double w, std::complex<double> T) {
+    const std::complex<double> s(0.0, w);
+    return T * ((1.0 + model_lag_s * s) * (s * s + model.Bbar * s + model.Kbar) / c_hat);
+  };
+  LearningCheck c;
+  c.gamma_max = INFINITY;
+  c.dc_factor = std::abs(1.0 - gamma * X(1e-6, T_dc));
+  double worst2 = 0.0;  // worst_factor² (|·|² needs no hypot)
+  const double K = model.Kbar, B = model.Bbar;
+  for (std::size_t i = 0; i < g.size(); ++i) {  // X(w, T) in real arithmetic (the same operations)
+    const double w = g.w[i], q = g.q[i], tw = model_lag_s * w, a = K - w * w, b = B * w;
+    const double gr = (a - tw * b) / c_hat, gi = (b + tw * a) / c_hat;  // Ĝ⁻¹(jω)
+    const double xr = T_re[i] * gr - T_im[i] * gi, xi = T_re[i] * gi + T_im[i] * gr;
+    const double gq = gamma * q, er = 1.0 - gq * xr, ei = -(gq * xi);
+    worst2 = std::max(worst2, er * er + ei * ei);
+    if (q >= 1e-6) c.gamma_max = std::min(c.gamma_max, 2.0 * xr / (q * (xr * xr + xi * xi)));
+  }
+  c.worst_factor = std::sqrt(worst2);
+  return c;
+}
+// learning_sweep with T evaluated point by point.
+template <typename Transfer>
+LearningCheck learning_sweep(const LearningGrid& g, const LoopPlant& model, double model_lag_s, double c_hat,
+                             double gamma, Transfer&& T) {
+  std::vector<double> re(g.size()), im(g.size());
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const std::complex<double> v = T(g.z(i));
+    re[i] = v.real();
+    im[i] = v.imag();
+  }
+  return learning_sweep(g, model, model_lag_s, c_hat, gamma, re.data(), im.data(), T(g.z_dc));
+}
+inline void check_grid(const LearningGrid& g, const LoopTiming& t, double c_hat) {
+  check_learning_input(c_hat, 1.0, 2);
+  if (g.dt_s != t.dt_s) throw std::invalid_argument("learning check: the grid is for another tick");
+}
+}  // namespace detail
+
 // The frozen-phase check with one LU solve of (zI − Φ)·x = Γ per frequency: the reference
 // learning_convergence is checked against (test_gain_limit).
+[[nodiscard]] inline LearningCheck learning_convergence_by_lu(const LearningGrid& grid, const LoopPlant& pl,
+                                                              const LoopTiming& t, const LoopEstimator& est, double kv,
+                                                              double r, const LoopPlant& model, double model_lag_s,
+                                                              double c_hat, double gamma) {
+  detail::check_grid(grid, t, c_hat);
+  const Eigen::MatrixXcd Phi = closed_loop_matrix(pl, t, est, kv, r).cast<std::complex<double>>();
+  const Eigen::VectorXcd G = closed_loop_input(pl, t, est).cast<std::complex<double>>();
+  const Eigen::Index n = Phi.rows();
+  return detail::learning_sweep(grid, model, model_lag_s, c_hat, gamma, [&](std::complex<double> z) {
+    return (z * Eigen::MatrixXcd::Identity(n, n) - Phi).partialPivLu().solve(G)(0);
+  });
+}
 [[nodiscard]] inline LearningCheck learning_convergence_by_lu(const LoopPlant& pl, const LoopTiming& t,
                                                               const LoopEstimator& est, double kv, double r,
                                                               const LoopPlant& model, double model_lag_s, double c_hat,
                                                               double gamma, double q_sigma_s, int n_freq = 600,
                                                               bool gamma_max_only = false) {
   detail::check_learning_input(c_hat, q_sigma_s, n_freq);
-  const Eigen::MatrixXcd Phi = closed_loop_matrix(pl, t, est, kv, r).cast<std::complex<double>>();
-  const Eigen::VectorXcd G = closed_loop_input(pl, t, est).cast<std::complex<double>>();
-  const Eigen::Index n = Phi.rows();
-  return detail::learning_sweep(t, model, model_lag_s, c_hat, gamma, q_sigma_s, n_freq, gamma_max_only, [&](double w) {
-    const std::complex<double> z = std::exp(std::complex<double>(0.0, w * t.dt_s));
-    return (z * Eigen::MatrixXcd::Identity(n, n) - Phi).partialPivLu().solve(G)(0);
-  });
+  return learning_convergence_by_lu(LearningGrid(t.dt_s, q_sigma_s, n_freq, gamma_max_only), pl, t, est, kv, r, model,
+                                    model_lag_s, c_hat, gamma);
 }
 
-// Frozen-phase check of the inverse-model learning of rcilc_sampled.hpp (docs/control.md,
-// "Learning gain per phase"). At one phase the law learns u_{i+1} = u_i − γ·Q·Ĝ⁻¹e_i with
-// Ĝ⁻¹(s) = (1 + τ̂s)(s² + B̄̂s + K̄̂)/ĉ (its model `model`, lag τ̂, input gain c_hat) and
-// Q(ω) = exp(−ω²σ²/2). Frozen there, e_{i+1}(ω) = [1 − γQ(ω)·ρe^{jφ}]·e_i(ω), ρe^{jφ} =
-// T(e^{jωdt})·Ĝ⁻¹(jω), T = the sampled closed loop above (the TRUE plant `pl` with ITS lag in t,
-// feedback −kv(x̂2 + r x̂1) through the estimator) from u_ff to the true x1. Every component
-// decays iff γQρ < 2cos φ. Configure-time only (allocates).
+// The frozen-phase check above on a grid (LearningGrid: one per loop, shared by its checks).
 // T is evaluated in Φ's modal form, T(z) = Σ_i r_i/(z − λ_i) (r_i = (V)_{0i}·(V⁻¹Γ)_i, one
 // eigen-decomposition, n complex divisions per frequency instead of an LU). It is checked against
 // the LU solve at four frequencies; if the eigenvectors are ill-conditioned (relative mismatch
-// > 1e-9 or rcond(V) < 1e-10) the LU form is used throughout. gamma_max_only: stop the sweep where
-// Q < 1e-6 (what gamma_max reads; worst_factor then covers only that band).
-[[nodiscard]] inline LearningCheck learning_convergence(const LoopPlant& pl, const LoopTiming& t, const LoopEstimator& est,
-                                                        double kv, double r, const LoopPlant& model, double model_lag_s,
-                                                        double c_hat, double gamma, double q_sigma_s, int n_freq = 600,
-                                                        bool gamma_max_only = false) {
-  detail::check_learning_input(c_hat, q_sigma_s, n_freq);
-  const Eigen::MatrixXd Phi = closed_loop_matrix(pl, t, est, kv, r);
-  const Eigen::VectorXd G = closed_loop_input(pl, t, est);
-  auto fallback = [&] {
-    return learning_convergence_by_lu(pl, t, est, kv, r, model, model_lag_s, c_hat, gamma, q_sigma_s, n_freq,
-                                      gamma_max_only);
-  };
+// > 1e-9 or rcond(V) < 1e-10) the LU form is used throughout.
+[[nodiscard]] inline LearningCheck learning_convergence(const LearningGrid& grid, const LoopPlant& pl,
+                                                        const LoopTiming& t, const LoopEstimator& est, double kv,
+                                                        double r, const LoopPlant& model, double model_lag_s,
+                                                        double c_hat, double gamma) {
+  detail::check_grid(grid, t, c_hat);
+  if (t.sensor_delay_ticks < 0) throw std::invalid_argument("gain limit: sensor delay must be >= 0 ticks");
+  Eigen::MatrixXd Ad;
+  Eigen::VectorXd Bd;
+  detail::plant_zoh(pl, t, Ad, Bd);
+  const Eigen::MatrixXd Phi = detail::closed_loop_matrix_from(Ad, Bd, t, est, kv, r);
+  const Eigen::VectorXd G = detail::closed_loop_input_from(Bd, t, est);
+  auto fallback = [&] { return learning_convergence_by_lu(grid, pl, t, est, kv, r, model, model_lag_s, c_hat, gamma); };
   Eigen::VectorXd D;  // modal form of the balanced Φb = D⁻¹ΦD: T = (e1ᵀD)(zI − Φb)⁻¹(D⁻¹Γ)
   Eigen::EigenSolver<Eigen::MatrixXd> es(balanced(Phi, &D), true);
   if (es.info() != Eigen::Success) return fallback();
@@ -393,8 +662,7 @@ inline void check_learning_input(double c_hat, double q_sigma_s, int n_freq) {
   const Eigen::VectorXcd lam = es.eigenvalues();
   const Eigen::VectorXcd res =
       (D(0) * V.row(0)).transpose().cwiseProduct(lu.solve(G.cwiseQuotient(D).cast<std::complex<double>>()));
-  auto modal = [&](double w) {
-    const std::complex<double> z = std::polar(1.0, w * t.dt_s);
+  auto modal = [&](std::complex<double> z) {
     std::complex<double> sum = 0.0;
     for (Eigen::Index i = 0; i < lam.size(); ++i) {  // r_i/(z − λ_i) = r_i·conj(d)/|d|²
       const std::complex<double> d = z - lam(i);
@@ -408,9 +676,32 @@ inline void check_learning_input(double c_hat, double q_sigma_s, int n_freq) {
     const std::complex<double> z = std::polar(1.0, w * t.dt_s);
     const std::complex<double> ref =
         (z * Eigen::MatrixXcd::Identity(Phi.rows(), Phi.rows()) - Phic).partialPivLu().solve(Gc)(0);
-    if (!(std::abs(modal(w) - ref) <= 1e-9 * std::abs(ref))) return fallback();
+    if (!(std::abs(modal(z) - ref) <= 1e-9 * std::abs(ref))) return fallback();
   }
-  return detail::learning_sweep(t, model, model_lag_s, c_hat, gamma, q_sigma_s, n_freq, gamma_max_only, modal);
+  // T_i = Σ_m r_m·conj(z_i − λ_m)/|z_i − λ_m|², mode by mode over the whole grid (independent
+  // frequencies: the inner loop vectorises).
+  const std::size_t nf = grid.size();
+  std::vector<double> T_re(nf, 0.0), T_im(nf, 0.0);
+  const double* zr = grid.z_re.data();
+  const double* zi = grid.z_im.data();
+  for (Eigen::Index m = 0; m < lam.size(); ++m) {
+    const double lr = lam(m).real(), li = lam(m).imag(), rr = res(m).real(), ri = res(m).imag();
+    for (std::size_t i = 0; i < nf; ++i) {
+      const double dr = zr[i] - lr, di = zi[i] - li, inv = 1.0 / (dr * dr + di * di);
+      T_re[i] += (rr * dr + ri * di) * inv;
+      T_im[i] += (ri * dr - rr * di) * inv;
+    }
+  }
+  return detail::learning_sweep(grid, model, model_lag_s, c_hat, gamma, T_re.data(), T_im.data(), modal(grid.z_dc));
+}
+// The same, building the grid (n_freq frequencies; gamma_max_only: the band Q ≥ 1e-6).
+[[nodiscard]] inline LearningCheck learning_convergence(const LoopPlant& pl, const LoopTiming& t, const LoopEstimator& est,
+                                                        double kv, double r, const LoopPlant& model, double model_lag_s,
+                                                        double c_hat, double gamma, double q_sigma_s, int n_freq = 600,
+                                                        bool gamma_max_only = false) {
+  detail::check_learning_input(c_hat, q_sigma_s, n_freq);
+  return learning_convergence(LearningGrid(t.dt_s, q_sigma_s, n_freq, gamma_max_only), pl, t, est, kv, r, model,
+                              model_lag_s, c_hat, gamma);
 }
 
 }  // namespace pmilc::core
