@@ -427,10 +427,11 @@ class SampledRcilc final : public Controller {
   void bound_learning_gain(const InverseTrace& tr, const LoopTiming& timing, const LoopEstimator& estimator) {
     const std::size_t N = c_.size(), S = kLearningCheckStride, nS = (N + S - 1) / S;
     std::vector<double> gs(nS + 1);
+    const LearningGrid grid(timing.dt_s, s_.q_sigma_s, 600, true);  // one frequency grid for all phases
     for (std::size_t j = 0; j < nS; ++j) {
       const LoopPlant& m = tr.local[j * S];
-      gs[j] = learning_convergence(m, timing, estimator, s_.kappa2 / m.c, s_.kappa1 + s_.position_ratio, m,
-                                   s_.model_valve_lag_s, c_learn_[j * S], s_.learning_gain, s_.q_sigma_s, 600, true)
+      gs[j] = learning_convergence(grid, m, timing, estimator, s_.kappa2 / m.c, s_.kappa1 + s_.position_ratio, m,
+                                   s_.model_valve_lag_s, c_learn_[j * S], s_.learning_gain)
                   .gamma_max;
     }
     gs[nS] = gs[0];  // periodic
