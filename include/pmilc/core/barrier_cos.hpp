@@ -15,6 +15,13 @@ namespace pmilc::core {
 
 [[nodiscard]] inline double barrier_cos(double r2) noexcept {
   constexpr double h = 0.5 * std::numbers::pi;
+  // Well inside the barrier (x = φ < 5e-3: r < 0.056, the usual state of a tracking loop) three
+  // terms suffice, x⁶/720 < 2.2e-17 relative: a shorter dependency chain on the step's critical
+  // path (z1 → σ → z2 → cos⁻² → u; −8 ns per step in the study, issue 8).
+  if (r2 < 5e-3 / h) {
+    const double x = h * r2, x2 = x * x;
+    return 1.0 - x2 * (0.5 - x2 * (1.0 / 24.0));
+  }
   if (r2 <= 0.5) {
     const double x = h * r2, x2 = x * x, x4 = x2 * x2, x8 = x4 * x4;
     // cos x = Σ (−1)^n x^{2n}/(2n)!, n = 0 … 8, grouped in pairs of x2 powers
