@@ -20,6 +20,11 @@ std::size_t pow2_at_least(std::size_t n) {
 }
 }  // namespace
 
+std::uint32_t estimator_max_gap_ticks(std::int64_t stale_after_ns, std::int64_t period_ns) noexcept {
+  const std::int64_t gap_ticks = stale_after_ns / period_ns + 1;
+  return static_cast<std::uint32_t>(std::min<std::int64_t>(gap_ticks, 1 << 30));
+}
+
 ControlLoop::ControlLoop(LoopSetup setup)
     : s_(std::move(setup)),
       N_(s_.reference.size()),
@@ -172,8 +177,7 @@ void ControlLoop::run_ticks() noexcept {
   if (s_.estimator) {
     // Bridge the sensor gaps the supervisor tolerates (a new sample up to stale_after after the
     // last one); a longer one has tripped sensor-stale, and the estimator restarts at the next sample.
-    const std::int64_t gap_ticks = s_.supervisor->config().stale_after_ns / s_.period_ns + 1;
-    s_.estimator->set_max_gap_ticks(static_cast<std::uint32_t>(std::min<std::int64_t>(gap_ticks, 1 << 30)));
+    s_.estimator->set_max_gap_ticks(estimator_max_gap_ticks(s_.supervisor->config().stale_after_ns, s_.period_ns));
     s_.estimator->reset(sample.position_m);
   }
   clock_.start(t0);
@@ -190,8 +194,9 @@ void ControlLoop::run_ticks() noexcept {
   bool trial_tripped = false;  // the supervisor was tripped at some tick of this trial
   // Periods a tick spans, for the estimator: the period-grid slot of its wake-up minus the last
   // one's (1, more after a stall of this thread: the clock skipped deadlines). On the hardware the
-  // plant moved on meanwhile; the sim's plant steps once per tick whatever the wall clock did.
-  const bool plant_in_real_time = be.name() != "sim";
+  // plant moved on meanwhile; the sim's plant steps once per tick whatever the wall clock did
+  // (LoopSetup::count_skipped_periods false: always 1).
+  const bool count_periods = s_.count_skipped_periods;
   std::int64_t prev_slot = 0;
 
   while (!stop_.load(std::memory_order_relaxed)) {
@@ -199,14 +204,14 @@ void ControlLoop::run_ticks() noexcept {
     handle_commands();
     (void)be.read(t.wake_ns, sample);
 
+    const std::int64_t slot = (t.wake_ns - t0) / s_.period_ns;
+    const auto periods =
+        static_cast<std::uint32_t>(count_periods ? std::clamp<std::int64_t>(slot - prev_slot, 1, 1 << 30) : 1);
+    prev_slot = slot;
     core::MeasuredState x;
     if (s_.estimator) {
       // The backend's newest sample may be a repeat (same sequence) across a link gap: not a measurement.
-      const std::int64_t slot = (t.wake_ns - t0) / s_.period_ns;
-      const std::int64_t periods = plant_in_real_time ? std::clamp<std::int64_t>(slot - prev_slot, 1, 1 << 30) : 1;
-      prev_slot = slot;
-      const core::StateEstimate e =
-          s_.estimator->update_sample(sample.position_m, sample.sequence, u_applied, static_cast<std::uint32_t>(periods));
+      const core::StateEstimate e = s_.estimator->update_sample(sample.position_m, sample.sequence, u_applied, periods);
       x = {e.x1_hat, e.x2_hat};
     } else {
       const sim::TrueState ts = s_.truth->true_state();  // "plant-state": the paper's full-state feedback
@@ -257,6 +262,8 @@ void ControlLoop::run_ticks() noexcept {
     r.lateness_ns = t.lateness_ns;
     r.compute_ns = prev_compute;
     r.sample_age_ns = sample.age_ns;
+    r.sample_sequence = static_cast<std::int64_t>(sample.sequence);  // exactly update_sample's inputs (replay)
+    r.sample_periods = static_cast<std::int32_t>(periods);
     sup.record(r);
     if (so.newly_tripped) on_trip(r);
     if (s_.publisher) (void)s_.publisher->offer(r);

@@ -155,6 +155,7 @@ int run(const RunOptions& o) {
   ls.learned_trial = mem.learned_trial;
   ls.first_trial = mem.learned_trial + 1;
   ls.max_trials = c.daemon.trials;
+  ls.count_skipped_periods = b.sim == nullptr;  // hardware: the plant runs in real time; the sim steps per tick
   ls.ks1_m = s.constraints.ks1_m;
   ls.ks2_mps = s.constraints.ks2_mps;
   ls.kb1_m = s.controller.rcilc.kb1_m;

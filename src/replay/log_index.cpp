@@ -14,6 +14,27 @@ bool decode(const lcm::LogEvent& e, M& m) {
   return m.decode(e.data, 0, static_cast<int>(e.datalen)) >= 0;
 }
 
+// Why a message on one of our channels does not decode: LCM prefixes each message with its type's
+// fingerprint (8 bytes, big-endian), which changes with every field added (pmilc_state_t: and with it
+// pmilc_event_t, which nests it).
+template <typename M>
+std::string undecodable(const lcm::LogEvent& e, const char* type) {
+  char b[200];
+  if (e.datalen >= 8) {
+    const auto* d = static_cast<const unsigned char*>(e.data);
+    std::uint64_t h = 0;
+    for (int i = 0; i < 8; ++i) h = (h << 8) | d[i];
+    const auto mine = static_cast<std::uint64_t>(M::getHash());
+    if (h != mine) {
+      std::snprintf(b, sizeof b, "message of another %s version (fingerprint 0x%016llx, this pmilc-replay reads 0x%016llx)",
+                    type, static_cast<unsigned long long>(h), static_cast<unsigned long long>(mine));
+      return b;
+    }
+  }
+  std::snprintf(b, sizeof b, "a %s that does not decode (%d bytes: truncated or corrupt)", type, static_cast<int>(e.datalen));
+  return b;
+}
+
 std::int64_t file_size(const std::string& path) {
   struct stat st {};
   return ::stat(path.c_str(), &st) == 0 ? static_cast<std::int64_t>(st.st_size) : -1;
@@ -43,7 +64,11 @@ LogIndex scan_log(const std::string& path, const std::string& prefix) {
     };
     if (e->channel == st) {
       pmilc_lcm::pmilc_state_t m;
-      if (!decode(*e, m)) { bad("not a pmilc_state_t of this version"); continue; }
+      if (!decode(*e, m)) {
+        if (ix.undecoded_states++ == 0) ix.first_undecoded_state = undecodable<pmilc_lcm::pmilc_state_t>(*e, "pmilc_state_t");
+        bad(ix.first_undecoded_state);
+        continue;
+      }
       ++ix.states;
       TrialTicks& t = ix.ticks[m.trial];
       if (t.states == 0) t.first_k = m.k;
@@ -53,26 +78,31 @@ LogIndex scan_log(const std::string& path, const std::string& prefix) {
       if (m.supervisor_state == pmilc_lcm::pmilc_state_t::SUPERVISOR_TRIPPED) t.tripped = true;
     } else if (e->channel == bu) {
       pmilc_lcm::pmilc_buffers_t m;
-      if (!decode(*e, m)) { bad("not a pmilc_buffers_t of this version"); continue; }
+      if (!decode(*e, m)) { bad(undecodable<pmilc_lcm::pmilc_buffers_t>(*e, "pmilc_buffers_t")); continue; }
       ix.buffers_offset[m.trial] = offset;
     } else if (e->channel == tr) {
       pmilc_lcm::pmilc_trial_t m;
-      if (!decode(*e, m)) { bad("not a pmilc_trial_t of this version"); continue; }
+      if (!decode(*e, m)) { bad(undecodable<pmilc_lcm::pmilc_trial_t>(*e, "pmilc_trial_t")); continue; }
       ix.trials[m.trial] = m;
     } else if (e->channel == ev) {
       EventInfo info;
       info.log_us = e->timestamp;
-      if (!decode(*e, info.msg)) { bad("not a pmilc_event_t of this version"); continue; }
+      if (!decode(*e, info.msg)) { bad(undecodable<pmilc_lcm::pmilc_event_t>(*e, "pmilc_event_t")); continue; }
       ix.events.push_back(std::move(info));
     } else if (e->channel == co) {
       pmilc_lcm::pmilc_config_t m;
-      if (!decode(*e, m)) { bad("not a pmilc_config_t of this version"); continue; }
+      if (!decode(*e, m)) { bad(undecodable<pmilc_lcm::pmilc_config_t>(*e, "pmilc_config_t")); continue; }
       if (!ix.config) ix.config = std::move(m);  // the first run's; a second start in one log is not replayed
     } else {
       ++ix.other_channels;  // LCM_SELF_TEST and other programs' traffic
     }
   }
   if (offset < size) ix.truncated_bytes = size - offset;
+  // A log of another pmilc_state_t (an older pmilcd): no tick can be replayed; say why, not "no buffers".
+  if (ix.states == 0 && ix.undecoded_states > 0)
+    throw LogError("pmilc-replay: " + path + ": " + st + ": " + std::to_string(ix.undecoded_states) + " messages, none of " +
+                   "this version; the first: " + ix.first_undecoded_state + ": recorded by an older (or newer) pmilcd; " +
+                   "replay it with the pmilc-replay of that version");
   if (ix.states == 0 && ix.buffers_offset.empty() && ix.trials.empty() && !ix.config) {
     if (ix.decode_errors > 0)
       throw LogError("pmilc-replay: " + path + ": " + std::to_string(ix.decode_errors) +

@@ -2,12 +2,14 @@
 
 #include <bit>
 #include <chrono>
+#include <cmath>
 #include <cinttypes>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 
 #include "pmilc/config/reader.hpp"
+#include "pmilc/daemon/control_loop.hpp"
 #include "pmilc/persistence/state_file.hpp"
 #include "pmilc/study/factory.hpp"
 
@@ -93,6 +95,7 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
 
   const core::ReferenceTrajectory ref = s.sampled_reference();
   const double P0 = s.plant.P0_Pa;
+  const std::int64_t period_ns = std::llround(s.controller.dt_s * 1e9);  // as daemon.cpp's LoopSetup
   VerifyResult r;
   r.first_trial = r.last_trial = first;
   FileCloser csv;
@@ -149,10 +152,20 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
           throw LogError("pmilc-replay: estimator \"" + std::string(config::to_string(s.estimator.kind)) +
                          "\" carries state across ticks and the log starts at trial " + std::to_string(m.trial) +
                          " k " + std::to_string(m.k) + ", not at the run's first tick: --verify not possible");
-        est->reset(m.x1_measured);  // the sim's initial sample is the first tick's sample
+        // As control_loop.cpp at the run's start: the gap limit from the supervisor's stale_after, then
+        // reset (the sim's initial sample is the first tick's sample).
+        est->set_max_gap_ticks(daemon::estimator_max_gap_ticks(cfg.supervisor.stale_after_ns, period_ns));
+        est->reset(m.x1_measured);
         estimator_started = true;
       }
-      e = est->update(m.x1_measured, u_applied);
+      // The daemon's call with the logged sequence (a repeat across a sensor gap is not differenced)
+      // and periods (a late tick's skipped periods, hardware only).
+      if (m.sample_periods < 1)
+        return stop(VerifyStatus::incomplete, m.trial, m.k, "sample_periods", 0, 0,
+                    "trial " + std::to_string(m.trial) + ", k " + std::to_string(m.k) + ": sample_periods = " +
+                        std::to_string(m.sample_periods) + " (pmilcd logs >= 1): corrupt log");
+      e = est->update_sample(m.x1_measured, static_cast<std::uint64_t>(m.sample_sequence), u_applied,
+                             static_cast<std::uint32_t>(m.sample_periods));
       u_applied = m.valve_pressure - P0;
     }
     if (m.trial < first) return true;

@@ -27,6 +27,8 @@ pmilc_lcm::pmilc_state_t to_lcm(const runtime::TickRecord& r) {
   m.lateness_ns = r.lateness_ns;
   m.compute_ns = r.compute_ns;
   m.sample_age_ns = r.sample_age_ns;
+  m.sample_sequence = r.sample_sequence;
+  m.sample_periods = r.sample_periods;
   return m;
 }
 
@@ -55,6 +57,8 @@ runtime::TickRecord from_lcm(const pmilc_lcm::pmilc_state_t& m) {
   r.lateness_ns = m.lateness_ns;
   r.compute_ns = m.compute_ns;
   r.sample_age_ns = m.sample_age_ns;
+  r.sample_sequence = m.sample_sequence;
+  r.sample_periods = m.sample_periods;
   return r;
 }
 

@@ -62,6 +62,9 @@ struct LoopSetup {
   std::int64_t first_trial = 1;                  // trial index of the first trial of this run
   std::int64_t learned_trial = 0;                // trial whose buffers are in memory().previous (0: none)
   std::int64_t max_trials = 0;                   // stop after this many trials of this run (0: never)
+  // The estimator's periods per tick: true counts the period-grid slots a late wake-up skipped (the
+  // rig's plant moved on meanwhile); false, 1 per tick (the sim's plant steps once per tick).
+  bool count_skipped_periods = true;
   // Metrics (TrialAccumulator): constraints (9), barriers (14), κ1, CEF gains.
   double ks1_m = 0.05, ks2_mps = 0.18, kb1_m = 0.01, kb2_mps = 0.024, kappa1 = 3.0, p = 1.0, q = 1.0;
   runtime::RealtimeRequest realtime;             // applied in the RT thread before the first tick
@@ -70,6 +73,11 @@ struct LoopSetup {
   TickProbe probe = nullptr;
   void* probe_ctx = nullptr;
 };
+
+// The estimator's gap limit (VelocityEstimator::set_max_gap_ticks): the sensor gaps the supervisor
+// tolerates (a new sample up to stale_after after the last one) are bridged; a longer one has tripped
+// sensor-stale. Set at the loop's start; pmilc-replay --verify sets the same.
+[[nodiscard]] std::uint32_t estimator_max_gap_ticks(std::int64_t stale_after_ns, std::int64_t period_ns) noexcept;
 
 // The learned buffers of one trial boundary, handed to the persistence thread.
 // Race-free hand-over (no seqlock): early in the next trial the RT thread copies the

@@ -51,11 +51,14 @@ struct LogIndex {
   std::int64_t other_channels = 0;     // LCM_SELF_TEST, other programs' channels
   std::int64_t decode_errors = 0;      // our channels, undecodable (another format version?)
   std::string first_decode_error;      // channel + reason of the first one
+  std::int64_t undecoded_states = 0;   // of those, on <prefix>STATE
+  std::string first_undecoded_state;   // why the first one does not decode (its fingerprint)
   std::int64_t truncated_bytes = 0;    // a partial last event (logger killed mid-write)
   std::int64_t first_log_us = 0, last_log_us = 0;
 };
 
-// Scans the whole log. Throws LogError if it cannot be opened or holds no event of ours.
+// Scans the whole log. Throws LogError if it cannot be opened, holds no event of ours, or holds
+// STATE messages of another pmilc_state_t version only (a log of an older pmilcd).
 [[nodiscard]] LogIndex scan_log(const std::string& path, const std::string& prefix = "PMILC_");
 
 // The buffers logged for `trial` (nullopt if none). Throws LogError on a read failure.

@@ -31,6 +31,9 @@ struct TickRecord {
   std::int64_t lateness_ns = 0;  // wake-up lateness [ns]
   std::int64_t compute_ns = 0;   // compute time of the previous tick [ns]
   std::int64_t sample_age_ns = 0;  // sensor sample age at read [ns]
+  // What the estimator got besides x1_measured (update_sample), for pmilc-replay --verify:
+  std::int64_t sample_sequence = 0;  // the sample's sequence number (same as the last tick's: a repeat) [1]
+  std::int32_t sample_periods = 1;   // control periods this tick spans (≥ 1; 1 on the sim) [1]
 };
 
 static_assert(std::is_trivially_copyable_v<TickRecord>);
