@@ -57,6 +57,7 @@ class Scan:
     states: int = 0
     other: int = 0
     undecodable: int = 0
+    other_state_fingerprint: str = ""  # hex of the first STATE message of another pmilc_state_t version
     last_trial: int | None = None
 
 
@@ -80,6 +81,8 @@ def scan(path: str, prefix: str, chosen: set[int], keep_last: bool) -> Scan:
                     m = pmilc_state_t.decode(ev.data)
                 except ValueError:
                     s.undecodable += 1
+                    if not s.other_state_fingerprint and ev.data[:8] != pmilc_state_t._get_packed_fingerprint():
+                        s.other_state_fingerprint = ev.data[:8].hex()  # another pmilc_state_t version
                     continue
                 s.states += 1
                 a = s.aggs.get(m.trial)
@@ -323,9 +326,16 @@ def main(argv: list[str] | None = None) -> int:
         st = _types()[0]
         for ev in lcm.EventLog(a.log, "r"):
             if ev.channel == a.prefix + "STATE":
-                chosen.add(st.decode(ev.data).trial)
+                try:
+                    chosen.add(st.decode(ev.data).trial)
+                except ValueError:  # another pmilc_state_t version: scan() below says so
+                    pass
                 break
     s = scan(a.log, a.prefix, chosen, keep_last)
+    if s.states == 0 and s.other_state_fingerprint:
+        sys.exit(f"pmilc-report: {a.log}: {a.prefix}STATE: messages of another pmilc_state_t version (fingerprint "
+                 f"0x{s.other_state_fingerprint}, this pmilc-report reads "
+                 f"0x{_types()[0]._get_packed_fingerprint().hex()}): recorded by an older (or newer) pmilcd")
     if s.states == 0:
         sys.exit(f"pmilc-report: {a.log}: no {a.prefix}STATE messages")
     os.makedirs(a.out, exist_ok=True)

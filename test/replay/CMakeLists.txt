@@ -8,8 +8,15 @@ endif()
 execute_process(COMMAND ${PMILC_PYTHON} -c "import sysconfig; print(sysconfig.get_paths()['purelib'])"
                 OUTPUT_VARIABLE _site OUTPUT_STRIP_TRAILING_WHITESPACE)
 add_test(NAME replay_netns_record_verify_report
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_netns_replay.sh ${PMILC_PYTHON} ${PMILC_LCM_PYTHON_DIR} ${_site}/bin
-                 $<TARGET_FILE:pmilcd> $<TARGET_FILE:pmilc-replay> ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/python
-                 ${CMAKE_CURRENT_BINARY_DIR}/work)
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_netns_replay.sh ${PMILC_PYTHON} replay_cases.py ${PMILC_LCM_PYTHON_DIR}
+                 ${_site}/bin $<TARGET_FILE:pmilcd> $<TARGET_FILE:pmilc-replay> ${CMAKE_CURRENT_SOURCE_DIR}
+                 ${PROJECT_SOURCE_DIR}/python ${CMAKE_CURRENT_BINARY_DIR}/work)
+# A 30 ms sensor dropout under finite-difference and Kalman: --verify bit-exact across the gap (the
+# logged sample_sequence/sample_periods), falsified ones found at their tick; an old-version log.
+add_test(NAME replay_netns_sensor_gap_verify
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_netns_replay.sh ${PMILC_PYTHON} replay_gap_cases.py ${PMILC_LCM_PYTHON_DIR}
+                 ${_site}/bin $<TARGET_FILE:pmilcd> $<TARGET_FILE:pmilc-replay> ${CMAKE_CURRENT_SOURCE_DIR}
+                 ${PROJECT_SOURCE_DIR}/python ${CMAKE_CURRENT_BINARY_DIR}/work-gap)
 # RUN_SERIAL: pmilcd ticks in real time; the logger must not lose packets to a busy machine.
-set_tests_properties(replay_netns_record_verify_report PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+set_tests_properties(replay_netns_record_verify_report replay_netns_sensor_gap_verify PROPERTIES
+                     TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)

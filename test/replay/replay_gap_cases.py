@@ -1,0 +1,169 @@
+"""pmilc-replay --verify across sensor-sample gaps (run inside a network namespace).
+
+usage: replay_gap_cases.py PYDIR LCMBIN PMILCD REPLAY SRCDIR PYSRC WORKDIR
+A sim run with a 30 ms sensor-dropout (the sample repeated, its sequence held: what a link gap
+looks like to the estimator) under the finite-difference and the Kalman estimator, recorded by
+lcm-logger: --verify is bit-exact only if it replays update_sample() with the logged
+sample_sequence and sample_periods; a falsified sequence or period count is found at its tick.
+A log of the previous pmilc_state_t (before those fields) gives one clear line.
+Each step prints what it checks; any failed check exits 1.
+"""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+pydir, lcmbin, pmilcd, replay, srcdir, pysrc, work = sys.argv[1:8]
+sys.path[:0] = [pydir, pysrc]
+import lcm  # noqa: E402
+from pmilc_lcm import pmilc_state_t  # noqa: E402
+
+URL = "udpm://239.255.76.67:7667?ttl=0"   # the only address used, inside the namespace
+TRIALS, N = 3, 500                        # replay-trial.toml: T = 0.5 s at 1 kHz
+FAULT_TRIAL, FAULT_START_S, FAULT_S = 2, 0.2, 0.03  # inside stale_after_s = 0.2: bridged, no trip
+# pmilc_state_t before sample_sequence/sample_periods (commit b6c561f): its LCM fingerprint and the
+# encoded size; the new type appends int64 + int32 (12 bytes) to the same layout.
+OLD_FINGERPRINT, OLD_SIZE = bytes.fromhex("ad4dcfd85b6590e3"), 175
+ESTIMATOR_OUT = ("x1 (estimator)", "x2 (estimator)")  # --verify's first fields, the estimator's output
+env = dict(os.environ, LCM_DEFAULT_URL=URL, PYTHONPATH=os.pathsep.join([pydir, pysrc]))
+failures = 0
+
+
+def check(ok, what):
+    global failures
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures += 1
+
+
+def run(*args):
+    p = subprocess.run(list(args), capture_output=True, text=True, env=env, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+def record(log, producer):
+    """lcm-logger records while producer() runs; stopped with SIGINT (its clean stop)."""
+    lg = subprocess.Popen([os.path.join(lcmbin, "lcm-logger"), "-f", "--lcm-url", URL, log], env=env,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    time.sleep(1.0)  # the logger subscribes before the first message
+    producer()
+    time.sleep(0.5)  # the last messages reach the logger
+    lg.send_signal(signal.SIGINT)
+    lg.wait(timeout=10)
+
+
+def rewrite(src, dst, fn):
+    """Copies a log event by event; fn(event) returns the new data (or the same)."""
+    r, w = lcm.EventLog(src, "r"), lcm.EventLog(dst, "w", overwrite=True)
+    for ev in r:
+        w.write_event(ev.timestamp, ev.channel, fn(ev))
+    w.close()
+
+
+def patch_state(tick, **fields):
+    """An event rewriter that sets fields of the STATE message at tick = (trial, k)."""
+    def fn(ev):
+        if ev.channel != "PMILC_STATE":
+            return ev.data
+        m = pmilc_state_t.decode(ev.data)
+        if (m.trial, m.k) != tick:
+            return ev.data
+        for f, v in fields.items():
+            setattr(m, f, v)
+        return m.encode()
+    return fn
+
+
+def verify(log):
+    j = os.path.join(work, "verify.json")
+    if os.path.exists(j):
+        os.remove(j)
+    rc, out, err = run(replay, log, "--verify", "--json", j)
+    return rc, out, err, (json.load(open(j)) if os.path.exists(j) else {})
+
+
+def states(log):
+    return [pmilc_state_t.decode(ev.data) for ev in lcm.EventLog(log, "r") if ev.channel == "PMILC_STATE"]
+
+
+shutil.rmtree(work, ignore_errors=True)
+os.makedirs(work)
+base = open(os.path.join(srcdir, "replay-trial.toml")).read()
+KALMAN = 'kind = "kalman"'
+assert KALMAN in base, "replay-trial.toml: the estimator line moved"
+fault = (f'\n[[faults]]\nkind = "sensor-dropout"\ntrial = {FAULT_TRIAL}\nstart_s = {FAULT_START_S}\n'
+         f'duration_s = {FAULT_S}\nmagnitude = 0.0\n')
+fd_log = None
+for est in ("finite-difference", "kalman"):
+    cfg = os.path.join(work, f"{est}.toml")
+    with open(cfg, "w") as f:
+        f.write(base.replace(KALMAN, f'kind = "{est}"') + fault)
+    log = os.path.join(work, f"{est}.lcmlog")
+    drc = []
+    record(log, lambda: drc.append(run(pmilcd, "--config", cfg, "--trials", str(TRIALS), "--lcm-url", URL,
+                                       "--state-dir", os.path.join(work, f"state-{est}"), "--quiet")))
+    check(drc[0][0] == 0, f"{est}: pmilcd ran {TRIALS} trials (exit {drc[0][0]}: {drc[0][2].strip()[:200]})")
+    ms = states(log)
+    # The gap is in the log: ticks whose sample repeats the previous tick's (same sequence).
+    rep = [(b.trial, b.k) for a, b in zip(ms, ms[1:]) if b.sample_sequence == a.sample_sequence]
+    check(len(rep) >= 0.8 * FAULT_S * 1000 and all(t == FAULT_TRIAL for t, _ in rep),
+          f"{est}: the log holds the gap: {len(rep)} repeated samples, all in trial {FAULT_TRIAL} "
+          f"(k {rep[0][1] if rep else '-'}..{rep[-1][1] if rep else '-'})")
+    check(all(m.sample_periods == 1 for m in ms), f"{est}: sim backend: sample_periods = 1 on every tick")
+    check(not any(m.supervisor_state for m in ms), f"{est}: the {FAULT_S * 1000:.0f} ms gap was bridged (no trip)")
+
+    rc, out, err, res = verify(log)
+    print(out + err)
+    check(rc == 0 and res.get("status") == "identical" and res.get("ticks") == TRIALS * N,
+          f"{est}: --verify bit-identical over all {TRIALS * N} ticks across the gap (got {res.get('status')}, "
+          f"{res.get('ticks')} ticks)")
+    if not rep:
+        continue
+    # Falsified: the first repeated sample logged as a new one (what update() assumed): found there.
+    (t0, k0), (t1, k1) = rep[0], rep[-1]
+    first = next(m for m in ms if (m.trial, m.k) == (t0, k0))
+    bad = os.path.join(work, f"{est}-seq.lcmlog")
+    rewrite(log, bad, patch_state((t0, k0), sample_sequence=first.sample_sequence + 1))
+    rc, out, err, res = verify(bad)
+    print(out.strip())
+    check(rc == 1 and (res.get("trial"), res.get("k")) == (t0, k0) and res.get("what") in ESTIMATOR_OUT,
+          f"{est}: a falsified sample_sequence at trial {t0} k {k0} differs there, in the estimate (got rc {rc}, "
+          f"{res.get('trial')}, {res.get('k')}, {res.get('what')})")
+    # Falsified: a repeated tick logged as spanning 2 periods: the next new sample's interval is one
+    # tick longer (FD: Δx/(n dt) and α_n; Kalman: one more prediction, under the repeat already).
+    bad = os.path.join(work, f"{est}-periods.lcmlog")
+    rewrite(log, bad, patch_state((t1, k1), sample_periods=2))
+    rc, out, err, res = verify(bad)
+    print(out.strip())
+    want_k = k1 + 1 if est == "finite-difference" else k1
+    check(rc == 1 and (res.get("trial"), res.get("k")) == (t1, want_k),
+          f"{est}: sample_periods = 2 at trial {t1} k {k1} differs at k {want_k} (got rc {rc}, {res.get('trial')}, "
+          f"{res.get('k')}, {res.get('what')})")
+    rewrite(log, bad, patch_state((t1, k1), sample_periods=0))
+    rc, out, err, res = verify(bad)
+    check(rc == 3 and res.get("k") == k1 and "sample_periods = 0" in out,
+          f"{est}: sample_periods = 0 (corrupt) stops there with a message (rc {rc}: {out.strip()[-120:]})")
+    if est == "finite-difference":
+        fd_log = log
+
+# A log of the previous pmilc_state_t (an older pmilcd): its STATE messages re-encoded in the old
+# layout (the two new fields cut, the old fingerprint): one clear line, exit 2, from both tools.
+if fd_log:
+    old = os.path.join(work, "old-version.lcmlog")
+    rewrite(fd_log, old, lambda ev: OLD_FINGERPRINT + ev.data[8:OLD_SIZE] if ev.channel == "PMILC_STATE" else ev.data)
+    rc, out, err, res = verify(old)
+    print(err.strip())
+    check(rc == 2 and len(err.strip().splitlines()) == 1 and "another pmilc_state_t version" in err
+          and OLD_FINGERPRINT.hex() in err and "older" in err,
+          f"pmilc-replay --verify on an old-version log: exit 2, one line naming the fingerprints (rc {rc})")
+    rc, out, err = run(replay, old, "--config", os.path.join(work, "finite-difference.toml"))
+    check(rc == 2 and "another pmilc_state_t version" in err, f"pmilc-replay --config (what-if) on it: the same line (rc {rc})")
+    rc, out, err = run(sys.executable, "-m", "pmilc_tools.report", old, "--out", os.path.join(work, "report-old"))
+    print(err.strip())
+    check(rc != 0 and "another pmilc_state_t version" in err and "Traceback" not in err,
+          f"pmilc-report on it: one clear line, no traceback (rc {rc})")
+
+sys.exit(1 if failures else 0)
