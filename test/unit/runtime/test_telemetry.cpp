@@ -25,6 +25,8 @@ TickRecord record(std::int32_t k) {
   r.valve_pressure_Pa = 1.8e5 + k;
   r.supervisor_state = 0;
   r.lateness_ns = 12345 + k;
+  r.sample_sequence = (std::int64_t{1} << 40) + k;  // beyond 32 bits: the int64 survives
+  r.sample_periods = 1 + k % 3;
   return r;
 }
 PublisherConfig memq(std::uint32_t decimation = 1, std::size_t capacity = 1024) {
@@ -61,6 +63,8 @@ TEST(Telemetry, PublishSubscribeDecodeRoundTrip) {
     EXPECT_EQ(back.theta_hat[1], want.theta_hat[1]);
     EXPECT_EQ(back.valve_pressure_Pa, want.valve_pressure_Pa);
     EXPECT_EQ(back.lateness_ns, want.lateness_ns);
+    EXPECT_EQ(back.sample_sequence, want.sample_sequence);  // pmilc-replay --verify's estimator inputs
+    EXPECT_EQ(back.sample_periods, want.sample_periods);
   }
 }
 
