@@ -122,7 +122,9 @@ struct Substep {
   double x, v, v2, v3, v4;
 };
 template <typename Acc>
-Substep rk4_substep(double x, double v, double h, Acc acc) noexcept {
+// Always inlined: the three basis substeps of Plant::step then fold their constant 0/1 inputs
+// (GCC kept it out of line: 7.5 % of a 20-trial rcilc study, issue 8).
+[[gnu::always_inline]] inline Substep rk4_substep(double x, double v, double h, Acc acc) noexcept {
   const double h2 = 0.5 * h;
   const double k1x = v, k1v = acc(x, v);
   const double k2x = v + h2 * k1v, k2v = acc(x + h2 * k1x, k2x);

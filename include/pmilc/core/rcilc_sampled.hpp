@@ -255,12 +255,16 @@ class SampledRcilc final : public Controller {
       const double kv_sat = rho * inv_w_;
       const double kv_cap = s_.gain_margin * o.kv_limit;
       const double total = kv_lin + kv_sat;
-      const double scale = total > kv_cap ? kv_cap / total : 1.0;
       o.capped = total > kv_cap;
-      o.kv_eff = scale * total;
+      o.kv_eff = o.capped ? kv_cap : total;
       o.gain_ratio = o.kv_eff * inv_kv_limit_[k];
-      const double sat = std::clamp(o.z2 * inv_w_, -1.0, 1.0);
-      o.u_r = -scale * (kv_lin * (o.z2 + s_.position_ratio * o.z1) + rho * sat);
+      if (rho > 0.0) {  // both terms scaled alike by kv_eff/total
+        const double scale = o.capped ? kv_cap / total : 1.0;
+        const double sat = std::clamp(o.z2 * inv_w_, -1.0, 1.0);
+        o.u_r = -scale * (kv_lin * (o.z2 + s_.position_ratio * o.z1) + rho * sat);
+      } else {  // β = 0 (or z̄ = 0): scale·kv_lin = kv_eff, no division on the path to u
+        o.u_r = -o.kv_eff * (o.z2 + s_.position_ratio * o.z1);
+      }
       o.u = std::clamp(o.u_ilc + o.u_r, u_lo_, u_hi_);
       memory_.current(kd, kChannelZ1) = o.z1;
     }
