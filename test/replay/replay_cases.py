@@ -6,54 +6,17 @@ Each step prints what it checks; any failed check exits 1.
 import json
 import os
 import shutil
-import signal
 import struct
-import subprocess
 import sys
-import time
 
 pydir, lcmbin, pmilcd, replay, srcdir, pysrc, work = sys.argv[1:8]
 sys.path[:0] = [pydir, pysrc]
-import lcm  # noqa: E402
+from replay_util import URL, Cases, rewrite  # noqa: E402
 from pmilc_lcm import pmilc_config_t, pmilc_state_t  # noqa: E402
 
-URL = "udpm://239.255.76.67:7667?ttl=0"   # the only address used, inside the namespace
 TRIALS, N = 4, 500                        # replay-trial.toml: T = 0.5 s at 1 kHz
-env = dict(os.environ, LCM_DEFAULT_URL=URL, PYTHONPATH=os.pathsep.join([pydir, pysrc]))
-failures = 0
-
-
-def check(ok, what):
-    global failures
-    print(("ok   " if ok else "FAIL ") + what, flush=True)
-    if not ok:
-        failures += 1
-
-
-def run(*args, **kw):
-    p = subprocess.run(list(args), capture_output=True, text=True, env=env, timeout=120, **kw)
-    return p.returncode, p.stdout, p.stderr
-
-
-def record(log, producer):
-    """lcm-logger records while producer() runs; stopped with SIGINT (its clean stop)."""
-    lg = subprocess.Popen([os.path.join(lcmbin, "lcm-logger"), "-f", "--lcm-url", URL, log], env=env,
-                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    time.sleep(1.0)  # the logger subscribes before the first message
-    producer()
-    time.sleep(0.5)  # the last messages reach the logger
-    lg.send_signal(signal.SIGINT)
-    lg.wait(timeout=10)
-
-
-def rewrite(src, dst, fn):
-    """Copies a log event by event; fn(event) returns new data, None to drop, or the same."""
-    r, w = lcm.EventLog(src, "r"), lcm.EventLog(dst, "w", overwrite=True)
-    for ev in r:
-        d = fn(ev)
-        if d is not None:
-            w.write_event(ev.timestamp, ev.channel, d)
-    w.close()
+C = Cases(pydir, lcmbin, pysrc)
+check, run, record = C.check, C.run, C.record
 
 
 def verify(log, *extra):
@@ -193,4 +156,4 @@ check(rc == 0 and res.get("ticks") == TRIALS * N, "lcm-logplayer → lcm-logger 
 rc, out, err = run(sys.executable, "-m", "pmilc_tools.report", again, "--out", os.path.join(work, "report2"))
 check(rc == 0, "pmilc-report reads the re-recorded log")
 
-sys.exit(1 if failures else 0)
+sys.exit(1 if C.failures else 0)

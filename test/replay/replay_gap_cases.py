@@ -11,56 +11,22 @@ Each step prints what it checks; any failed check exits 1.
 import json
 import os
 import shutil
-import signal
-import subprocess
 import sys
-import time
 
 pydir, lcmbin, pmilcd, replay, srcdir, pysrc, work = sys.argv[1:8]
 sys.path[:0] = [pydir, pysrc]
 import lcm  # noqa: E402
+from replay_util import URL, Cases, rewrite  # noqa: E402
 from pmilc_lcm import pmilc_state_t  # noqa: E402
 
-URL = "udpm://239.255.76.67:7667?ttl=0"   # the only address used, inside the namespace
 TRIALS, N = 3, 500                        # replay-trial.toml: T = 0.5 s at 1 kHz
 FAULT_TRIAL, FAULT_START_S, FAULT_S = 2, 0.2, 0.03  # inside stale_after_s = 0.2: bridged, no trip
 # pmilc_state_t before sample_sequence/sample_periods (commit b6c561f): its LCM fingerprint and the
 # encoded size; the new type appends int64 + int32 (12 bytes) to the same layout.
 OLD_FINGERPRINT, OLD_SIZE = bytes.fromhex("ad4dcfd85b6590e3"), 175
 ESTIMATOR_OUT = ("x1 (estimator)", "x2 (estimator)")  # --verify's first fields, the estimator's output
-env = dict(os.environ, LCM_DEFAULT_URL=URL, PYTHONPATH=os.pathsep.join([pydir, pysrc]))
-failures = 0
-
-
-def check(ok, what):
-    global failures
-    print(("ok   " if ok else "FAIL ") + what, flush=True)
-    if not ok:
-        failures += 1
-
-
-def run(*args):
-    p = subprocess.run(list(args), capture_output=True, text=True, env=env, timeout=120)
-    return p.returncode, p.stdout, p.stderr
-
-
-def record(log, producer):
-    """lcm-logger records while producer() runs; stopped with SIGINT (its clean stop)."""
-    lg = subprocess.Popen([os.path.join(lcmbin, "lcm-logger"), "-f", "--lcm-url", URL, log], env=env,
-                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    time.sleep(1.0)  # the logger subscribes before the first message
-    producer()
-    time.sleep(0.5)  # the last messages reach the logger
-    lg.send_signal(signal.SIGINT)
-    lg.wait(timeout=10)
-
-
-def rewrite(src, dst, fn):
-    """Copies a log event by event; fn(event) returns the new data (or the same)."""
-    r, w = lcm.EventLog(src, "r"), lcm.EventLog(dst, "w", overwrite=True)
-    for ev in r:
-        w.write_event(ev.timestamp, ev.channel, fn(ev))
-    w.close()
+C = Cases(pydir, lcmbin, pysrc)
+check, run, record = C.check, C.run, C.record
 
 
 def patch_state(tick, **fields):
@@ -166,4 +132,4 @@ if fd_log:
     check(rc != 0 and "another pmilc_state_t version" in err and "Traceback" not in err,
           f"pmilc-report on it: one clear line, no traceback (rc {rc})")
 
-sys.exit(1 if failures else 0)
+sys.exit(1 if C.failures else 0)
