@@ -11,6 +11,9 @@
 # MODE seq: one after the other (neither disturbs the other; but on a shared machine the load
 # changes between the two halves). MODE par: both at once, so both see the same load; the two
 # RT threads may then delay each other by one tick's work (a few us) when they share a CPU.
+# MODE alt: one after the other in ALT_ROUNDS (default 6) rounds of DURATION_S/ALT_ROUNDS s each,
+# in the order AB BA AB …, and the rounds pooled: neither disturbs the other, and a load drift over
+# the run falls on both alike (the sequential comparison without the halves' load difference).
 # Output in BUILD/bench, named by DMA, TAG and MODE (on/off runs and repeats keep their own files):
 # cyclictest_comparison_dma_<DMA><TAG>[_par].json (both distributions, ratios, pmilc compute/overruns/
 # trips/telemetry, load averages), latency_vs_cyclictest_dma_<DMA><TAG>[_par].json (pmilc-latency's own).
@@ -25,7 +28,14 @@ LAW=${4:-rcilc}
 DMA=${5:-on}
 TAG=${6:-}
 MODE=${7:-seq}
-case $MODE in seq|par) ;; *) echo "latency-vs-cyclictest: MODE must be seq or par, got '$MODE'"; exit 2;; esac
+case $MODE in seq|par|alt) ;; *) echo "latency-vs-cyclictest: MODE must be seq, par or alt, got '$MODE'"; exit 2;; esac
+case $DUR in ''|*[!0-9]*) echo "latency-vs-cyclictest: DURATION_S must be a whole number of seconds, got '$DUR'"; exit 2;; esac
+ROUNDS=0
+if [ "$MODE" = alt ]; then
+  ROUNDS=${ALT_ROUNDS:-6}
+  case $ROUNDS in ''|*[!0-9]*|0) echo "latency-vs-cyclictest: ALT_ROUNDS must be a whole number >= 1, got '$ROUNDS'"; exit 2;; esac
+  [ $((DUR / ROUNDS)) -ge 2 ] || { echo "latency-vs-cyclictest: MODE alt needs DURATION_S >= 2 s per round ($DUR s / $ROUNDS rounds)"; exit 2; }
+fi
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 PY=${PMILC_PYTHON:-$ROOT/.venv/bin/python}
 URL='udpm://239.255.76.67:7667?ttl=0'
@@ -49,6 +59,7 @@ ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev
 echo "== $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), kernel $(uname -r)"
 SUF="_dma_$DMA$TAG"
 [ "$MODE" = par ] && SUF="${SUF}_par"
+[ "$MODE" = alt ] && SUF="${SUF}_alt"
 LOAD0=$(cut -d' ' -f1-3 /proc/loadavg)
 echo "== $(date -u +%FT%TZ) period $PERIOD_US us, priority $PRIO, $DUR s each, law $LAW; load average before: $LOAD0"
 MLOCK=""
@@ -56,39 +67,59 @@ MLOCK=""
 CDMA="" LDMA="--cpu-dma-latency-zero"
 [ "$DMA" = off ] && CDMA="--laptop" LDMA=""
 echo "== cyclictest -q $MLOCK $CDMA -p $PRIO -i $PERIOD_US -D $DUR -h 20000   (cpu_dma_latency 0: $DMA; $MODE)"
-cyclic() {
-  cyclictest -q $MLOCK $CDMA -p "$PRIO" -i "$PERIOD_US" -D "$DUR" -h 20000 --histfile="$OUT/cyclictest$SUF.hist" \
-    >/dev/null 2>"$OUT/cyclictest$SUF.err" || { echo "latency-vs-cyclictest: cyclictest failed:"; cat "$OUT/cyclictest$SUF.err"; return 1; }
+cyclic() {  # $1 duration [s], $2 file suffix
+  cyclictest -q $MLOCK $CDMA -p "$PRIO" -i "$PERIOD_US" -D "$1" -h 20000 --histfile="$OUT/cyclictest$2.hist" \
+    >/dev/null 2>"$OUT/cyclictest$2.err" || { echo "latency-vs-cyclictest: cyclictest failed:"; cat "$OUT/cyclictest$2.err"; return 1; }
 }
-if [ "$MODE" = par ]; then
-  cyclic &
-  CPID=$!
-else
-  cyclic
-fi
-LOAD1=$(cut -d' ' -f1-3 /proc/loadavg)
-echo "== pmilc-latency (telemetry $URL + subscriber); load average: $LOAD1"
 LMLOCK=""
 [ "$PRIO" -gt 0 ] && LMLOCK="--mlock"
-"$LAT" --config "$CONFIG" --controller "$LAW" --duration "$DUR" --priority "$PRIO" $LMLOCK $LDMA --lcm-url "$URL" \
-  --subscriber --no-histogram --json "$OUT/latency_vs_cyclictest$SUF.json" --dump "$OUT/latency_ticks$SUF.csv"
-[ "$MODE" = par ] && { wait "$CPID" || exit 1; }
+pmilc() {  # $1 duration [s], $2 file suffix
+  "$LAT" --config "$CONFIG" --controller "$LAW" --duration "$1" --priority "$PRIO" $LMLOCK $LDMA --lcm-url "$URL" \
+    --subscriber --no-histogram --json "$OUT/latency_vs_cyclictest$2.json" --dump "$OUT/latency_ticks$2.csv"
+}
+if [ "$MODE" = alt ]; then
+  RDUR=$((DUR / ROUNDS))
+  LOAD1=$LOAD0
+  i=1
+  while [ "$i" -le "$ROUNDS" ]; do
+    if [ $((i % 2)) = 1 ]; then cyclic "$RDUR" "$SUF.r$i"; pmilc "$RDUR" "$SUF.r$i" >/dev/null
+    else pmilc "$RDUR" "$SUF.r$i" >/dev/null; cyclic "$RDUR" "$SUF.r$i"; fi
+    echo "== round $i/$ROUNDS done ($RDUR s each; load $(cut -d' ' -f1 /proc/loadavg))"
+    i=$((i + 1))
+  done
+else
+  if [ "$MODE" = par ]; then
+    cyclic "$DUR" "$SUF" &
+    CPID=$!
+  else
+    cyclic "$DUR" "$SUF"
+  fi
+  LOAD1=$(cut -d' ' -f1-3 /proc/loadavg)
+  echo "== pmilc-latency (telemetry $URL + subscriber); load average: $LOAD1"
+  pmilc "$DUR" "$SUF"
+  [ "$MODE" = par ] && { wait "$CPID" || exit 1; }
+fi
 LOAD2=$(cut -d' ' -f1-3 /proc/loadavg)
 echo "== load average after: $LOAD2"
-"$PY" - "$OUT" "$SUF" "$LOAD0" "$LOAD1" "$LOAD2" <<'PYEOF'
+"$PY" - "$OUT" "$SUF" "$LOAD0" "$LOAD1" "$LOAD2" "$ROUNDS" <<'PYEOF'
 import json, sys, pathlib
-out, suf = pathlib.Path(sys.argv[1]), sys.argv[2]
+out, suf, rounds = pathlib.Path(sys.argv[1]), sys.argv[2], int(sys.argv[6])
 loads = {k: [float(x) for x in v.split()] for k, v in zip(("before", "between", "after"), sys.argv[3:6])}
+# One file set per round (MODE alt: suffix .r1 … .rR, pooled), else one.
+sufs = [f"{suf}.r{i}" for i in range(1, rounds + 1)] if rounds else [suf]
 # cyclictest histogram: "bin_us count" lines (1 us bins) and "# Histogram Overflows: n" (≥ 20 ms).
-bins, over, cmax = [], 0, None
-for line in (out / f"cyclictest{suf}.hist").read_text().splitlines():
-    if line.startswith("# Histogram Overflows"):
-        over = int(line.split(":")[1].split()[0])
-    elif line.startswith("# Max Latencies"):
-        cmax = int(line.split(":")[1].split()[0])
-    elif line and not line.startswith("#"):
-        b, c = line.split()[:2]
-        bins.append((int(b), int(c)))
+hist, over, cmax = {}, 0, None
+for sf in sufs:
+    for line in (out / f"cyclictest{sf}.hist").read_text().splitlines():
+        if line.startswith("# Histogram Overflows"):
+            over += int(line.split(":")[1].split()[0])
+        elif line.startswith("# Max Latencies"):
+            m = int(line.split(":")[1].split()[0])
+            cmax = m if cmax is None else max(cmax, m)
+        elif line and not line.startswith("#"):
+            b, c = line.split()[:2]
+            hist[int(b)] = hist.get(int(b), 0) + int(c)
+bins = sorted(hist.items())
 total = sum(c for _, c in bins) + over
 def cq(q):  # smallest bin b with ≥ ceil(q·n) samples ≤ b (1 us resolution, as cyclictest reports)
     need, acc = -(-int(q * total * 1000) // 1000), 0
@@ -99,10 +130,17 @@ def cq(q):  # smallest bin b with ≥ ceil(q·n) samples ≤ b (1 us resolution,
     return float(cmax if cmax is not None else 20000)
 cmin = next((float(b) for b, c in bins if c), 0.0)
 cyc = {"min": cmin, "p50": cq(0.5), "p99": cq(0.99), "p999": cq(0.999), "max": float(cmax or 0)}
-j = json.loads((out / f"latency_vs_cyclictest{suf}.json").read_text())
+js = [json.loads((out / f"latency_vs_cyclictest{sf}.json").read_text()) for sf in sufs]
+j = js[0]
+if rounds:  # pooled: counts summed, CPU averaged, compute quantiles the worst round's (the JSONs hold no ticks)
+    j = dict(j)
+    for k in ("overruns", "trips", "published", "dropped", "received"):
+        j[k] = sum(x[k] for x in js)
+    j["cpu_per_s"] = sum(x["cpu_per_s"] for x in js) / len(js)
+    j["compute"] = {k: max(x["compute"][k] for x in js) for k in ("p50_ns", "p99_ns", "p999_ns", "max_ns")}
 # pmilc lateness in the same 1 us resolution (floor to whole microseconds, like cyclictest).
 import math
-lat = [int(l.split(",")[0]) for l in (out / f"latency_ticks{suf}.csv").read_text().splitlines()[1:]]
+lat = [int(l.split(",")[0]) for sf in sufs for l in (out / f"latency_ticks{sf}.csv").read_text().splitlines()[1:]]
 lat.sort()
 def pq(q):
     i = max(0, math.ceil(q * len(lat)) - 1)
@@ -121,5 +159,5 @@ ok = pm["p99"] <= 1.2 * cyc["p99"]
 print("target pmilc p99 <= 1.2 x cyclictest p99:", "HOLDS" if ok else "MISSED")
 pmilc = {k: j[k] for k in ("overruns", "trips", "published", "dropped", "received", "cpu_per_s", "compute")}
 (out / f"cyclictest_comparison{suf}.json").write_text(json.dumps({"cyclictest_us": cyc, "pmilc_us": pm, "ratio": ratio,
-    "target_holds": ok, "pmilc": pmilc, "loadavg": loads}, indent=1) + "\n")
+    "target_holds": ok, "pmilc": pmilc, "loadavg": loads, "rounds": rounds}, indent=1) + "\n")
 PYEOF
