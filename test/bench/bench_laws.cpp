@@ -202,6 +202,16 @@ void BM_LearningCheck(benchmark::State& st, bool rig, bool lu) {
                                                true)
                  .gamma_max);
 }
+// The check as the law's constructor runs it: one LearningGrid (pow, exp, sincos per frequency)
+// shared by all its checks, built outside the timed loop.
+void BM_LearningCheckGrid(benchmark::State& st, bool rig) {
+  const BenchLoop l = bench_loop(rig);
+  const double kv = 8.0 / l.pl.c;
+  const pmilc::core::LearningGrid grid(l.t.dt_s, 0.05, 600, true);
+  for (auto _ : st)
+    benchmark::DoNotOptimize(
+        pmilc::core::learning_convergence(grid, l.pl, l.t, l.e, kv, 3.0, l.pl, l.t.valve_lag_s, l.pl.c, 0.3).gamma_max);
+}
 void BM_RcilcSetup(benchmark::State& st) {
   const pmilc::config::Scenario s = pmilc::bench::scenario(ControllerKind::rcilc, kN);
   for (auto _ : st) benchmark::DoNotOptimize(pmilc::study::make_controller(s));
@@ -278,6 +288,8 @@ BENCHMARK_CAPTURE(BM_LearningCheck, default_lu, false, true)->Unit(benchmark::kM
 BENCHMARK_CAPTURE(BM_LearningCheck, default_modal, false, false)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_LearningCheck, rig_lu, true, true)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_LearningCheck, rig_modal, true, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_LearningCheckGrid, default_modal_shared_grid, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_LearningCheckGrid, rig_modal_shared_grid, true)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RcilcSetup)->Name("law_setup/rcilc")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FilteredDifference);
 BENCHMARK(BM_SteadyStateKalman);

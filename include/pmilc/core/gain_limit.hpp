@@ -490,10 +490,13 @@ void schur_stable_lanes(const double* p0, const double* p1, Eigen::Index n, cons
   // in kv). With δ ≤ 1e-14·‖p(kv*)‖₁ (closed form: a few roundings per coefficient; measured
   // ≤ 3.4e-15 against the eigenvalue expansion) that bound is below 1e-3·rel_tol on the shipped
   // loops: the answer stands. Otherwise (poles clustered at z = 1, e.g. a 20 µs tick) it is verified
-  // with the eigenvalues of Φ(kv*).
+  // with the eigenvalues on both sides of the bracket, ρ(Φ(kv*)) < 1 ≤ ρ(Φ(kv*·(1 + 2·rel_tol)))
+  // (measured at 20 µs: a Schur–Cohn answer 4.8e-6 below the eigenvalues' crossing), and the
+  // eigenvalue search is returned if either fails.
   const double coeff_norm = lp.p0.cwiseAbs().sum() + g.kv_max * lp.p1.cwiseAbs().sum();
+  auto rho = [&](double kv) { return spectral_radius(detail::closed_loop_matrix_from(Ad, Bd, t, est, kv, r)); };
   if (1e-14 * coeff_norm / lp.p0_floor > 1e-3 * rel_tol &&
-      !(spectral_radius(detail::closed_loop_matrix_from(Ad, Bd, t, est, g.kv_max, r)) < 1.0))
+      (!(rho(g.kv_max) < 1.0) || (g.bounded && !(rho(g.kv_max * (1.0 + 2.0 * rel_tol)) >= 1.0))))
     return velocity_gain_limit_by_eigenvalues(pl, t, est, r, kv_search_max, rel_tol);
   return g;
 }
@@ -579,18 +582,25 @@ inline LearningCheck learning_sweep(const LearningGrid& g, const LoopPlant& mode
     return T * ((1.0 + model_lag_s * s) * (s * s + model.Bbar * s + model.Kbar) / c_hat);
   };
   LearningCheck c;
-  c.gamma_max = INFINITY;
   c.dc_factor = std::abs(1.0 - gamma * X(1e-6, T_dc));
   double worst2 = 0.0;  // worst_factor² (|·|² needs no hypot)
-  const double K = model.Kbar, B = model.Bbar;
-  for (std::size_t i = 0; i < g.size(); ++i) {  // X(w, T) in real arithmetic (the same operations)
+  // γ* = min 2·Re X/(Q·|X|²) as the fraction num/den it was reached at (den > 0: compared by
+  // cross-multiplication, one division at the end), Ĝ⁻¹ times 1/ĉ: no division per frequency.
+  double num = INFINITY, den = 1.0;
+  const double K = model.Kbar, B = model.Bbar, inv_c = 1.0 / c_hat;
+  for (std::size_t i = 0; i < g.size(); ++i) {  // X(w, T) in real arithmetic
     const double w = g.w[i], q = g.q[i], tw = model_lag_s * w, a = K - w * w, b = B * w;
-    const double gr = (a - tw * b) / c_hat, gi = (b + tw * a) / c_hat;  // Ĝ⁻¹(jω)
+    const double gr = (a - tw * b) * inv_c, gi = (b + tw * a) * inv_c;  // Ĝ⁻¹(jω)
     const double xr = T_re[i] * gr - T_im[i] * gi, xi = T_re[i] * gi + T_im[i] * gr;
     const double gq = gamma * q, er = 1.0 - gq * xr, ei = -(gq * xi);
     worst2 = std::max(worst2, er * er + ei * ei);
-    if (q >= 1e-6) c.gamma_max = std::min(c.gamma_max, 2.0 * xr / (q * (xr * xr + xi * xi)));
+    const double n_i = 2.0 * xr, d_i = q * (xr * xr + xi * xi);
+    if (q >= 1e-6 && n_i * den < num * d_i) {
+      num = n_i;
+      den = d_i;
+    }
   }
+  c.gamma_max = num / den;
   c.worst_factor = std::sqrt(worst2);
   return c;
 }

@@ -275,3 +275,105 @@ TEST(GainLimit, ModalLearningCheckEqualsTheLuForm) {
     ASSERT_EQ(band.gamma_max, fast.gamma_max);  // the band Q ≥ 1e-6 is all γ* reads
   }
 }
+
+// det(zI − Φ(kv)) = p0 + kv·p1 in closed form (detail::loop_polynomial) against the expansion of
+// Φ(kv)'s eigenvalues (balanced QR), on the 72 loops at kv = 0, a low gain, loop gain 0.5 and kv*:
+// equal to 1e-12 of the largest coefficient (measured ≤ 3.4e-15; the eigenvalue expansion carries
+// ~n·ε·cond of its own). ρ(Φ(0)) from the blocks equals the eigenvalues' to 1e-12, and
+// p0_floor = Π(1 − |μ_i|) is a lower bound of |p0| on the unit circle (4096 points).
+TEST(GainLimit, ClosedFormPolynomialEqualsTheEigenvalueExpansion) {
+  for (const LoopCase& c : loop_cases()) {
+    Eigen::MatrixXd Ad;
+    Eigen::VectorXd Bd;
+    pc::detail::plant_zoh(c.pl, c.t, Ad, Bd);
+    pc::detail::LoopPolynomial lp;
+    pc::detail::loop_polynomial(Ad, Bd, c.t, c.e, c.r, lp);
+    double rho0 = 0.0;
+    (void)pc::detail::characteristic_polynomial(pc::closed_loop_matrix(c.pl, c.t, c.e, 0.0, c.r), &rho0);
+    ASSERT_NEAR(lp.rho_at_zero, rho0, 1e-12);
+    const double kv_star = pc::velocity_gain_limit(c.pl, c.t, c.e, c.r).kv_max;
+    for (const double kv : {0.0, 1e3 / c.pl.c, 0.5 / (c.pl.c * c.t.dt_s), kv_star}) {
+      const Eigen::VectorXd ref = pc::detail::characteristic_polynomial(pc::closed_loop_matrix(c.pl, c.t, c.e, kv, c.r));
+      const Eigen::VectorXd p = lp.p0 + kv * lp.p1;
+      ASSERT_EQ(p.size(), ref.size());
+      ASSERT_LE((p - ref).cwiseAbs().maxCoeff(), 1e-12 * ref.cwiseAbs().maxCoeff())
+          << "kind " << static_cast<int>(c.e.kind) << " lag " << c.t.valve_lag_s << " d " << c.t.sensor_delay_ticks << " kv " << kv;
+    }
+    double min_p0 = INFINITY;
+    for (int i = 0; i < 4096; ++i) {
+      const std::complex<double> z = std::polar(1.0, 2.0 * 3.14159265358979 * i / 4096.0);
+      std::complex<double> v = 0.0;
+      for (Eigen::Index k = lp.p0.size() - 1; k >= 0; --k) v = v * z + lp.p0(k);
+      min_p0 = std::min(min_p0, std::abs(v));
+    }
+    ASSERT_GE(min_p0, lp.p0_floor * (1 - 1e-9));
+  }
+}
+
+// The search's shortcuts give the same kv* bit for bit: 4 interleaved Schur–Cohn lanes with the
+// two-level bisection vs one test at a time, and the Rouché skip of the scan below
+// 0.99·p0_floor/Σ|p1_i| vs testing every scan point; the skipped range is stable by eigenvalues.
+TEST(GainLimit, BatchedSearchAndRoucheSkipChangeNoBit) {
+  for (const LoopCase& c : loop_cases()) {
+    Eigen::MatrixXd Ad;
+    Eigen::VectorXd Bd;
+    pc::detail::plant_zoh(c.pl, c.t, Ad, Bd);
+    pc::detail::LoopPolynomial lp;
+    pc::detail::loop_polynomial(Ad, Bd, c.t, c.e, c.r, lp);
+    const Eigen::Index n = lp.p0.size() - 1;
+    Eigen::VectorXd a(n + 1), w(n + 1), buf(8 * (n + 1));
+    const double lo = 1e-6 / (c.pl.c * c.t.dt_s), below = 0.99 * lp.p0_floor / lp.p1.cwiseAbs().sum();
+    pc::GainLimit one, four, skip;
+    pc::detail::first_crossing<1>(one, lo, 1e12, 1e-6, [&](const double* kv, bool* ok, int) {
+      a = lp.p0 + kv[0] * lp.p1;
+      ok[0] = pc::schur_stable(a, w);
+    });
+    auto lanes = [&](const double* kv, bool* ok, int m) {
+      pc::detail::schur_stable_lanes<4>(lp.p0.data(), lp.p1.data(), n, kv, ok, m, buf.data());
+    };
+    pc::detail::first_crossing<4>(four, lo, 1e12, 1e-6, lanes);
+    pc::detail::first_crossing<4>(skip, lo, 1e12, 1e-6, lanes, below);
+    ASSERT_EQ(four.kv_max, one.kv_max);
+    ASSERT_EQ(skip.kv_max, one.kv_max);
+    ASSERT_EQ(pc::velocity_gain_limit(c.pl, c.t, c.e, c.r).kv_max, one.kv_max);
+    ASSERT_GT(below, 0.0);
+    for (const double f : {0.1, 1.0})
+      ASSERT_LT(pc::spectral_radius(pc::closed_loop_matrix(c.pl, c.t, c.e, f * below, c.r)), 1.0);
+  }
+}
+
+// A 20 µs tick (the quasi-continuous configs): the loop's poles cluster at z = 1, a coefficient
+// rounding could move the crossing by more than the bracket, so kv* is verified by eigenvalues
+// there; it still equals the eigenvalue search within the bracket and is stable.
+TEST(GainLimit, ClusteredPolesAtTwentyMicrosecondsStillMatchTheEigenvalueSearch) {
+  pc::LoopEstimator fd;
+  fd.kind = pc::LoopEstimatorKind::filtered_difference;
+  fd.fd_alpha = pc::FilteredDifference(2e-5, 20.0).alpha();
+  for (const pc::LoopPlant& pl : {high_branch(), low_branch()})
+    for (const pc::LoopEstimator& e : {pc::LoopEstimator{}, fd}) {
+      const pc::LoopTiming t{2e-5, 0.01, 0};
+      const pc::GainLimit fast = pc::velocity_gain_limit(pl, t, e, 3.0);
+      const pc::GainLimit ref = pc::velocity_gain_limit_by_eigenvalues(pl, t, e, 3.0);
+      ASSERT_NEAR(fast.kv_max, ref.kv_max, 1e-6 * ref.kv_max);
+      ASSERT_LT(pc::spectral_radius(pc::closed_loop_matrix(pl, t, e, fast.kv_max, 3.0)), 1.0);
+    }
+}
+
+// One LearningGrid shared by many checks gives what each check computes with its own grid, and a
+// grid for another tick is refused.
+TEST(GainLimit, SharedLearningGridEqualsAGridPerCheck) {
+  const pc::LearningGrid grid(1e-3, 0.05, 600, true);
+  for (const LoopCase& c : loop_cases()) {
+    const double kv = 8.0 / c.pl.c;
+    const pc::LearningCheck own =
+        pc::learning_convergence(c.pl, c.t, c.e, kv, c.r, c.pl, c.t.valve_lag_s, c.pl.c, 0.3, 0.05, 600, true);
+    const pc::LearningCheck shared =
+        pc::learning_convergence(grid, c.pl, c.t, c.e, kv, c.r, c.pl, c.t.valve_lag_s, c.pl.c, 0.3);
+    ASSERT_EQ(shared.gamma_max, own.gamma_max);
+    ASSERT_EQ(shared.worst_factor, own.worst_factor);
+    ASSERT_EQ(shared.dc_factor, own.dc_factor);
+  }
+  const LoopCase c = loop_cases().front();
+  EXPECT_THROW((void)pc::learning_convergence(pc::LearningGrid(2e-3, 0.05), c.pl, c.t, c.e, 1e4, 0.0, c.pl, 0.0, c.pl.c, 0.3),
+               std::invalid_argument);
+}
