@@ -17,6 +17,17 @@ add_test(NAME replay_netns_sensor_gap_verify
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_netns_replay.sh ${PMILC_PYTHON} replay_gap_cases.py ${PMILC_LCM_PYTHON_DIR}
                  ${_site}/bin $<TARGET_FILE:pmilcd> $<TARGET_FILE:pmilc-replay> ${CMAKE_CURRENT_SOURCE_DIR}
                  ${PROJECT_SOURCE_DIR}/python ${CMAKE_CURRENT_BINARY_DIR}/work-gap)
+set(_replay_tests replay_netns_record_verify_report replay_netns_sensor_gap_verify)
+# The hardware backend against the rig emulator (test/integration/hw, case learngaps: 30/40/50 ms link
+# gaps), recorded: --verify bit-exact across the repeats and the ticks that spanned several periods.
+if(DEFINED PMILC_IO_LCM_PYTHON_DIR)
+  add_test(NAME replay_netns_hw_link_gap_verify
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_netns_replay.sh ${PMILC_PYTHON} replay_hw_gap_cases.py
+                   ${PMILC_LCM_PYTHON_DIR} ${_site}/bin $<TARGET_FILE:pmilcd> $<TARGET_FILE:pmilc-replay>
+                   ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/python ${CMAKE_CURRENT_BINARY_DIR}/work-hw-gap
+                   ${PMILC_PYTHON} ${PROJECT_SOURCE_DIR}/test/integration/hw ${PMILC_IO_LCM_PYTHON_DIR})
+  set_tests_properties(replay_netns_hw_link_gap_verify PROPERTIES ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+  list(APPEND _replay_tests replay_netns_hw_link_gap_verify)
+endif()
 # RUN_SERIAL: pmilcd ticks in real time; the logger must not lose packets to a busy machine.
-set_tests_properties(replay_netns_record_verify_report replay_netns_sensor_gap_verify PROPERTIES
-                     TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+set_tests_properties(${_replay_tests} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)

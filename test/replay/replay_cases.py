@@ -12,6 +12,7 @@ import sys
 pydir, lcmbin, pmilcd, replay, srcdir, pysrc, work = sys.argv[1:8]
 sys.path[:0] = [pydir, pysrc]
 from replay_util import URL, Cases, rewrite  # noqa: E402
+from replay_util import verify as verify_log  # noqa: E402
 from pmilc_lcm import pmilc_config_t, pmilc_state_t  # noqa: E402
 
 TRIALS, N = 4, 500                        # replay-trial.toml: T = 0.5 s at 1 kHz
@@ -20,12 +21,7 @@ check, run, record = C.check, C.run, C.record
 
 
 def verify(log, *extra):
-    j = os.path.join(work, "verify.json")
-    if os.path.exists(j):
-        os.remove(j)
-    rc, out, err = run(replay, log, "--verify", "--json", j, *extra)
-    res = json.load(open(j)) if os.path.exists(j) else {}
-    return rc, out, err, res
+    return verify_log(C, replay, work, log, *extra)
 
 
 shutil.rmtree(work, ignore_errors=True)

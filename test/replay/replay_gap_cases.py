@@ -8,15 +8,14 @@ sample_sequence and sample_periods; a falsified sequence or period count is foun
 A log of the previous pmilc_state_t (before those fields) gives one clear line.
 Each step prints what it checks; any failed check exits 1.
 """
-import json
 import os
 import shutil
 import sys
 
 pydir, lcmbin, pmilcd, replay, srcdir, pysrc, work = sys.argv[1:8]
 sys.path[:0] = [pydir, pysrc]
-import lcm  # noqa: E402
-from replay_util import URL, Cases, rewrite  # noqa: E402
+from replay_util import URL, Cases, patch_state, repeated_samples, rewrite, states  # noqa: E402
+from replay_util import verify as verify_log  # noqa: E402
 from pmilc_lcm import pmilc_state_t  # noqa: E402
 
 TRIALS, N = 3, 500                        # replay-trial.toml: T = 0.5 s at 1 kHz
@@ -29,30 +28,9 @@ C = Cases(pydir, lcmbin, pysrc)
 check, run, record = C.check, C.run, C.record
 
 
-def patch_state(tick, **fields):
-    """An event rewriter that sets fields of the STATE message at tick = (trial, k)."""
-    def fn(ev):
-        if ev.channel != "PMILC_STATE":
-            return ev.data
-        m = pmilc_state_t.decode(ev.data)
-        if (m.trial, m.k) != tick:
-            return ev.data
-        for f, v in fields.items():
-            setattr(m, f, v)
-        return m.encode()
-    return fn
-
-
 def verify(log):
-    j = os.path.join(work, "verify.json")
-    if os.path.exists(j):
-        os.remove(j)
-    rc, out, err = run(replay, log, "--verify", "--json", j)
-    return rc, out, err, (json.load(open(j)) if os.path.exists(j) else {})
+    return verify_log(C, replay, work, log)
 
-
-def states(log):
-    return [pmilc_state_t.decode(ev.data) for ev in lcm.EventLog(log, "r") if ev.channel == "PMILC_STATE"]
 
 
 shutil.rmtree(work, ignore_errors=True)
@@ -72,9 +50,9 @@ for est in ("finite-difference", "kalman"):
     record(log, lambda: drc.append(run(pmilcd, "--config", cfg, "--trials", str(TRIALS), "--lcm-url", URL,
                                        "--state-dir", os.path.join(work, f"state-{est}"), "--quiet")))
     check(drc[0][0] == 0, f"{est}: pmilcd ran {TRIALS} trials (exit {drc[0][0]}: {drc[0][2].strip()[:200]})")
-    ms = states(log)
+    ms = states(log, pmilc_state_t)
     # The gap is in the log: ticks whose sample repeats the previous tick's (same sequence).
-    rep = [(b.trial, b.k) for a, b in zip(ms, ms[1:]) if b.sample_sequence == a.sample_sequence]
+    rep = repeated_samples(ms)
     check(len(rep) >= 0.8 * FAULT_S * 1000 and all(t == FAULT_TRIAL for t, _ in rep),
           f"{est}: the log holds the gap: {len(rep)} repeated samples, all in trial {FAULT_TRIAL} "
           f"(k {rep[0][1] if rep else '-'}..{rep[-1][1] if rep else '-'})")
@@ -92,7 +70,7 @@ for est in ("finite-difference", "kalman"):
     (t0, k0), (t1, k1) = rep[0], rep[-1]
     first = next(m for m in ms if (m.trial, m.k) == (t0, k0))
     bad = os.path.join(work, f"{est}-seq.lcmlog")
-    rewrite(log, bad, patch_state((t0, k0), sample_sequence=first.sample_sequence + 1))
+    rewrite(log, bad, patch_state(pmilc_state_t, (t0, k0), sample_sequence=first.sample_sequence + 1))
     rc, out, err, res = verify(bad)
     print(out.strip())
     check(rc == 1 and (res.get("trial"), res.get("k")) == (t0, k0) and res.get("what") in ESTIMATOR_OUT,
@@ -101,14 +79,14 @@ for est in ("finite-difference", "kalman"):
     # Falsified: a repeated tick logged as spanning 2 periods: the next new sample's interval is one
     # tick longer (FD: Δx/(n dt) and α_n; Kalman: one more prediction, under the repeat already).
     bad = os.path.join(work, f"{est}-periods.lcmlog")
-    rewrite(log, bad, patch_state((t1, k1), sample_periods=2))
+    rewrite(log, bad, patch_state(pmilc_state_t, (t1, k1), sample_periods=2))
     rc, out, err, res = verify(bad)
     print(out.strip())
     want_k = k1 + 1 if est == "finite-difference" else k1
     check(rc == 1 and (res.get("trial"), res.get("k")) == (t1, want_k),
           f"{est}: sample_periods = 2 at trial {t1} k {k1} differs at k {want_k} (got rc {rc}, {res.get('trial')}, "
           f"{res.get('k')}, {res.get('what')})")
-    rewrite(log, bad, patch_state((t1, k1), sample_periods=0))
+    rewrite(log, bad, patch_state(pmilc_state_t, (t1, k1), sample_periods=0))
     rc, out, err, res = verify(bad)
     check(rc == 3 and res.get("k") == k1 and "sample_periods = 0" in out,
           f"{est}: sample_periods = 0 (corrupt) stops there with a message (rc {rc}: {out.strip()[-120:]})")
