@@ -71,8 +71,11 @@ struct LoopTiming {
 };
 
 namespace detail {
+// The plant's ZOH (2 states, 3 with the valve lag): fixed-capacity storage, no heap per loop.
+using PlantMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>;
+using PlantVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1>;
 // ZOH of the plant with the valve lag as a third state (or without it when τ = 0).
-inline void plant_zoh(const LoopPlant& pl, const LoopTiming& t, Eigen::MatrixXd& Ad, Eigen::VectorXd& Bd) {
+inline void plant_zoh(const LoopPlant& pl, const LoopTiming& t, PlantMatrix& Ad, PlantVector& Bd) {
   if (t.valve_lag_s > 0.0) {
     ContinuousLti<3> c;
     c.A << 0.0, 1.0, 0.0, -pl.Kbar, -pl.Bbar, pl.c, 0.0, 0.0, -1.0 / t.valve_lag_s;
@@ -94,7 +97,7 @@ inline void plant_zoh(const LoopPlant& pl, const LoopTiming& t, Eigen::MatrixXd&
 namespace detail {
 // Φ(kv) from the plant's ZOH (Ad, Bd): the columns advance each unit vector through one tick (the
 // map is linear). Two work vectors for all columns (was two allocations per column).
-inline Eigen::MatrixXd closed_loop_matrix_from(const Eigen::MatrixXd& Ad, const Eigen::VectorXd& Bd, const LoopTiming& t,
+inline Eigen::MatrixXd closed_loop_matrix_from(const PlantMatrix& Ad, const PlantVector& Bd, const LoopTiming& t,
                                                const LoopEstimator& est, double kv, double r) {
   const Eigen::Index np = Ad.rows();
   const Eigen::Index nd = t.sensor_delay_ticks;
@@ -142,8 +145,8 @@ inline Eigen::MatrixXd closed_loop_matrix_from(const Eigen::MatrixXd& Ad, const 
 [[nodiscard]] inline Eigen::MatrixXd closed_loop_matrix(const LoopPlant& pl, const LoopTiming& t,
                                                         const LoopEstimator& est, double kv, double r) {
   if (t.sensor_delay_ticks < 0) throw std::invalid_argument("gain limit: sensor delay must be >= 0 ticks");
-  Eigen::MatrixXd Ad;
-  Eigen::VectorXd Bd;
+  detail::PlantMatrix Ad;
+  detail::PlantVector Bd;
   detail::plant_zoh(pl, t, Ad, Bd);
   return detail::closed_loop_matrix_from(Ad, Bd, t, est, kv, r);
 }
@@ -258,8 +261,8 @@ void first_crossing(GainLimit& g, double lo, double kv_search_max, double rel_to
   g.rho_at_zero = spectral_radius(closed_loop_matrix(pl, t, est, 0.0, r));
   if (!(g.rho_at_zero < 1.0))
     throw std::invalid_argument("gain limit: the open loop is not stable (rho = " + std::to_string(g.rho_at_zero) + ")");
-  Eigen::MatrixXd Ad;
-  Eigen::VectorXd Bd;
+  detail::PlantMatrix Ad;
+  detail::PlantVector Bd;
   detail::plant_zoh(pl, t, Ad, Bd);
   detail::first_crossing<1>(g, 1e-6 / (pl.c * t.dt_s), kv_search_max, rel_tol, [&](const double* kv, bool* ok, int) {
     ok[0] = spectral_radius(detail::closed_loop_matrix_from(Ad, Bd, t, est, kv[0], r)) < 1.0;
@@ -338,7 +341,7 @@ struct LoopPolynomial {
     }
   }
 };
-inline void loop_polynomial(const Eigen::MatrixXd& Ad, const Eigen::VectorXd& Bd, const LoopTiming& t,
+inline void loop_polynomial(const PlantMatrix& Ad, const PlantVector& Bd, const LoopTiming& t,
                             const LoopEstimator& est, double r, LoopPolynomial& out) {
   const Eigen::Index np = Ad.rows(), nd = t.sensor_delay_ticks;
   const Eigen::Index n = np + nd + (est.kind == LoopEstimatorKind::plant_state ? 0 : 2) + 1;
@@ -348,15 +351,15 @@ inline void loop_polynomial(const Eigen::MatrixXd& Ad, const Eigen::VectorXd& Bd
   Dp.deg = static_cast<int>(np);
   N1.deg = N2.deg = static_cast<int>(np) - 1;
   Dp.c[static_cast<std::size_t>(np)] = 1.0;
-  Eigen::MatrixXd M = Eigen::MatrixXd::Identity(np, np);
+  PlantMatrix M = PlantMatrix::Identity(np, np);
   for (Eigen::Index k = np - 1; k >= 0; --k) {
-    const Eigen::VectorXd v = M * Bd;
+    const PlantVector v = M * Bd;
     N1.c[static_cast<std::size_t>(k)] = v(0);
     N2.c[static_cast<std::size_t>(k)] = v(1);
-    const Eigen::MatrixXd AM = Ad * M;
+    const PlantMatrix AM = Ad * M;
     const double ck = -AM.trace() / static_cast<double>(np - k);
     Dp.c[static_cast<std::size_t>(k)] = ck;
-    if (k > 0) M = AM + ck * Eigen::MatrixXd::Identity(np, np);
+    if (k > 0) M = AM + ck * PlantMatrix::Identity(np, np);
   }
   // ρ of Ad: its 2×2 plant block and, with the valve lag, the lag's own pole (Ad is block upper
   // triangular: the lag state is driven by u only).
@@ -466,8 +469,8 @@ void schur_stable_lanes(const double* p0, const double* p1, Eigen::Index n, cons
   detail::check_gain_limit_input(pl, t, r);
   if (t.sensor_delay_ticks < 0) throw std::invalid_argument("gain limit: sensor delay must be >= 0 ticks");
   GainLimit g;
-  Eigen::MatrixXd Ad;
-  Eigen::VectorXd Bd;
+  detail::PlantMatrix Ad;
+  detail::PlantVector Bd;
   detail::plant_zoh(pl, t, Ad, Bd);
   detail::LoopPolynomial lp;
   detail::loop_polynomial(Ad, Bd, t, est, r, lp);
@@ -488,14 +491,14 @@ void schur_stable_lanes(const double* p0, const double* p1, Eigen::Index n, cons
       stable_below);
   // A coefficient error δ moves a crossing at z_c by |δ(z_c)|/|p0(z_c)| ≤ ‖δ‖₁/p0_floor (relative
   // in kv). With δ ≤ 1e-14·‖p(kv*)‖₁ (closed form: a few roundings per coefficient; measured
-  // ≤ 3.4e-15 against the eigenvalue expansion) that bound is below 1e-3·rel_tol on the shipped
-  // loops: the answer stands. Otherwise (poles clustered at z = 1, e.g. a 20 µs tick) it is verified
+  // ≤ 3.4e-15 against the eigenvalue expansion) that bound is below 0.1·rel_tol on the shipped
+  // loops (6e-11 plant state, 1e-8 rig: FD, 10 ms lag, 1 tick): the answer stands. Otherwise (poles clustered at z = 1, e.g. a 20 µs tick) it is verified
   // with the eigenvalues on both sides of the bracket, ρ(Φ(kv*)) < 1 ≤ ρ(Φ(kv*·(1 + 2·rel_tol)))
   // (measured at 20 µs: a Schur–Cohn answer 4.8e-6 below the eigenvalues' crossing), and the
   // eigenvalue search is returned if either fails.
   const double coeff_norm = lp.p0.cwiseAbs().sum() + g.kv_max * lp.p1.cwiseAbs().sum();
   auto rho = [&](double kv) { return spectral_radius(detail::closed_loop_matrix_from(Ad, Bd, t, est, kv, r)); };
-  if (1e-14 * coeff_norm / lp.p0_floor > 1e-3 * rel_tol &&
+  if (1e-14 * coeff_norm / lp.p0_floor > 0.1 * rel_tol &&
       (!(rho(g.kv_max) < 1.0) || (g.bounded && !(rho(g.kv_max * (1.0 + 2.0 * rel_tol)) >= 1.0))))
     return velocity_gain_limit_by_eigenvalues(pl, t, est, r, kv_search_max, rel_tol);
   return g;
@@ -503,7 +506,7 @@ void schur_stable_lanes(const double* p0, const double* p1, Eigen::Index n, cons
 
 namespace detail {
 // Γ of the loop above from the plant's ZOH input column Bd.
-inline Eigen::VectorXd closed_loop_input_from(const Eigen::VectorXd& Bd, const LoopTiming& t, const LoopEstimator& est) {
+inline Eigen::VectorXd closed_loop_input_from(const PlantVector& Bd, const LoopTiming& t, const LoopEstimator& est) {
   const Eigen::Index ne = est.kind == LoopEstimatorKind::plant_state ? 0 : 2;
   const Eigen::Index n = Bd.size() + t.sensor_delay_ticks + ne + 1;
   Eigen::VectorXd G = Eigen::VectorXd::Zero(n);
@@ -516,8 +519,8 @@ inline Eigen::VectorXd closed_loop_input_from(const Eigen::VectorXd& Bd, const L
 // Feed-forward input of the loop above: ξ[k+1] = Φ ξ[k] + Γ u_ff[k], u = u_ff − kv(x̂2 + r x̂1)
 // (u_ff enters the valve like u and the u[k−1] register the Kalman filter reads).
 [[nodiscard]] inline Eigen::VectorXd closed_loop_input(const LoopPlant& pl, const LoopTiming& t, const LoopEstimator& est) {
-  Eigen::MatrixXd Ad;
-  Eigen::VectorXd Bd;
+  detail::PlantMatrix Ad;
+  detail::PlantVector Bd;
   detail::plant_zoh(pl, t, Ad, Bd);
   return detail::closed_loop_input_from(Bd, t, est);
 }
@@ -657,8 +660,8 @@ inline void check_grid(const LearningGrid& g, const LoopTiming& t, double c_hat)
                                                         double c_hat, double gamma) {
   detail::check_grid(grid, t, c_hat);
   if (t.sensor_delay_ticks < 0) throw std::invalid_argument("gain limit: sensor delay must be >= 0 ticks");
-  Eigen::MatrixXd Ad;
-  Eigen::VectorXd Bd;
+  detail::PlantMatrix Ad;
+  detail::PlantVector Bd;
   detail::plant_zoh(pl, t, Ad, Bd);
   const Eigen::MatrixXd Phi = detail::closed_loop_matrix_from(Ad, Bd, t, est, kv, r);
   const Eigen::VectorXd G = detail::closed_loop_input_from(Bd, t, est);

@@ -283,8 +283,8 @@ TEST(GainLimit, ModalLearningCheckEqualsTheLuForm) {
 // p0_floor = Π(1 − |μ_i|) is a lower bound of |p0| on the unit circle (4096 points).
 TEST(GainLimit, ClosedFormPolynomialEqualsTheEigenvalueExpansion) {
   for (const LoopCase& c : loop_cases()) {
-    Eigen::MatrixXd Ad;
-    Eigen::VectorXd Bd;
+    pc::detail::PlantMatrix Ad;
+    pc::detail::PlantVector Bd;
     pc::detail::plant_zoh(c.pl, c.t, Ad, Bd);
     pc::detail::LoopPolynomial lp;
     pc::detail::loop_polynomial(Ad, Bd, c.t, c.e, c.r, lp);
@@ -315,8 +315,8 @@ TEST(GainLimit, ClosedFormPolynomialEqualsTheEigenvalueExpansion) {
 // 0.99·p0_floor/Σ|p1_i| vs testing every scan point; the skipped range is stable by eigenvalues.
 TEST(GainLimit, BatchedSearchAndRoucheSkipChangeNoBit) {
   for (const LoopCase& c : loop_cases()) {
-    Eigen::MatrixXd Ad;
-    Eigen::VectorXd Bd;
+    pc::detail::PlantMatrix Ad;
+    pc::detail::PlantVector Bd;
     pc::detail::plant_zoh(c.pl, c.t, Ad, Bd);
     pc::detail::LoopPolynomial lp;
     pc::detail::loop_polynomial(Ad, Bd, c.t, c.e, c.r, lp);
