@@ -276,6 +276,17 @@ TEST(GainLimit, ModalLearningCheckEqualsTheLuForm) {
   }
 }
 
+namespace {
+pc::detail::LoopPolynomial loop_polynomial(const LoopCase& c) {
+  pc::detail::PlantMatrix Ad;
+  pc::detail::PlantVector Bd;
+  pc::detail::plant_zoh(c.pl, c.t, Ad, Bd);
+  pc::detail::LoopPolynomial lp;
+  pc::detail::loop_polynomial(Ad, Bd, c.t, c.e, c.r, lp);
+  return lp;
+}
+}  // namespace
+
 // det(zI − Φ(kv)) = p0 + kv·p1 in closed form (detail::loop_polynomial) against the expansion of
 // Φ(kv)'s eigenvalues (balanced QR), on the 72 loops at kv = 0, a low gain, loop gain 0.5 and kv*:
 // equal to 1e-12 of the largest coefficient (measured ≤ 3.4e-15; the eigenvalue expansion carries
@@ -283,11 +294,7 @@ TEST(GainLimit, ModalLearningCheckEqualsTheLuForm) {
 // p0_floor = Π(1 − |μ_i|) is a lower bound of |p0| on the unit circle (4096 points).
 TEST(GainLimit, ClosedFormPolynomialEqualsTheEigenvalueExpansion) {
   for (const LoopCase& c : loop_cases()) {
-    pc::detail::PlantMatrix Ad;
-    pc::detail::PlantVector Bd;
-    pc::detail::plant_zoh(c.pl, c.t, Ad, Bd);
-    pc::detail::LoopPolynomial lp;
-    pc::detail::loop_polynomial(Ad, Bd, c.t, c.e, c.r, lp);
+    const pc::detail::LoopPolynomial lp = loop_polynomial(c);
     double rho0 = 0.0;
     (void)pc::detail::characteristic_polynomial(pc::closed_loop_matrix(c.pl, c.t, c.e, 0.0, c.r), &rho0);
     ASSERT_NEAR(lp.rho_at_zero, rho0, 1e-12);
@@ -315,11 +322,7 @@ TEST(GainLimit, ClosedFormPolynomialEqualsTheEigenvalueExpansion) {
 // 0.99·p0_floor/Σ|p1_i| vs testing every scan point; the skipped range is stable by eigenvalues.
 TEST(GainLimit, BatchedSearchAndRoucheSkipChangeNoBit) {
   for (const LoopCase& c : loop_cases()) {
-    pc::detail::PlantMatrix Ad;
-    pc::detail::PlantVector Bd;
-    pc::detail::plant_zoh(c.pl, c.t, Ad, Bd);
-    pc::detail::LoopPolynomial lp;
-    pc::detail::loop_polynomial(Ad, Bd, c.t, c.e, c.r, lp);
+    const pc::detail::LoopPolynomial lp = loop_polynomial(c);
     const Eigen::Index n = lp.p0.size() - 1;
     Eigen::VectorXd a(n + 1), w(n + 1), buf(8 * (n + 1));
     const double lo = 1e-6 / (c.pl.c * c.t.dt_s), below = 0.99 * lp.p0_floor / lp.p1.cwiseAbs().sum();
