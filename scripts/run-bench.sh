@@ -56,6 +56,7 @@ for l in t["laws"]:
 for b in json.loads((out / "study.json").read_text())["benchmarks"]:
     if b["name"].endswith("_median"):
         print(f"   {b['name']:28s} {b['real_time']:8.1f} ms  {b['realtime_x']:8.0f}x real time")
-best = max(b["realtime_x"] for b in json.loads((out / "study.json").read_text())["benchmarks"] if b["name"].endswith("_median"))
-print("target 20-trial study >= 5000x real time:", "HOLDS" if best >= 5000 else "MISSED", "(best law; per law above)")
+slow = [b["name"].split("/")[1] for b in json.loads((out / "study.json").read_text())["benchmarks"]
+        if b["name"].endswith("_median") and b["realtime_x"] < 5000]
+print("target 20-trial study >= 5000x real time (every law):", "HOLDS" if not slow else "MISSED by " + ", ".join(slow))
 PYEOF
