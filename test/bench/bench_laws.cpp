@@ -15,6 +15,7 @@
 #include "pmilc/core/discretize.hpp"
 #include "pmilc/core/estimator.hpp"
 #include "pmilc/core/gain_limit.hpp"
+#include "pmilc/core/learning_limit.hpp"
 #include "pmilc/core/lifted_reference.hpp"
 #include "pmilc/core/q_filter_rows.hpp"
 #include "pmilc/core/rcilc_sampled.hpp"

@@ -37,6 +37,7 @@
 #include "pmilc/core/barrier_cos.hpp"
 #include "pmilc/core/controller.hpp"
 #include "pmilc/core/gain_limit.hpp"
+#include "pmilc/core/learning_limit.hpp"
 #include "pmilc/core/model_inverse.hpp"
 #include "pmilc/core/q_filter_rows.hpp"
 #include "pmilc/core/rcilc.hpp"

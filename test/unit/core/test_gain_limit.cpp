@@ -10,6 +10,7 @@
 #include "pmilc/core/estimator.hpp"
 #include "pmilc/core/discretize.hpp"
 #include "pmilc/core/gain_limit.hpp"
+#include "pmilc/core/learning_limit.hpp"
 
 namespace pc = pmilc::core;
 
