@@ -47,10 +47,17 @@ check(len(rep) >= 0.8 * GAP_TICKS, f"the log holds the link gaps: {len(rep)} rep
 check(rc == 0 and res.get("status") == "identical" and res.get("ticks") == TRIALS * N,
       f"--verify bit-identical over all {TRIALS * N} ticks of the hw run (got rc {rc}, {res.get('status')}, "
       f"{res.get('ticks')} ticks)")
-if rep and rc == 0:
-    # The first repeated sample logged as a new one (what update() assumed): found at that tick.
-    t0, k0 = rep[0]
-    seq = next(m.sample_sequence for m in ms if (m.trial, m.k) == (t0, k0))
+# A repeat only changes the estimate when logged as new if the held velocity is not 0 (FD: raw = 0
+# vs hold): trial 1 of this case runs at u = 0 on a still muscle (x2 = 0 exactly), and a thread stall
+# there can repeat a sample too (CI, 2026-12-14: trial 1 k 452), so the falsified tick is the first
+# repeat with x̂2 ≠ 0 (the injected gaps fall in trials 2-5, where the muscle moves).
+at = {(m.trial, m.k): m for m in ms}
+moving = [tk for tk in rep if at[tk].x2 != 0.0]
+check(bool(moving), f"a repeated sample while the muscle moves ({len(moving)} of {len(rep)})")
+if moving and rc == 0:
+    # That repeated sample logged as a new one (what update() assumed): found at that tick.
+    t0, k0 = moving[0]
+    seq = at[(t0, k0)].sample_sequence
     bad = os.path.join(work, "hw-seq.lcmlog")
     rewrite(log, bad, patch_state(pmilc_state_t, (t0, k0), sample_sequence=seq + 1))
     rc, out, err, res = verify(C, replay, work, bad)
