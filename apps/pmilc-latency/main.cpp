@@ -186,7 +186,7 @@ int main(int argc, char** argv) {
     });
   }
 
-  const auto period_ns = static_cast<std::int64_t>(std::llround(s.controller.dt_s * 1e9));
+  const std::int64_t period_ns = s.period_ns();
   const auto capacity = static_cast<std::size_t>(duration_s * 1e9 / static_cast<double>(period_ns)) + 1000;
   pmilc::latency::TickSamples samples(capacity, period_ns, &backend);
 

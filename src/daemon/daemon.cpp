@@ -151,7 +151,7 @@ int run(const RunOptions& o) {
   ls.publisher = b.pub.get();
   ls.reference = s.sampled_reference();
   ls.p0_Pa = s.plant.P0_Pa;
-  ls.period_ns = static_cast<std::int64_t>(std::llround(s.controller.dt_s * 1e9));
+  ls.period_ns = s.period_ns();
   ls.learned_trial = mem.learned_trial;
   ls.first_trial = mem.learned_trial + 1;
   ls.max_trials = c.daemon.trials;

@@ -95,7 +95,7 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
 
   const core::ReferenceTrajectory ref = s.sampled_reference();
   const double P0 = s.plant.P0_Pa;
-  const std::int64_t period_ns = std::llround(s.controller.dt_s * 1e9);  // as daemon.cpp's LoopSetup
+  const std::int64_t period_ns = s.period_ns();  // as daemon.cpp's LoopSetup
   VerifyResult r;
   r.first_trial = r.last_trial = first;
   FileCloser csv;

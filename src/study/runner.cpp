@@ -51,7 +51,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
                          s.controller.kind == core::ControllerKind::rcilc_paper;
   const double inv_kb1 = 1.0 / rc.kb1_m;  // [1/m] (kb1 > 0: validated config)
   core::CefMonitor cef(rc.kb1_m, rc.kb2_mps, rc.p > 0 ? rc.p : 1.0, rc.q > 0 ? rc.q : 1.0);
-  const auto tick_ns = static_cast<std::int64_t>(std::llround(dt * 1e9));
+  const std::int64_t tick_ns = s.period_ns();
   std::int64_t now_ns = 0;
   hal::SensorSample sample;
   if (est) {
@@ -99,8 +99,8 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
       if (P_cmd < s.valve.min_Pa || P_cmd > s.valve.max_Pa) ++saturated;
       (void)plant.write(now_ns, hal::ValveCommand{P_cmd, true});
       now_ns += tick_ns;
-      const sim::TrueState after = plant.true_state();
-      state = after;  // the start of tick k + 1 (end_trial() does not touch the plant)
+      state = plant.true_state();  // after tick k = the start of tick k + 1 (end_trial() does not touch the plant)
+      const sim::TrueState& after = state;
 
       // Metrics on the true state at tick k (the one the law acted on).
       const double z1 = ts.x_m - ref[k].x1;

@@ -4,6 +4,7 @@
 // from it (see src/study/).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -158,6 +159,9 @@ struct Scenario {
   std::vector<FaultSpec> faults;
 
   [[nodiscard]] std::size_t ticks_per_trial() const { return core::ticks_per_trial(reference.T_s, controller.dt_s); }
+  // The controller tick in whole ns: one rounding for the daemon, the study runner, pmilc-latency and
+  // pmilc-replay (whose gap limit must equal the daemon's).
+  [[nodiscard]] std::int64_t period_ns() const { return static_cast<std::int64_t>(std::llround(controller.dt_s * 1e9)); }
   // The reference sampled at the controller tick.
   [[nodiscard]] core::ReferenceTrajectory sampled_reference() const;
   [[nodiscard]] core::ReferenceTrajectory sampled_reference(double dt_s) const;
