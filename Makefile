@@ -35,7 +35,9 @@ configure: setup $(BUILD)/build.ninja
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
-run: build
+# run builds only its own targets (pmilc_run: the daemon and what it links), not every test.
+run: configure
+	cmake --build $(BUILD) -j $(JOBS) --target pmilc_run
 	scripts/run-main.sh $(BUILD)
 
 test: build

@@ -7,3 +7,12 @@ foreach(d pmilc-sim pmilcd pmilc-replay pmilc-latency)
     add_subdirectory(${d})
   endif()
 endforeach()
+
+# pmilc_run: only what `make run` runs (scripts/run-main.sh): the daemon with its libraries and
+# generated LCM types (C++ and Python, through its dependencies), or pmilc-sim where the daemon
+# cannot be built (no lcm). `make test` still builds everything.
+if(TARGET pmilcd)
+  add_custom_target(pmilc_run DEPENDS pmilcd)
+else()
+  add_custom_target(pmilc_run DEPENDS pmilc-sim)
+endif()
