@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
                "trial after trial; publishes LCM telemetry; persists the learned buffers. Stops on SIGINT/SIGTERM\n"
                "(safe pressure, buffers saved, summary line, exit 0) or after --trials N."};
   pmilc::daemon::RunOptions o;
-  std::string backend, state_dir, url;
+  std::string backend, state_dir, url, link;
   long long trials = -1;
   int cpu = -2, priority = -1;
   app.add_option("--config", o.config_path, "daemon TOML file (configs/default.toml)")->required();
@@ -33,6 +33,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0LL, 1000000000LL));
   app.add_option("--state-dir", state_dir, "directory of the state file (overrides persistence.dir)");
   app.add_option("--lcm-url", url, "LCM URL (overrides telemetry.url), e.g. udpm://239.255.76.67:7667?ttl=0");
+  app.add_option("--link", link,
+                 "hw backend on this link (overrides backend.hw.link, implies --backend hw): "
+                 "unix:/path (pmilc-rig), socketcan:IF or lcm");
   app.add_flag("--fresh", o.fresh, "ignore any state file and learn from zero (a corrupted one is kept as *.corrupt-<time>)");
   app.add_flag("--realtime", o.realtime, "mlockall + SCHED_FIFO (+ --cpu): enforced unless realtime.policy = \"ignore\"");
   app.add_option("--cpu", cpu, "pin the RT thread to this CPU (with --realtime)")->check(CLI::Range(-1, 1023));
@@ -44,6 +47,7 @@ int main(int argc, char** argv) {
   if (trials >= 0) o.trials = trials;
   if (!state_dir.empty()) o.state_dir = state_dir;
   if (!url.empty()) o.lcm_url = url;
+  if (app.count("--link") > 0) o.link = link;  // an empty spec is refused by the daemon (exit 2)
   if (cpu != -2) o.cpu = cpu;
   if (priority != -1) o.priority = priority;
 

@@ -43,6 +43,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+from .link_spec import LinkSpecError, parse_link
 from .io_codec import (NODE_HEARTBEAT, SENSOR, VALVE_SETPOINT, FrameError, IoCodec, SequenceTracker,
                        crc8_sae_j1850)
 from .pm_plant import PmParams, PmPlant
@@ -258,17 +259,22 @@ class IoNode:
 
 # --- links -------------------------------------------------------------------------------------
 class CanLink:
-    """python-can, any interface: "pmilc_unix:/path" (listens), "socketcan:vcan0", "virtual:x"."""
+    """python-can: "unix:/path" (the AF_UNIX seqpacket test link; listens), "socketcan:vcan0",
+    or any python-can "INTERFACE:CHANNEL" (e.g. "virtual:x"); link_spec.py."""
 
     def __init__(self, spec: str):
         import can
 
-        interface, _, channel = spec.partition(":")
-        if not interface or not channel:
-            raise ValueError(f"--can {spec!r}: expected INTERFACE:CHANNEL, e.g. pmilc_unix:/tmp/rig.sock or socketcan:vcan0")
+        ls = parse_link(spec, allow_python_can=True)
+        if ls.kind == "lcm":
+            raise LinkSpecError(f"link {spec!r}: lcm is not a CAN link (use --link lcm)")
+        interface = {"unix": "pmilc_unix", "socketcan": "socketcan"}.get(ls.kind, ls.interface)
         kwargs = {"listen": True} if interface == "pmilc_unix" else {}
         self.can = can
-        self.bus = can.Bus(interface=interface, channel=channel, **kwargs)
+        try:
+            self.bus = can.Bus(interface=interface, channel=ls.channel, **kwargs)
+        except (can.CanError, OSError, ImportError, ValueError) as e:  # unknown interface, no such device, …
+            raise LinkSpecError(f"link {spec!r}: {e}") from None
         self.ever_connected = False
 
     @property
@@ -372,14 +378,17 @@ def build_parser() -> argparse.ArgumentParser:
         description="Play the pmilc rig's I/O node (docs/pmilc_io.dbc) with a simulated pneumatic muscle.",
         epilog="Faults" + __doc__.split("Faults", 1)[1] + """
 examples:
-  pmilc-rig --can pmilc_unix:/tmp/pmilc-rig.sock                     # the daemon: link = "unix:/tmp/pmilc-rig.sock"
-  pmilc-rig --can socketcan:vcan0 --noise-counts 2 --valve-tau-ms 5
-  pmilc-rig --lcm udpm://239.255.76.67:7667?ttl=0 --fault heartbeat-stop@3
-  pmilc-rig --can pmilc_unix:/tmp/r.sock --fault drop@1.0+0.2 --fault corrupt@2.0+0.01 --duration 5
+  pmilc-rig --link unix:/tmp/pmilc-rig.sock       # then: pmilcd --config configs/rig-hw.toml --link unix:/tmp/pmilc-rig.sock
+  pmilc-rig --link socketcan:vcan0 --noise-counts 2 --valve-tau-ms 5
+  pmilc-rig --link lcm --lcm-url 'udpm://239.255.76.67:7667?ttl=0' --fault heartbeat-stop@3
+  pmilc-rig --link unix:/tmp/r.sock --fault drop@1.0+0.2 --fault corrupt@2.0+0.01 --duration 5
 """)
     link = p.add_mutually_exclusive_group(required=True)
-    link.add_argument("--can", metavar="INTERFACE:CHANNEL", help="python-can link (pmilc_unix listens on the path)")
-    link.add_argument("--lcm", metavar="URL", help="LCM link (needs the generated pmilc_io package on PYTHONPATH)")
+    link.add_argument("--link", metavar="SPEC", help="unix:/path (listens), socketcan:IF or lcm (pmilcd's syntax)")
+    link.add_argument("--can", metavar="INTERFACE:CHANNEL",
+                      help="python-can link: unix:/path (or the old pmilc_unix:/path), socketcan:IF, virtual:x, …")
+    link.add_argument("--lcm", metavar="URL", help="LCM link on URL (= --link lcm --lcm-url URL)")
+    p.add_argument("--lcm-url", default="udpm://239.255.76.67:7667?ttl=0", help="URL of --link lcm")
     p.add_argument("--lcm-setpoint-channel", default="PMILC_IO_SETPOINT")
     p.add_argument("--lcm-sensor-channel", default="PMILC_IO_SENSOR")
     p.add_argument("--lcm-heartbeat-channel", default="PMILC_IO_HEARTBEAT")
@@ -420,6 +429,16 @@ def make_node(a: argparse.Namespace) -> IoNode:
     return IoNode(plant, s, [parse_fault(f) for f in a.fault])
 
 
+def open_link(a: argparse.Namespace, codec: IoCodec):
+    """--link SPEC / --can SPEC / --lcm URL → the link; LinkSpecError (one line) if unusable."""
+    if a.link is not None and parse_link(a.link).kind != "lcm":
+        return CanLink(a.link)
+    if a.can is not None:
+        return CanLink(a.can)
+    url = a.lcm if a.lcm is not None else a.lcm_url
+    return LcmLink(url, a.lcm_setpoint_channel, a.lcm_sensor_channel, a.lcm_heartbeat_channel, codec)
+
+
 def _stdin_commands(node: IoNode) -> None:
     for line in sys.stdin:
         parts = line.split()
@@ -441,12 +460,11 @@ def run(a: argparse.Namespace) -> int:
     stop = threading.Event()  # SIGTERM: leave the loop at the next tick and shut the link down cleanly
     signal.signal(signal.SIGTERM, lambda _signum, _frame: stop.set())
     node = make_node(a)
-    link = CanLink(a.can) if a.can else LcmLink(a.lcm, a.lcm_setpoint_channel, a.lcm_sensor_channel,
-                                                 a.lcm_heartbeat_channel, node.codec)
+    link = open_link(a, node.codec)
     if a.stdin_commands:
         threading.Thread(target=_stdin_commands, args=(node,), daemon=True).start()
     if not a.quiet:
-        print(f"pmilc-rig: node on {a.can or a.lcm} at {a.rate_hz:g} Hz", file=sys.stderr, flush=True)
+        print(f"pmilc-rig: node on {a.link or a.can or a.lcm} at {a.rate_hz:g} Hz", file=sys.stderr, flush=True)
     period = 1.0 / a.rate_hz
     t_start = time.monotonic()
     next_t = t_start
@@ -487,9 +505,9 @@ def main(argv: list[str] | None = None) -> int:
     a = parser.parse_args(argv)
     try:
         return run(a)
-    except ValueError as e:
-        parser.error(str(e))
-    return 2
+    except ValueError as e:  # a bad link spec or --fault: one line, exit 2 (argparse's own errors too)
+        print(f"pmilc-rig: error: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -44,11 +44,16 @@ Built build(const RunOptions& o) {
   if (o.trials) c.daemon.trials = *o.trials;
   if (o.state_dir) c.persistence.dir = *o.state_dir;
   if (o.lcm_url) c.telemetry.url = *o.lcm_url;
+  if (o.link) {  // --link: the hw backend on this link; a config without [backend.hw] takes its defaults
+    if (const std::string p = hw::link_problem(*o.link); !p.empty()) throw StartupError("pmilcd: --link: " + p);
+    c.backend = BackendKind::hw;
+    c.hw.transport.link = *o.link;
+  }
   if (o.realtime) c.realtime.enabled = true;
   if (o.cpu) c.realtime.cpu = *o.cpu;
   if (o.priority) c.realtime.priority = *o.priority;
   if (c.backend == BackendKind::hw) {
-    if (!c.has_hw_section)
+    if (!c.has_hw_section && !o.link)
       throw StartupError("pmilcd: hw backend: " + c.source_file + " has no [backend.hw] section (link, calibration; docs/hardware.md)");
     if (const std::string p = hw_backend_problem(c); !p.empty()) throw StartupError("pmilcd: hw backend: " + p);
   }

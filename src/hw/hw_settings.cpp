@@ -16,10 +16,13 @@ std::string validate(const HwSettings& s) {
   if (s.wait_timeout_ns < 0 || s.max_sample_age_ns <= 0 || s.heartbeat_timeout_ns <= 0 || s.startup_timeout_ns <= 0)
     return "timeouts: wait_timeout ≥ 0, max_sample_age, heartbeat_timeout and startup_timeout > 0";
   if (s.max_frames_per_read == 0) return "max_frames_per_read must be ≥ 1";
-  const std::string& l = s.transport.link;
-  if (!(l.rfind("socketcan:", 0) == 0 && l.size() > 10) && !(l.rfind("unix:", 0) == 0 && l.size() > 5) && l != "lcm")
-    return "link \"" + l + "\": expected socketcan:<ifname>, unix:<path> or lcm";
-  return {};
+  return link_problem(s.transport.link);
+}
+
+std::string link_problem(const std::string& l) {
+  if ((l.rfind("socketcan:", 0) == 0 && l.size() > 10) || (l.rfind("unix:", 0) == 0 && l.size() > 5) || l == "lcm")
+    return {};
+  return "link \"" + l + "\": expected unix:<path>, socketcan:<ifname> or lcm";
 }
 
 namespace {
@@ -31,11 +34,7 @@ HwSettings parse_hw_section(const config::TableReader& t) {
   using config::Range;
   HwSettings s;
   s.transport.link = t.string("link", s.transport.link);
-  {
-    const std::string& l = s.transport.link;
-    if (!(l.rfind("socketcan:", 0) == 0 && l.size() > 10) && !(l.rfind("unix:", 0) == 0 && l.size() > 5) && l != "lcm")
-      t.fail("link", "\"socketcan:<ifname>\", \"unix:<path>\" or \"lcm\"");
-  }
+  if (!link_problem(s.transport.link).empty()) t.fail("link", "\"unix:<path>\", \"socketcan:<ifname>\" or \"lcm\"");
   s.transport.connect_timeout_s = t.number("connect_timeout_s", s.transport.connect_timeout_s, Range::non_negative(), "s");
   s.transport.lcm.url = t.string("lcm_url", s.transport.lcm.url);
   s.transport.lcm.setpoint = t.string("lcm_setpoint_channel", s.transport.lcm.setpoint);

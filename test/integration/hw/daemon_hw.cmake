@@ -26,3 +26,13 @@ foreach(case reject duplicate reorder_burst reorder_long lcm_garbage)
   set_tests_properties(pmilcd_hw_fault_${case} PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
     ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${PMILC_LCM_PYTHON_DIR}:${PMILC_IO_LCM_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
 endforeach()
+# One link syntax (issue 18): pmilcd --link / pmilc-rig --link, bad specs and a 2-trial unix-link run
+# (telemetry on memq://: no network, no namespace needed).
+foreach(case bad run)
+  add_test(NAME pmilcd_link_${case}
+           COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/link_cli_cases.py ${case} $<TARGET_FILE:pmilcd> ${PMILC_PYTHON}
+                   ${CMAKE_CURRENT_LIST_DIR}/daemon-hw.toml ${CMAKE_CURRENT_BINARY_DIR}/work/link_${case})
+  set_tests_properties(pmilcd_link_${case} PROPERTIES TIMEOUT 60
+    ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
+endforeach()
+set_tests_properties(pmilcd_link_run PROPERTIES RUN_SERIAL TRUE)

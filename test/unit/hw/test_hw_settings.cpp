@@ -97,3 +97,13 @@ TEST(HwSettings, BadValuesGiveOneLineErrors) {
     EXPECT_EQ(e.find('\n'), std::string::npos) << "one line: " << e;
   }
 }
+
+// The one link syntax, shared with pmilc-rig (python/pmilc_tools/link_spec.py, test_link_spec.py).
+TEST(HwSettings, LinkSyntaxIsUnixSocketcanOrLcm) {
+  for (const char* ok : {"unix:/tmp/r.sock", "socketcan:vcan0", "lcm"}) EXPECT_EQ(hw::link_problem(ok), "") << ok;
+  for (const char* bad : {"", "can0", "unix:", "socketcan:", "lcm:", "pmilc_unix:/tmp/r.sock", "tcp:x"}) {
+    const std::string e = hw::link_problem(bad);
+    EXPECT_NE(e.find("expected unix:<path>, socketcan:<ifname> or lcm"), std::string::npos) << bad << " -> " << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos);
+  }
+}

@@ -23,6 +23,7 @@ struct RunOptions {
   std::optional<std::int64_t> trials;   // 0 = until a signal
   std::optional<std::string> state_dir;
   std::optional<std::string> lcm_url;
+  std::optional<std::string> link;      // hw link spec (hw::link_problem); selects the hw backend
   bool fresh = false;
   bool realtime = false;
   std::optional<int> cpu;

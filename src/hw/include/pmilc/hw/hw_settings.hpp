@@ -42,6 +42,10 @@ struct HwSettings {
 // Empty when usable, else one line.
 [[nodiscard]] std::string validate(const HwSettings& s);
 
+// The one link syntax of pmilcd ([backend.hw] link, --link) and pmilc-rig (--link, --can):
+// "unix:<path>" | "socketcan:<ifname>" | "lcm". Empty when well-formed, else one line.
+[[nodiscard]] std::string link_problem(const std::string& spec);
+
 // Reads a [backend.hw] table with the strict reader (unknown keys are the caller's finish()).
 // Keys (all optional; defaults as HwSettings):
 //   link = "unix:/path" | "socketcan:can0" | "lcm";  connect_timeout_s
