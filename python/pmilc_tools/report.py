@@ -2,8 +2,8 @@
 
 Streams the log once with lcm.EventLog (bounded memory: per-trial aggregates, fixed-bin
 histograms, and the per-tick signals of the chosen trials only), then writes PNG figures,
-CSV exports and report.html / report.md. Needs the generated Python types: PYTHONPATH
-must contain <build>/python (the package pmilc_lcm). See docs/replay.md.
+CSV exports and report.html / report.md. The generated Python types (pmilc_lcm) are found in
+the build (lcm_types.py). See docs/replay.md.
 """
 from __future__ import annotations
 
@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .lcm_types import import_types
+
 LATENESS_BIN_US = 5.0       # histogram bin width [µs]
 LATENESS_BINS = 400         # 0..2 ms; later wake-ups go to the last (overflow) bin
 SIGNALS = ("k", "x_r1", "x_r2", "x1_measured", "x1", "x2", "z1", "z2", "u", "u_ilc", "u_robust",
@@ -26,12 +28,8 @@ SIGNALS = ("k", "x_r1", "x_r2", "x1_measured", "x1", "x2", "z1", "z2", "u", "u_i
 
 
 def _types():
-    try:
-        from pmilc_lcm import (pmilc_buffers_t, pmilc_config_t, pmilc_event_t, pmilc_state_t,  # noqa: F401
-                               pmilc_trial_t)
-    except ImportError as e:  # one line, as the C++ tools do
-        sys.exit(f"pmilc-report: cannot import the generated LCM types ({e}); set PYTHONPATH=<build>/python")
-    return pmilc_state_t, pmilc_trial_t, pmilc_event_t, pmilc_config_t
+    t = import_types("pmilc_lcm", "pmilc-report")
+    return t.pmilc_state_t, t.pmilc_trial_t, t.pmilc_event_t, t.pmilc_config_t
 
 
 @dataclass

@@ -43,6 +43,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+from .lcm_types import import_types
 from .link_spec import LinkSpecError, parse_link
 from .io_codec import (NODE_HEARTBEAT, SENSOR, VALVE_SETPOINT, FrameError, IoCodec, SequenceTracker,
                        crc8_sae_j1850)
@@ -305,9 +306,8 @@ class LcmLink:
 
     def __init__(self, url: str, setpoint: str, sensor: str, heartbeat: str, codec: IoCodec):
         import lcm
-        from pmilc_io import pmilc_io_heartbeat_t, pmilc_io_sensor_t, pmilc_io_setpoint_t
-
-        self.types = (pmilc_io_setpoint_t, pmilc_io_sensor_t, pmilc_io_heartbeat_t)
+        io = import_types("pmilc_io", "pmilc-rig")
+        self.types = (io.pmilc_io_setpoint_t, io.pmilc_io_sensor_t, io.pmilc_io_heartbeat_t)
         self.lc = lcm.LCM(url)
         self.codec = codec
         self.ch_sensor, self.ch_hb = sensor, heartbeat
@@ -387,7 +387,7 @@ examples:
     link.add_argument("--link", metavar="SPEC", help="unix:/path (listens), socketcan:IF or lcm (pmilcd's syntax)")
     link.add_argument("--can", metavar="INTERFACE:CHANNEL",
                       help="python-can link: unix:/path (or the old pmilc_unix:/path), socketcan:IF, virtual:x, …")
-    link.add_argument("--lcm", metavar="URL", help="LCM link on URL (= --link lcm --lcm-url URL)")
+    link.add_argument("--lcm", metavar="URL", help="LCM link on URL (= --link lcm --lcm-url URL; types from the build)")
     p.add_argument("--lcm-url", default="udpm://239.255.76.67:7667?ttl=0", help="URL of --link lcm")
     p.add_argument("--lcm-setpoint-channel", default="PMILC_IO_SETPOINT")
     p.add_argument("--lcm-sensor-channel", default="PMILC_IO_SENSOR")

@@ -1,0 +1,19 @@
+# The project against the tools its users already use (issue 18): one real pmilcd recording
+# (fixture ecosystem_log, made with scripts/lcm-record.sh in a private network namespace) read by
+# pmilc-report from a clean environment, lcm-java (the jar of every type), lcm-spy, pmilc-export.
+if(NOT TARGET pmilcd OR NOT DEFINED PMILC_LCM_PYTHON_DIR)
+  message(STATUS "ecosystem tests: skipped (need pmilcd and the generated LCM types)")
+  return()
+endif()
+execute_process(COMMAND ${PMILC_PYTHON} -c "import sysconfig; print(sysconfig.get_paths()['scripts'])"
+                OUTPUT_VARIABLE _venv_bin OUTPUT_STRIP_TRAILING_WHITESPACE)
+set(_work ${CMAKE_CURRENT_BINARY_DIR}/work)
+set(_log ${_work}/run.lcmlog)
+add_test(NAME ecosystem_record_log
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/record_log.sh $<TARGET_FILE:pmilcd> ${PROJECT_SOURCE_DIR} ${_work})
+set_tests_properties(ecosystem_record_log PROPERTIES FIXTURES_SETUP ecosystem_log TIMEOUT 60 SKIP_RETURN_CODE 77
+  RUN_SERIAL TRUE ENVIRONMENT "PMILC_PYTHON=${PMILC_PYTHON}")
+
+add_test(NAME ecosystem_report_clean_env
+         COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/report_clean_env.py ${_venv_bin} ${_log} ${_work})
+set_tests_properties(ecosystem_report_clean_env PROPERTIES FIXTURES_REQUIRED ecosystem_log TIMEOUT 120)
