@@ -36,6 +36,14 @@ add_subdirectory(sim)
 add_subdirectory(src)
 add_subdirectory(apps)
 
+# The jar of every LCM type (pmilc_lcm and pmilc_io) for lcm-spy and lcm-java (scripts/pmilc-spy.sh).
+if(lcm_FOUND)
+  include(cmake/PmilcLcmJava.cmake)
+  file(GLOB _pmilc_lcm_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/telemetry/lcmtypes/*.lcm
+       ${CMAKE_CURRENT_SOURCE_DIR}/src/hw/lcmtypes/*.lcm)
+  pmilc_lcm_java(pmilc_lcm_jar JAR ${CMAKE_BINARY_DIR}/java/pmilc_lcmtypes.jar LCM_FILES ${_pmilc_lcm_files})
+endif()
+
 if(PMILC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(test)

@@ -1,6 +1,6 @@
 # pmilc — the two commands a newcomer needs are `make run` and `make test`.
 # Everything else here is for developers.
-.PHONY: setup configure build run test bench asan sanitize fuzz clean help results
+.PHONY: setup configure build run spy test bench asan sanitize fuzz clean help results
 
 BUILD      ?= build
 BUILD_TYPE ?= Release
@@ -16,6 +16,7 @@ SAFETY     ?= 1
 
 help:
 	@echo "make run    - set up if needed, build, run the main job (simulated plant)"
+	@echo "make spy    - lcm-spy with every pmilc LCM type (the jar), on pmilcd's URL (joins make run's namespace)"
 	@echo "make test   - set up if needed, build, run every test through ctest"
 	@echo "make bench  - build and run the benchmarks (JSON in $(BUILD)/bench/)"
 	@echo "make asan   - Debug + AddressSanitizer/UBSan build and tests in build-asan/"
@@ -39,6 +40,10 @@ build: configure
 run: configure
 	cmake --build $(BUILD) -j $(JOBS) --target pmilc_run
 	scripts/run-main.sh $(BUILD)
+
+spy: configure
+	cmake --build $(BUILD) --target pmilc_lcm_jar
+	PMILC_BUILD_DIR=$(CURDIR)/$(BUILD) scripts/pmilc-spy.sh
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600

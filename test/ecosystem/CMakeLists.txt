@@ -17,3 +17,19 @@ set_tests_properties(ecosystem_record_log PROPERTIES FIXTURES_SETUP ecosystem_lo
 add_test(NAME ecosystem_report_clean_env
          COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/report_clean_env.py ${_venv_bin} ${_log} ${_work})
 set_tests_properties(ecosystem_report_clean_env PROPERTIES FIXTURES_REQUIRED ecosystem_log TIMEOUT 120)
+
+if(DEFINED PMILC_LCM_JAR AND TARGET pmilc_lcm_jar)
+  add_test(NAME ecosystem_java_decode_log
+           COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/java_decode.py ${PMILC_JAVAC} ${PMILC_JAVA}
+                   ${PMILC_LCM_CORE_JAR} ${PMILC_LCM_JAR} ${_log} ${_work})
+  set_tests_properties(ecosystem_java_decode_log PROPERTIES FIXTURES_REQUIRED ecosystem_log TIMEOUT 120
+    ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PMILC_BUILD_DIR=${CMAKE_BINARY_DIR}")
+else()
+  message(STATUS "ecosystem_java_decode_log: skipped (no JDK: no jar of the LCM types)")
+endif()
+if(DEFINED PMILC_LCM_JAR AND TARGET pmilc_lcm_jar)
+  add_test(NAME ecosystem_lcm_spy_headless
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/spy_headless.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} ${_log} ${_work})
+  set_tests_properties(ecosystem_lcm_spy_headless PROPERTIES FIXTURES_REQUIRED ecosystem_log TIMEOUT 90
+    SKIP_RETURN_CODE 77 RUN_SERIAL TRUE ENVIRONMENT "PMILC_PYTHON=${PMILC_PYTHON}")
+endif()
