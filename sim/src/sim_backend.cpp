@@ -71,7 +71,12 @@ void SimBackend::close() noexcept { lifecycle_ = hal::Lifecycle::closed; }
 
 bool SimBackend::read(std::int64_t now_ns, hal::SensorSample& out) noexcept {
   if (!plant_ || lifecycle_ == hal::Lifecycle::unconfigured || lifecycle_ == hal::Lifecycle::closed) return false;
-  if (stamp_pending_) {
+  // A sample cannot be read before it is taken. write() stamps it at the plant's model time of
+  // the sample (one tick after the write); a loop that woke earlier than that (its wake-ups jitter
+  // around the deadline) takes it at this read instead, so age = now − stamp ≥ 0 is the time the
+  // sample waited for the loop, as on the hardware backend (issue 18: it was negative in ~half
+  // of the ticks, down to −0.84 ms).
+  if (stamp_pending_ || current_.stamp_ns > now_ns) {
     current_.stamp_ns = now_ns;
     stamp_pending_ = false;
   }

@@ -16,6 +16,7 @@
 #include "pmilc/hw/hw_backend.hpp"
 #include "pmilc/sim/sim_backend.hpp"
 #include "pmilc/study/factory.hpp"
+#include "pmilc/telemetry/convert.hpp"
 #include "pmilc/telemetry/publisher.hpp"
 #include "pmilc_lcm/pmilc_config_t.hpp"
 
@@ -94,7 +95,7 @@ void publish_config_record(telemetry::Publisher& pub, const std::string& path, c
   std::ostringstream text;
   text << f.rdbuf();
   pmilc_lcm::pmilc_config_t m;
-  m.utime = runtime::monotonic_now_ns() / 1000;
+  m.utime = telemetry::epoch_now_us();
   m.log_format_version = pmilc_lcm::pmilc_config_t::LOG_FORMAT_VERSION;
   m.state_format_version = static_cast<std::int32_t>(persistence::kStateFormatVersion);
   m.settings_hash = static_cast<std::int64_t>(settings_hash(s));

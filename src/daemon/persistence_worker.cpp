@@ -96,7 +96,8 @@ void PersistenceWorker::save(std::int64_t trial) {
 void PersistenceWorker::publish(std::int64_t next_trial) {
   if (!pub_) return;
   pmilc_lcm::pmilc_buffers_t m;
-  m.utime = runtime::monotonic_now_ns() / 1000;
+  m.mono_us = runtime::monotonic_now_ns() / 1000;
+  m.utime = telemetry::epoch_us_of_mono_us(m.mono_us);
   m.trial = next_trial;
   m.format_version = static_cast<std::int32_t>(persistence::kStateFormatVersion);
   m.settings_hash = static_cast<std::int64_t>(copy_.meta.settings_hash);

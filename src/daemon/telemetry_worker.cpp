@@ -75,7 +75,8 @@ void TelemetryWorker::drain() {
     }
     if (pub_) {
       pmilc_lcm::pmilc_trial_t m;
-      m.utime = s.utime_us;
+      m.utime = telemetry::epoch_us_of_mono_us(s.utime_us);
+      m.end_mono_us = s.utime_us;
       m.trial = s.trial;
       m.n = s.n;
       m.dt = s.dt_s;

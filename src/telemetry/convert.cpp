@@ -1,10 +1,28 @@
 #include "pmilc/telemetry/convert.hpp"
 
+#include <ctime>
+
 namespace pmilc::telemetry {
+
+namespace {
+std::int64_t clock_us(clockid_t c) noexcept {
+  timespec ts{};
+  clock_gettime(c, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
+}
+}  // namespace
+
+std::int64_t epoch_now_us() noexcept { return clock_us(CLOCK_REALTIME); }
+
+std::int64_t epoch_us_of_mono_us(std::int64_t mono_us) noexcept {
+  const std::int64_t rt = clock_us(CLOCK_REALTIME);
+  return mono_us + (rt - clock_us(CLOCK_MONOTONIC));
+}
 
 pmilc_lcm::pmilc_state_t to_lcm(const runtime::TickRecord& r) {
   pmilc_lcm::pmilc_state_t m;
-  m.utime = r.utime_us;
+  m.utime = epoch_us_of_mono_us(r.utime_us);
+  m.wake_mono_us = r.utime_us;
   m.trial = r.trial;
   m.k = r.k;
   m.x_r1 = r.x_r1;
@@ -34,7 +52,7 @@ pmilc_lcm::pmilc_state_t to_lcm(const runtime::TickRecord& r) {
 
 runtime::TickRecord from_lcm(const pmilc_lcm::pmilc_state_t& m) {
   runtime::TickRecord r;
-  r.utime_us = m.utime;
+  r.utime_us = m.wake_mono_us;
   r.trial = m.trial;
   r.k = m.k;
   r.x_r1 = m.x_r1;
@@ -62,11 +80,12 @@ runtime::TickRecord from_lcm(const pmilc_lcm::pmilc_state_t& m) {
   return r;
 }
 
-pmilc_lcm::pmilc_event_t make_event(std::int64_t utime_us, std::int64_t trial, std::int32_t k, std::int8_t severity,
+pmilc_lcm::pmilc_event_t make_event(std::int64_t mono_us, std::int64_t trial, std::int32_t k, std::int8_t severity,
                                     std::int16_t reason, std::string text, const runtime::TickRecord* history,
                                     std::size_t history_size) {
   pmilc_lcm::pmilc_event_t e;
-  e.utime = utime_us;
+  e.utime = epoch_us_of_mono_us(mono_us);
+  e.mono_us = mono_us;
   e.trial = trial;
   e.k = k;
   e.severity = severity;

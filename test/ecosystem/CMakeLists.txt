@@ -33,3 +33,12 @@ if(DEFINED PMILC_LCM_JAR AND TARGET pmilc_lcm_jar)
   set_tests_properties(ecosystem_lcm_spy_headless PROPERTIES FIXTURES_REQUIRED ecosystem_log TIMEOUT 90
     SKIP_RETURN_CODE 77 RUN_SERIAL TRUE ENVIRONMENT "PMILC_PYTHON=${PMILC_PYTHON}")
 endif()
+
+add_test(NAME ecosystem_log_stamps COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/log_stamps.py ${_log})
+set_tests_properties(ecosystem_log_stamps PROPERTIES FIXTURES_REQUIRED ecosystem_log TIMEOUT 60
+  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PMILC_BUILD_DIR=${CMAKE_BINARY_DIR}")
+
+add_test(NAME ecosystem_mcap_export
+         COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/mcap_export.py ${_venv_bin} ${_log} ${_work})
+set_tests_properties(ecosystem_mcap_export PROPERTIES FIXTURES_REQUIRED ecosystem_log TIMEOUT 120
+  ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PMILC_BUILD_DIR=${CMAKE_BINARY_DIR}")

@@ -25,7 +25,7 @@ def on_state(ch, data):
         time.sleep(0.005)
         return
     m = pmilc_state_t.decode(data)
-    states.append((m.trial, m.k, m.utime))
+    states.append((m.trial, m.k, m.wake_mono_us))
 
 
 lc.subscribe("PMILC_STATE", on_state)
@@ -65,16 +65,16 @@ in_order = all((b[0], b[1]) > (a[0], a[1]) for a, b in zip(states, states[1:]))
 check(in_order, "states in (trial, k) order")
 dts = [b[2] - a[2] for a, b in zip(states, states[1:]) if b[0] == a[0] and b[1] == a[1] + 1]
 med = statistics.median(dts) if dts else 0
-# utime is the tick's wake-up [µs]: its median spacing is the period (1000 µs) up to the
+# wake_mono_us is the tick's wake-up [µs, CLOCK_MONOTONIC; utime is its Unix-epoch µs]: its median spacing is the period (1000 µs) up to the
 # wake-up jitter, which is well below 50 µs at the median on a loaded 2-core machine.
 check(abs(med - 1000) <= 50, f"median tick spacing {med} µs (configured 1000 µs)")
 # The slow subscriber cannot keep up with 1 kHz; the daemon must not notice. Bounds are
 # for a loaded, non-RT 2-core CI box (load ~5 seen): the median tick on time (p50 lateness
 # < 1 period), trial ends T apart (absolute deadlines) within +20 % for skipped deadlines,
 # and no per-tick message dropped inside the daemon (its publisher never blocked).
-ends = [s.utime for s in summaries]
+ends = [s.end_mono_us for s in summaries]
 spans = [b - a for a, b in zip(ends, ends[1:])]
-# Lower bound 0.98·T, not T: each trial's utime is a wake-up time, so two of them differ by T
+# Lower bound 0.98·T, not T: each trial's end_mono_us is a wake-up time, so two of them differ by T
 # plus the difference of their wake-up latenesses, which can be negative by some µs.
 check(all(0.98 * n * 1000 <= sp <= 1.2 * n * 1000 for sp in spans), f"trial spacing {spans} µs (T = {n * 1000} µs)")
 check(all(s.lateness_p50_ns < 1_000_000 for s in summaries),

@@ -556,7 +556,7 @@ def case_clock_jump():
           f"clock_nanosleep: {shim.get('nanosleep_monotonic')} × CLOCK_MONOTONIC, {shim.get('nanosleep_other')} × other")
     sts = sorted(bus.states(), key=lambda s: (s.trial, s.k))
     check(len(sts) >= 0.99 * 4 * N, f"{len(sts)} states of {4 * N}")
-    gaps = [b.utime - a.utime for a, b in zip(sts, sts[1:]) if (b.trial - 1) * N + b.k == (a.trial - 1) * N + a.k + 1]
+    gaps = [b.wake_mono_us - a.wake_mono_us for a, b in zip(sts, sts[1:]) if (b.trial - 1) * N + b.k == (a.trial - 1) * N + a.k + 1]
     check(max(gaps) < 50_000 and min(gaps) > 0, f"consecutive ticks {min(gaps)}..{max(gaps)} µs apart (bound 0 < Δ < 50 ms: a jump of ±1 h would show)")
     check(1.9 < wall < 8.0, f"4 trials took {wall:.1f} s of monotonic time (2 s nominal)")
     check(len(bus.trials()) == 4, "4 trial summaries")

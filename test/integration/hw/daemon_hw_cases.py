@@ -132,7 +132,7 @@ if ages:
 if link_failed:
     # A node (or host) stall longer than stale_after_s, not the daemon. Safety still checked.
     t = tripped[0]
-    after = [s for s in states if s.utime >= t.utime]
+    after = [s for s in states if s.wake_mono_us >= t.wake_mono_us]
     check(all(s.valve_pressure == SAFE_PA for s in after), "every tick after the trip commands the safe pressure")
     check(d.returncode == 0 and all(v[2] for tr, v in rows.items() if tr > t.trial), "later trials held (TRIPPED)")
     print(f"SKIP learning not judged: no new sample for > {STALE_AFTER_S} s (the link failed), sensor-stale at "
@@ -155,9 +155,9 @@ else:
           f"one trip event, reason {want}: {[(e.reason, e.text) for e in trips]}")
     check(bool(tripped) and tripped[0].trip_reason == want, "PMILC_STATE shows the trip with the same reason")
     if tripped and states:
-        t0 = states[0].utime
+        t0 = states[0].wake_mono_us
         first = tripped[0]
-        at_s = (first.utime - t0) * 1e-6
+        at_s = (first.wake_mono_us - t0) * 1e-6
         print(f"info: trip at {at_s:.3f} s after the first tick (trial {first.trial} k {first.k}), "
               f"sample age then {first.sample_age_ns * 1e-6:.1f} ms")
         if CASE == "freeze":
@@ -173,7 +173,7 @@ else:
             # [0.9 − 0.1 + 0.35 − 0.15, 0.9 + 0.35 + 0.2 s of scheduling slack] = [1.0, 1.45] s.
             lo, hi = FAULT_AT_S - 0.1 + HEARTBEAT_S - 0.15, FAULT_AT_S + HEARTBEAT_S + 0.2
             check(lo <= at_s <= hi, f"sensor-fault within heartbeat_timeout_s: {at_s:.3f} s in [{lo:.2f}, {hi:.2f}] s")
-        after = [s for s in states if s.utime >= first.utime]
+        after = [s for s in states if s.wake_mono_us >= first.wake_mono_us]
         check(all(s.valve_pressure == SAFE_PA for s in after), "every tick after the trip commands the safe pressure")
         if LINK == "lcm":
             # What the node received: 1.8e5 Pa ↔ 3000 mV on the 0-10 V ↔ 0-6 bar calibration, enabled (hold).

@@ -7,7 +7,7 @@ daemon's telemetry and, for lcm_garbage, the I/O node's LCM channels stay on its
 The emulator's fault clock starts at the first valid setpoint (in configure(); 0.1-0.3 s before
 tick 0 on the loaded box), so a fault at 1.25 s on that clock lands in trial 2 or 3: the test
 finds the trial from the fault's onset, which the emulator prints on CLOCK_MONOTONIC (the clock
-of PMILC_STATE.utime), requires it ≥ 2 (a good trial before it) and counts ticks to the trip.
+of PMILC_STATE.wake_mono_us), requires it ≥ 2 (a good trial before it) and counts ticks to the trip.
 
   reject        the node rejects every setpoint for 0.3 s (reject-setpoints: corrupted on the way,
                 bad_checksum, SETPOINT_REJECTED in the next SENSOR frame) → sensor-fault trip
@@ -179,7 +179,7 @@ trips = [e for e in events if e.severity == pmilc_event_t.SEVERITY_TRIP]
 fault_kind = FAULTS[0].split("@")[0]
 t_on = onset.get(fault_kind)
 check(t_on is not None, f"emulator reported the onset of {fault_kind}")
-fault_state = next((s for s in states if t_on is not None and s.utime * 1e-6 >= t_on), None)
+fault_state = next((s for s in states if t_on is not None and s.wake_mono_us * 1e-6 >= t_on), None)
 
 if REASON is None:
     check(not trips, f"no trip ({[(e.reason, e.text) for e in trips]})")
@@ -210,7 +210,7 @@ if REASON is None:
         # 2 node ticks + the node's Python scheduling stalls (measured max in the RESULT line; bound 20 ms).
         if t_on is not None:
             dur = float(FAULTS[0].split("+")[1])
-            window = [s.sample_age_ns for s in states if t_on <= s.utime * 1e-6 <= t_on + dur]
+            window = [s.sample_age_ns for s in states if t_on <= s.wake_mono_us * 1e-6 <= t_on + dur]
             worst = max(window, default=-1)
             print(f"info: RESULT {CASE}: {len(window)} ticks in the fault window, max sample age {worst * 1e-6:.2f} ms")
             check(len(window) >= 0.9 * dur / DT and 0 <= worst <= 20e6,
@@ -231,7 +231,7 @@ else:
         check(e.n_states > 0 and e.states[-1].k == e.k and e.states[-1].trip_reason == REASON,
               f"event carries {e.n_states} ticks of history ending at the tripping tick")
         ticks = (e.trial - fault_state.trial) * N + e.k - fault_state.k
-        late_s = first.utime * 1e-6 - t_on
+        late_s = first.wake_mono_us * 1e-6 - t_on
         print(f"info: RESULT {CASE}: reason {e.reason} {ticks} ticks ({late_s * 1e3:.1f} ms) after the fault began; "
               f"sample age then {first.sample_age_ns * 1e-6:.1f} ms")
         if CASE == "reject":
@@ -249,8 +249,8 @@ else:
             # ≈ 40 ms stall right before the onset; this VM shows host stalls of 8-250 ms, docs/performance.md).
             check(STALE_AFTER_S - 0.06 <= late_s <= STALE_AFTER_S + 0.05,
                   f"trip {late_s * 1e3:.1f} ms after the onset, in [{STALE_AFTER_S * 1e3 - 60:.0f}, {STALE_AFTER_S * 1e3 + 50:.0f}] ms")
-        after = [s for s in states if s.utime >= first.utime]
-        before = [s for s in states if s.utime < first.utime]
+        after = [s for s in states if s.wake_mono_us >= first.wake_mono_us]
+        before = [s for s in states if s.wake_mono_us < first.wake_mono_us]
         check(all(s.valve_pressure == SAFE_PA and s.supervisor_state == 1 for s in after),
               f"all {len(after)} states from the trip on: valve_pressure = {SAFE_PA:.0f} Pa, tripped")
         check(before and all(s.supervisor_state == 0 for s in before), "no trip before the fault")
@@ -273,7 +273,7 @@ else:
     if LINK == "unix" and tripped:
         # The node's own plant at the safe pressure P0 returns to x0 (equilibrium (2)) with the slow mode
         # B/K ≈ 0.41 s: from ≤ 10 mm, |x| < 10 mm·exp(−t/0.41 s) + 0.5 mm, t = time since the trip.
-        t_safe = (states[-1].utime - tripped[0].utime) * 1e-6
+        t_safe = (states[-1].wake_mono_us - tripped[0].wake_mono_us) * 1e-6
         bound = 0.010 * math.exp(-t_safe / 0.41) + 5e-4
         check(abs(states[-1].x1_measured) < bound, f"the emulated load returns to x0: x = {states[-1].x1_measured:.2e} m "
                                                    f"< {bound:.1e} m, {t_safe:.2f} s after the trip")

@@ -105,6 +105,26 @@ TEST(SimBackend, SamplesAreSequencedStampedAndStaleWhenRepeated) {
   EXPECT_EQ(s.status, hal::kSensorOk);
 }
 
+// sample_age_ns ≥ 0 (issue 18): a read before the sample's instant (write + one tick: the loop
+// woke early) takes the sample then (age 0); later reads of the same sample age from there; a
+// read after the instant ages from the instant.
+TEST(SimBackend, SampleAgeIsNeverNegative) {
+  sim::SimBackend b = configured_active(sim::SimSettings{});
+  hal::SensorSample s;
+  const std::int64_t t0 = 5'000'000'000;
+  const std::int64_t early = 300'000;  // this tick woke 0.3 ms before the last one's grid point + 1 tick
+  b.read(t0, s);
+  b.write(t0, cmd(1.8e5));
+  b.read(t0 + kTickNs - early, s);
+  EXPECT_EQ(s.age_ns, 0);
+  EXPECT_EQ(s.stamp_ns, t0 + kTickNs - early);
+  b.read(t0 + 2 * kTickNs, s);  // the same sample again (stale): aged from when it was taken
+  EXPECT_EQ(s.age_ns, kTickNs + early);
+  b.write(t0 + 2 * kTickNs, cmd(1.8e5));
+  b.read(t0 + 3 * kTickNs + 250'000, s);  // late wake-up: aged from the sample's instant
+  EXPECT_EQ(s.age_ns, 250'000);
+}
+
 // Assumption 3: the plant knows nothing of trials. Two trials of N ticks in one go equal
 // two trials with a pause between (extra reads, a 1 s gap in the caller's clock, state
 // queries) — bit for bit, noise included.

@@ -1,6 +1,7 @@
 // One tick's state as it leaves the loop: trivially copyable, fixed size, so it can go
 // through the SPSC telemetry ring and the supervisor's history ring by plain copy.
-// Field-for-field the LCM type pmilc_lcm.pmilc_state_t (see src/telemetry/lcmtypes).
+// Field-for-field the LCM type pmilc_lcm.pmilc_state_t (see src/telemetry/lcmtypes), but for its
+// Unix-epoch utime, which the non-RT publisher derives from utime_us.
 #pragma once
 
 #include <cstdint>
@@ -9,7 +10,8 @@
 namespace pmilc::runtime {
 
 struct TickRecord {
-  std::int64_t utime_us = 0;     // CLOCK_MONOTONIC at the tick's wake-up [µs]
+  std::int64_t utime_us = 0;     // CLOCK_MONOTONIC at the tick's wake-up [µs] (pmilc_state_t.wake_mono_us;
+                                 // its utime is Unix epoch, converted at publish: telemetry::to_lcm)
   std::int64_t trial = 0;        // trial index i
   std::int32_t k = 0;            // phase index 0..N−1
   double x_r1 = 0.0;             // reference position [m]
