@@ -1,7 +1,7 @@
 // pmilcd: the real-time pneumatic-muscle learning controller daemon (thin main).
 // Exit codes: see src/daemon/include/pmilc/daemon/daemon.hpp (0 ok, 2 bad input, 3 realtime refused).
 #include <CLI/CLI.hpp>
-#include <signal.h>
+#include <string.h>
 
 #include <atomic>
 #include <cstdio>
@@ -9,6 +9,7 @@
 
 #include "cli_parse.hpp"
 #include "pmilc/daemon/daemon.hpp"
+#include "stop_signals.hpp"
 
 #ifndef PMILC_VERSION_STRING
 #define PMILC_VERSION_STRING "unknown"
@@ -16,7 +17,6 @@
 
 namespace {
 std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true, std::memory_order_relaxed); }  // only sets the flag
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -31,7 +31,8 @@ int main(int argc, char** argv) {
   app.add_option("--backend", backend, "sim (simulated PM) or hw (rig)")->check(CLI::IsMember({"sim", "hw"}));
   app.add_option("--trials", trials, "stop after N trials (default: daemon.trials; 0 = until a signal)")
       ->check(CLI::Range(0LL, 1000000000LL));
-  app.add_option("--state-dir", state_dir, "directory of the state file (overrides persistence.dir)");
+  CLI::Option* state_dir_opt =
+      app.add_option("--state-dir", state_dir, "directory of the state file (overrides persistence.dir)");
   app.add_option("--lcm-url", url, "LCM URL (overrides telemetry.url), e.g. udpm://239.255.76.67:7667?ttl=0");
   app.add_flag("--fresh", o.fresh, "ignore any state file and learn from zero (a corrupted one is kept as *.corrupt-<time>)");
   app.add_flag("--realtime", o.realtime, "mlockall + SCHED_FIFO (+ --cpu): enforced unless realtime.policy = \"ignore\"");
@@ -42,19 +43,18 @@ int main(int argc, char** argv) {
   if (const auto rc = pmilc::apps::parse_cli(app, argc, argv, "pmilcd")) return *rc;
   if (!backend.empty()) o.backend = backend;
   if (trials >= 0) o.trials = trials;
-  if (!state_dir.empty()) o.state_dir = state_dir;
+  if (state_dir_opt->count() > 0) o.state_dir = state_dir;  // "" is refused, never "the config's dir"
   if (!url.empty()) o.lcm_url = url;
   if (cpu != -2) o.cpu = cpu;
   if (priority != -1) o.priority = priority;
 
-  // SIGINT/SIGTERM only set an atomic flag (async-signal-safe); the main thread polls it.
-  // Whichever thread the kernel picks, nothing is lost: the RT thread's clock_nanosleep
-  // restarts on EINTR towards the same absolute deadline.
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  // Every default-fatal signal from outside only sets an atomic flag (async-signal-safe); the
+  // main thread polls it. Whichever thread the kernel picks, nothing is lost: the RT thread's
+  // clock_nanosleep restarts on EINTR towards the same absolute deadline (stop_signals.hpp).
+  pmilcd::install_stop_signals(&g_stop);
   o.stop = &g_stop;
-  return pmilc::daemon::run(o);
+  const int rc = pmilc::daemon::run(o);
+  if (const int sig = pmilcd::stop_signal(); sig != 0)
+    std::fprintf(stderr, "pmilcd: stopped by SIG%s (%d)\n", sigabbrev_np(sig) ? sigabbrev_np(sig) : "?", sig);
+  return rc;
 }

@@ -14,6 +14,7 @@
 #include "pmilc/daemon/state_store.hpp"
 #include "pmilc/daemon/telemetry_worker.hpp"
 #include "pmilc/hw/hw_backend.hpp"
+#include "pmilc/persistence/state_dir.hpp"
 #include "pmilc/sim/sim_backend.hpp"
 #include "pmilc/study/factory.hpp"
 #include "pmilc/telemetry/publisher.hpp"
@@ -125,6 +126,16 @@ int run(const RunOptions& o) {
   DaemonConfig& c = b.cfg;
   const config::Scenario& s = c.scenario;
 
+  // The state directory: usable (a probe file of the state file's size) and ours alone for the
+  // daemon's life, checked before the state file is even read (issue 19 items 3, 7, 11).
+  persistence::StateDirLock state_lock;
+  if (const std::string why = persistence::open_state_dir(b.state_dir, c.persistence.file,
+                                                          state_file_bytes(*b.law), state_lock);
+      !why.empty()) {
+    std::fprintf(o.err, "pmilcd: %s\n", why.c_str());
+    return 2;
+  }
+
   MemoryStart mem;
   try {
     mem = prepare_memory(c, b.state_dir, o.fresh, *b.law);
@@ -233,6 +244,7 @@ int run(const RunOptions& o) {
   (void)b.backend->deactivate(nullptr);
   tele.stop_and_flush();
   if (code == 0) persist.stop_and_flush();  // a refused start (exit 3) ran no trial: it writes no state file
+  else state_lock.release_and_remove_if_created_empty();  // … and leaves no directory it made
   std::string stopped = "pmilcd stopped";
   if (const auto* hwb = dynamic_cast<const hw::HwBackend*>(b.backend.get())) {  // link counters (issue 7)
     stopped += "; " + hw::summary(hwb->counters());
@@ -254,8 +266,11 @@ int run(const RunOptions& o) {
                static_cast<unsigned long long>(loop->trip_count()), static_cast<unsigned long long>(b.pub->drops()),
                persist.file().c_str(), static_cast<long long>(persist.last_saved_trial()));
   std::fflush(o.out);
-  if (persist.save_failures() > 0) {
-    std::fprintf(o.err, "pmilcd: %llu state saves failed\n", static_cast<unsigned long long>(persist.save_failures()));
+  int status = 0;
+  if (persist.save_failures() > 0) {  // exit 4: the run learned, but the disk did not keep all of it
+    std::fprintf(o.err, "pmilcd: %llu state saves failed (exit 4)\n",
+                 static_cast<unsigned long long>(persist.save_failures()));
+    status = 4;
   }
   if (loop->skipped_snapshots() > 0) {  // never silent: these trials were learned but not written
     std::fprintf(o.err,
@@ -264,7 +279,7 @@ int run(const RunOptions& o) {
                  static_cast<unsigned long long>(loop->skipped_snapshots()),
                  static_cast<long long>(persist.last_saved_trial()));
   }
-  return 0;
+  return status;
 }
 
 }  // namespace pmilc::daemon

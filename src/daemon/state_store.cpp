@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <ctime>
+#include <limits>
 #include <system_error>
 
 #include "pmilc/core/model_inverse.hpp"
@@ -18,7 +19,46 @@ persistence::StateExpectation expectation(const config::Scenario& s, const core:
   e.dt_s = s.controller.dt_s;
   e.kind = law.kind();
   e.settings_hash = settings_hash(s);
+  e.bounds = channel_bounds(s, law);
   return e;
+}
+
+std::vector<persistence::ChannelBound> channel_bounds(const config::Scenario& s, const core::Controller& law) {
+  // What each channel of a learned trial can hold under this config (issue 19 item 4). A trial
+  // is learned only if the supervisor never tripped in it, so |x1| < ks1 and |x2| < ks2 held.
+  const double span_Pa = s.valve.max_Pa - s.valve.min_Pa;
+  const double ref1 = std::max(s.constraints.kc1_m, s.constraints.ks1_m);
+  const double ref2 = std::max(s.constraints.kc2_mps, s.constraints.ks2_mps);
+  std::vector<persistence::ChannelBound> b;
+  for (std::size_t c = 0; c < law.channel_count(); ++c) {
+    const std::string name(law.channel_name(c));
+    persistence::ChannelBound cb{name, std::numeric_limits<double>::infinity(), "finiteness only"};
+    if (name == "u_ilc") {
+      // The product law projects u_ilc into the valve range (18); the baselines' inputs act through
+      // the same valve; the paper law stores proj(u_ilc,i−1) − p·C2·z2 (projected to ±ū_ilc at use):
+      // anything beyond the valve's whole span is no input this valve was driven with.
+      cb.max_abs = std::max(span_Pa, s.controller.rcilc.u_ilc_bar_Pa);
+      cb.why = "the valve span valve.max_Pa − valve.min_Pa = " + config::format_number(span_Pa) + " Pa";
+    } else if (name == "theta_hat_1" || name == "theta_hat_2") {
+      // (16c) stores proj(θ̂_{i−1}) + q·z2·z̄·sec²(·), projected into the box θ̄ (19) at use; the
+      // stored step beyond the box is bounded by the capped gains, 10·θ̄ is the plausibility limit.
+      const double bar = name == "theta_hat_1" ? s.controller.rcilc.theta_bar1 : s.controller.rcilc.theta_bar2;
+      cb.max_abs = 10.0 * bar;
+      cb.why = "10·theta_bar (19) = " + config::format_number(10.0 * bar);
+    } else if (name == "e" || name == "z1_position") {
+      cb.max_abs = s.constraints.ks1_m + ref1;  // |x_r1 − x1| < kc1 + ks1
+      cb.why = "ks1 + max(kc1, ks1) = " + config::format_number(cb.max_abs) + " m";
+    } else if (name == "edot") {
+      cb.max_abs = s.constraints.ks2_mps + ref2;
+      cb.why = "ks2 + max(kc2, ks2) = " + config::format_number(cb.max_abs) + " m/s";
+    }
+    b.push_back(std::move(cb));
+  }
+  return b;
+}
+
+std::uint64_t state_file_bytes(const core::Controller& law) {
+  return persistence::kStateHeaderBytes + law.memory().trial_length() * law.memory().channels() * sizeof(double);
 }
 
 namespace {

@@ -11,6 +11,8 @@
 #include <cstring>
 #include <iterator>
 
+#include "pmilc/persistence/state_dir.hpp"
+
 namespace pmilc::persistence {
 namespace {
 
@@ -69,30 +71,6 @@ LoadResult fail(LoadError e, const std::filesystem::path& f, const std::string& 
   return r;
 }
 
-// The symlink on the way to dir (any component but the last, which save_state never follows) that
-// neither root nor this process's user owns, as a one-line reason; "" when there is none. Such a
-// link is another user's: it could point our writes anywhere. Root's links (/var/run -> /run) and our
-// own are the system's or the operator's choice and are followed. (The kernel's protected_symlinks
-// covers sticky world-writable directories only.)
-std::string foreign_symlink_on_path(const std::filesystem::path& dir) {
-  std::error_code ec;
-  const std::filesystem::path abs = std::filesystem::absolute(dir, ec);
-  if (ec) return {};
-  const uid_t me = ::geteuid();
-  std::filesystem::path prefix;
-  const auto n = static_cast<std::size_t>(std::distance(abs.begin(), abs.end()));
-  std::size_t i = 0;
-  for (const auto& part : abs) {
-    if (++i == n) break;  // the last component: opened with O_NOFOLLOW by save_state
-    prefix /= part;
-    struct stat st{};
-    if (::lstat(prefix.c_str(), &st) == 0 && S_ISLNK(st.st_mode) && st.st_uid != 0 && st.st_uid != me)
-      return "path component " + prefix.string() + " is a symlink owned by uid " + std::to_string(st.st_uid) +
-             " (neither root nor this user), refusing to write through it";
-  }
-  return {};
-}
-
 }  // namespace
 
 std::uint32_t kind_code(core::ControllerKind k) noexcept {
@@ -118,6 +96,8 @@ std::string_view to_string(LoadError e) noexcept {
     case LoadError::bad_length: return "bad-length";
     case LoadError::checksum: return "checksum";
     case LoadError::non_finite: return "non-finite";
+    case LoadError::out_of_bounds: return "out-of-bounds";
+    case LoadError::bad_trial_index: return "bad-trial-index";
     case LoadError::mismatch_trial_length: return "mismatch-trial-length";
     case LoadError::mismatch_channels: return "mismatch-channels";
     case LoadError::mismatch_dt: return "mismatch-dt";
@@ -157,7 +137,8 @@ std::vector<unsigned char> encode_state(const LearningState& s) {
 
 LoadResult load_state(const std::filesystem::path& file, const StateExpectation& expect) {
   Fd f;
-  f.fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: a FIFO planted under the name must not block start-up in open() (issue 19 item 11).
+  f.fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
   if (f.fd < 0) {
     const int e = errno;
     return fail(e == ENOENT ? LoadError::missing : LoadError::unreadable, file,
@@ -230,6 +211,10 @@ LoadResult load_state(const std::filesystem::path& file, const StateExpectation&
   if (hash != expect.settings_hash)
     return fail(LoadError::mismatch_settings_hash, file, "settings hash differs (file was learned under other gains/reference/constraints)");
 
+  if (const auto trial = get<std::uint64_t>(h, kOffTrial); trial > kMaxTrialIndex)
+    return fail(LoadError::bad_trial_index, file, "trial index " + std::to_string(trial) + " exceeds the limit " +
+                                                      std::to_string(kMaxTrialIndex) + " (valid checksum; rejected)");
+
   // Everything checked: now read the payload for real (size = expected N·C).
   LoadResult r;
   r.state.meta = expect;
@@ -242,12 +227,27 @@ LoadResult load_state(const std::filesystem::path& file, const StateExpectation&
   std::uint64_t sum2 = fnv1a64(h, kOffChecksum);
   sum2 = fnv1a64(reinterpret_cast<const unsigned char*>(r.state.data.data()), static_cast<std::size_t>(payload), sum2);
   if (sum2 != sum) return fail(LoadError::checksum, file, "changed while being read");
-  // The header carries no value bounds (proj/valve ranges live in the config), so only
-  // finiteness: the learning laws never store NaN/inf, a file holding one was not theirs.
+  // Finiteness first: the learning laws never store NaN/inf, a file holding one was not theirs.
   for (std::size_t i = 0; i < r.state.data.size(); ++i)
     if (!std::isfinite(r.state.data[i]))
       return fail(LoadError::non_finite, file, "non-finite value (NaN or inf) at channel " + std::to_string(i / n) +
                                                    ", phase " + std::to_string(i % n) + " (valid checksum; rejected)");
+  // Finite but beyond what the configuration lets the law store (a hand-made or foreign file):
+  // applied, it would drive the valve before the supervisor sees any violation.
+  for (std::size_t i = 0; i < r.state.data.size() && !expect.bounds.empty(); ++i) {
+    const std::size_t ch = i / n;
+    if (ch >= expect.bounds.size()) break;
+    const ChannelBound& b = expect.bounds[ch];
+    if (std::abs(r.state.data[i]) > b.max_abs) {
+      char v[64];
+      std::snprintf(v, sizeof v, "%.6g outside ±%.6g", r.state.data[i], b.max_abs);
+      const std::string msg = "channel " + std::to_string(ch) + " (" + b.name + "), phase " + std::to_string(i % n) +
+                              ": " + v + " (" + b.why + "; valid checksum; rejected)";
+      r.state.data.clear();
+      r.state.data.shrink_to_fit();
+      return fail(LoadError::out_of_bounds, file, msg);
+    }
+  }
   return r;
 }
 

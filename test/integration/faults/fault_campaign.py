@@ -425,7 +425,8 @@ def case_state_readonly():
     out, err = p.communicate(timeout=20)
     bus.close()
     subprocess.run(["umount", state], check=False)
-    check(p.returncode == 0, f"SIGTERM: exit 0 ({p.returncode})")
+    # Exit 4 (issue 19 item 7): the run's saves failed for a while; before, it exited 0 as if all was kept.
+    check(p.returncode == 4 and "state saves failed (exit 4)" in err, f"SIGTERM: exit 4, saves failed ({p.returncode})")
     fails = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_STATE_SAVE_FAILED]
     # Trial 3's save (at the 3→4 boundary) always meets the read-only mount; trial 4's is made after row 4
     # is printed, i.e. it races with the remount below (measured: lost under -j3 load), so ≥ 1, one line each.
@@ -457,7 +458,8 @@ def case_state_disk_full():
     leftovers = [n for n in os.listdir(state) if n != "learning.state"]
     st = state_reader.load(f)
     subprocess.run(["umount", state], check=False)
-    check(r.returncode == 0, f"exit 0 ({r.returncode}: {r.stderr.strip()[-200:]})")
+    # Exit 4 (issue 19 item 7): saves failed; before, it exited 0 with the file 3 trials behind.
+    check(r.returncode == 4, f"exit 4, saves failed ({r.returncode}: {r.stderr.strip()[-200:]})")
     fails = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_STATE_SAVE_FAILED]
     check(len(fails) >= 3 and all("space" in e.text for e in fails),
           f"{len(fails)} save-failed events naming ENOSPC ({fails[0].text if fails else ''})")

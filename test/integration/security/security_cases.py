@@ -9,7 +9,7 @@ SRCDIR is test/integration. Every case re-executes itself in a private network n
   nonroot         runs as nobody; --realtime refused without caps (exit 3, one line,
                   nothing written); with CAP_SYS_NICE + CAP_IPC_LOCK only: SCHED_FIFO
   state_modes     state dir 0700, file 0600 under umask 000
-  state_symlinks  symlinked state dir / state file: every write refused, target untouched
+  state_symlinks  symlinked state dir / state file: refused at start (exit 2, one line), target untouched
   service_unit    docs/pmilcd.service: systemd-analyze verify + the hardening keys
 """
 import ctypes
@@ -449,18 +449,17 @@ def tree_digest(root):
 
 
 def refused_run(name, cfg, state, guard, what):
-    """Runs 2 trials with STATE; asserts every save was refused with one line and guard unchanged."""
+    """Starts 2 trials with STATE; asserts the daemon refused it at start-up (exit 2, one line naming
+    `what`, no trial, no event but none needed) and guard unchanged. Until issue 19 item 7 the daemon
+    ran on and every save was refused at the trial boundaries (exit 0, learning lost on stop): that
+    assertion measured the old behaviour the issue calls a defect, so it now asserts the refusal."""
     before = tree_digest(guard)
-    bus = Bus()
     p = daemon(cfg, state, ["--trials", "2", "--quiet", "--lcm-url", URL])
     out, err = finish(p)
-    bus.close()
-    check(p.returncode == 0, f"{name}: exit 0, learning went on in memory ({p.returncode}: {err.strip()[-200:]})")
-    warn = [x for x in err.splitlines() if "state not saved" in x]
-    fails = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_STATE_SAVE_FAILED]
-    check(len(warn) >= 2 and all(what in x for x in warn), f"{name}: {len(warn)} refused saves, each one line '{what}': "
-          f"{warn[0] if warn else err.strip()[-200:]}")
-    check(len(fails) == len(warn), f"{name}: one REASON_STATE_SAVE_FAILED event per refusal ({len(fails)})")
+    lines = err.strip().splitlines()
+    check(p.returncode == 2, f"{name}: refused at start, exit 2 ({p.returncode}: {err.strip()[-200:]})")
+    check(len(lines) == 1 and what in lines[0], f"{name}: one line '{what}': {lines}")
+    check(out.strip() == "", f"{name}: no trial ran")
     check(tree_digest(guard) == before, f"{name}: the symlink's target tree is untouched (names, bytes, modes, mtimes)")
     return err
 
@@ -479,15 +478,14 @@ def case_state_symlinks():
     shutil.copytree(seed, target)
     link = os.path.join(d, "state_link")
     os.symlink(target, link)
-    err = refused_run("symlinked dir", cfg, link, target, "directory is a symlink")
-    check("resumed from" in err, "symlinked dir: the daemon read through it (resumed) but never wrote")
+    refused_run("symlinked dir", cfg, link, target, "is a symlink or not a directory")
     # (b) the state file is a symlink to a valid state file elsewhere.
     victim_dir = os.path.join(d, "victim")
     shutil.copytree(seed, victim_dir)
     state = os.path.join(d, "state_b")
     os.makedirs(state, mode=0o700)
     os.symlink(os.path.join(victim_dir, "learning.state"), os.path.join(state, "learning.state"))
-    refused_run("symlinked file", cfg, state, victim_dir, "is a symlink, refusing to write through it")
+    refused_run("symlinked file", cfg, state, victim_dir, "learning.state is a symlink, not a regular file")
     check(os.listdir(state) == ["learning.state"] and os.path.islink(os.path.join(state, "learning.state")),
           "symlinked file: the link itself stays, no temp file beside it")
     # (c) a dangling symlink: the daemon must not create its target.
@@ -496,9 +494,9 @@ def case_state_symlinks():
     ghost = os.path.join(d, "ghost_dir")
     os.makedirs(ghost)
     os.symlink(os.path.join(ghost, "created.state"), os.path.join(state, "learning.state"))
-    refused_run("dangling link", cfg, state, ghost, "is a symlink, refusing to write through it")
+    refused_run("dangling link", cfg, state, ghost, "learning.state is a symlink, not a regular file")
     check(os.listdir(ghost) == [], "dangling link: its target was not created")
-    print("RESULT state_symlinks: symlinked dir, symlinked file, dangling link: every save refused, targets untouched")
+    print("RESULT state_symlinks: symlinked dir, symlinked file, dangling link: refused at start, targets untouched")
 
 
 # ------------------------------------------------------------------ 5. systemd unit

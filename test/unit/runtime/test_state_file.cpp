@@ -10,6 +10,7 @@
 #include <limits>
 #include <random>
 
+#include "pmilc/persistence/state_dir.hpp"
 #include "pmilc/persistence/state_file.hpp"
 
 namespace fs = std::filesystem;
@@ -281,6 +282,98 @@ TEST_F(StateFile, RefusesADirectoryOthersCanWrite) {
   fs::permissions(dir, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
                            fs::perms::others_exec);  // 0755
   EXPECT_TRUE(save_state(dir, "learning.state", make_state(3)).ok);
+}
+
+// Issue 19 item 4: a valid checksum with finite values beyond what the config permits (1e300,
+// u_ilc = −1e6 Pa against a 6e5 Pa valve) is refused like corruption, naming channel and bound.
+TEST_F(StateFile, ValuesBeyondTheConfiguredBoundsAreRejected) {
+  StateExpectation m = meta();
+  m.bounds = {{"u_ilc", 6e5, "valve span"}, {"theta_hat_1", 7e4, "10 theta_bar"}, {"theta_hat_2", 1.2e4, "10 theta_bar"}};
+  LearningState s = make_state(0);  // values i·0.5 ≤ 1500: inside every bound
+  write_bytes(encode_state(s));
+  EXPECT_TRUE(load_state(file(), m).ok());
+  for (const auto& [index, v] : {std::pair<std::size_t, double>{17, -1e6}, {1000 + 3, 1e300}, {2999, -1.2e4 * 1.0001}}) {
+    LearningState bad = make_state(0);
+    bad.data[index] = v;
+    write_bytes(encode_state(bad));
+    const LoadResult r = load_state(file(), m);
+    EXPECT_EQ(r.error, LoadError::out_of_bounds) << r.message;
+    EXPECT_TRUE(is_corruption(r.error));
+    EXPECT_NE(r.message.find("channel " + std::to_string(index / 1000) + " (" + m.bounds[index / 1000].name + "), phase " +
+                             std::to_string(index % 1000)),
+              std::string::npos)
+        << r.message;
+    EXPECT_EQ(r.message.find('\n'), std::string::npos);
+    EXPECT_TRUE(r.state.data.empty());
+  }
+}
+
+// Issue 19 item 5: trial index 2^63 − 1 (valid checksum) wrapped the next trial negative and
+// stopped every save; an index beyond 2^53 is refused at load, 2^53 itself is accepted.
+TEST_F(StateFile, TrialIndexBeyondTheLimitIsRejected) {
+  LearningState s = make_state(1);
+  s.trial_index = std::numeric_limits<std::int64_t>::max();
+  write_bytes(encode_state(s));
+  LoadResult r = load_state(file(), meta());
+  EXPECT_EQ(r.error, LoadError::bad_trial_index) << r.message;
+  EXPECT_TRUE(is_corruption(r.error));
+  EXPECT_NE(r.message.find("9223372036854775807"), std::string::npos) << r.message;
+  s.trial_index = kMaxTrialIndex;
+  write_bytes(encode_state(s));
+  EXPECT_TRUE(load_state(file(), meta()).ok());
+}
+
+// Issue 19 item 11: a FIFO under the state file's name is "not a regular file" at once (it blocked
+// open() forever).
+TEST_F(StateFile, FifoIsRefusedWithoutBlocking) {
+  fs::create_directories(dir);
+  ASSERT_EQ(::mkfifo(file().c_str(), 0600), 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  const LoadResult r = load_state(file(), meta());
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(1));
+  EXPECT_EQ(r.error, LoadError::unreadable) << r.message;
+  EXPECT_NE(r.message.find("not a regular file"), std::string::npos) << r.message;
+}
+
+// Issue 19 items 3, 7 and issue 17 item 5 on the library call the daemon makes at start-up.
+TEST_F(StateFile, StateDirIsLockedProbedAndItsAncestorsChecked) {
+  StateDirLock a, b;
+  EXPECT_EQ(open_state_dir(dir, "learning.state", 12080, a), "");
+  EXPECT_TRUE(a.held() && a.created());
+  EXPECT_TRUE(fs::is_empty(dir)) << "the probe file is removed";
+  const std::string second = open_state_dir(dir, "learning.state", 12080, b);
+  EXPECT_NE(second.find("in use by another pmilcd (PID " + std::to_string(::getpid()) + " holds its lock)"),
+            std::string::npos)
+      << second;
+  EXPECT_FALSE(b.held());
+  a = StateDirLock{};  // released
+  EXPECT_EQ(open_state_dir(dir, "learning.state", 12080, b), "");
+  b.release_and_remove_if_created_empty();
+  EXPECT_TRUE(fs::exists(dir)) << "b did not create it: kept";
+  // Ancestors: group/other-writable without sticky refused (one line naming it); sticky accepted.
+  const fs::path open_dir = root / "open";
+  fs::create_directories(open_dir / "mine");
+  fs::permissions(open_dir, fs::perms::all);
+  std::string why = insecure_ancestor(open_dir / "mine" / "state");
+  EXPECT_NE(why.find("ancestor directory " + open_dir.string() + " is writable by group or others (mode 0777"),
+            std::string::npos)
+      << why;
+  EXPECT_EQ(why.find('\n'), std::string::npos);
+  StateDirLock c;
+  EXPECT_NE(open_state_dir(open_dir / "mine" / "state", "learning.state", 1, c), "");
+  EXPECT_FALSE(fs::exists(open_dir / "mine" / "state")) << "nothing created under a refused ancestor";
+  fs::permissions(open_dir, fs::perms::all | fs::perms::sticky_bit);
+  EXPECT_EQ(insecure_ancestor(open_dir / "mine" / "state"), "");
+  if (::geteuid() == 0) {  // another user's entry under the sticky dir, or another user's ancestor
+    ASSERT_EQ(::chown((open_dir / "mine").c_str(), 65534, 65534), 0);
+    why = insecure_ancestor(open_dir / "mine" / "state");
+    EXPECT_NE(why.find("owned by uid 65534"), std::string::npos) << why;
+  }
+  // Missing parent, empty path, a directory as the state file: refused, nothing created.
+  EXPECT_NE(open_state_dir(root / "no" / "such", "learning.state", 1, c).find("does not exist"), std::string::npos);
+  EXPECT_NE(open_state_dir("", "learning.state", 1, c).find("empty path"), std::string::npos);
+  fs::create_directories(root / "d" / "learning.state");
+  EXPECT_NE(open_state_dir(root / "d", "learning.state", 1, c).find("is a directory, not a regular file"), std::string::npos);
 }
 
 TEST_F(StateFile, LearningMemoryRoundTrip) {

@@ -3,8 +3,9 @@
 //
 // Exit codes: 0 clean stop (trial limit or SIGINT/SIGTERM: safe state, buffers
 // persisted, summary line); 1 internal failure; 2 bad command line, config, token file
-// or state file (one line on stderr, nothing started, nothing on disk changed);
-// 3 --realtime with policy enforce and something was refused.
+// or state file, unusable or locked state directory (one line on stderr, nothing started,
+// nothing on disk changed); 3 --realtime with policy enforce and something was refused;
+// 4 the run ended but at least one state save failed (the file may hold an older trial).
 #pragma once
 
 #include <atomic>

@@ -31,6 +31,12 @@ struct MemoryStart {
 };
 
 [[nodiscard]] persistence::StateExpectation expectation(const config::Scenario& s, const core::Controller& law);
+// Per channel of the law, the largest |value| a learned trial can store under this config.
+[[nodiscard]] std::vector<persistence::ChannelBound> channel_bounds(const config::Scenario& s,
+                                                                    const core::Controller& law);
+
+// Size of the state file of this law [bytes] (the start-up write probe writes as many).
+[[nodiscard]] std::uint64_t state_file_bytes(const core::Controller& law);
 
 // Prepares law.memory() before the loop starts. Throws StartupError on refusal.
 [[nodiscard]] MemoryStart prepare_memory(const DaemonConfig& cfg, const std::filesystem::path& state_dir, bool fresh,

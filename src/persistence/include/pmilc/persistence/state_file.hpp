@@ -20,6 +20,18 @@ inline constexpr std::size_t kStateHeaderBytes = 80;
 // Upper bound on N·C accepted from any file (64 Mi doubles = 512 MiB): a length field
 // beyond it is rejected before anything is allocated.
 inline constexpr std::uint64_t kMaxStateValues = 64ull << 20;
+// Upper bound on a trial index in a file (2^53: exact as a double, so Python/JSON readers agree;
+// 285 000 years of 1 ms trials). A larger one is refused at load (issue 19 item 5: 2^63 − 1 wrapped
+// the next trial negative and silently stopped every save).
+inline constexpr std::uint64_t kMaxTrialIndex = 1ull << 53;
+
+// What the running configuration permits a channel's stored values to be (issue 19 item 4):
+// |value| ≤ max_abs. Built by the daemon from the config (state_store.cpp, channel_bounds).
+struct ChannelBound {
+  std::string name;                 // the law's channel name, for the message
+  double max_abs = 0.0;             // [the channel's unit]; +inf: finiteness only
+  std::string why;                  // where the bound comes from, e.g. "valve range [0, 6e5] Pa"
+};
 
 // Stable on-disk codes of the controller kinds (never reorder; append new kinds).
 [[nodiscard]] std::uint32_t kind_code(core::ControllerKind k) noexcept;
@@ -31,6 +43,7 @@ struct StateExpectation {
   double dt_s = 0.0;               // tick period [s]; compared exactly (bit pattern)
   core::ControllerKind kind = core::ControllerKind::rcilc;
   std::uint64_t settings_hash = 0;  // caller's hash of the settings that give the buffers meaning
+  std::vector<ChannelBound> bounds;  // per channel, checked at load; empty: finiteness only
 };
 
 struct LearningState {
@@ -51,6 +64,8 @@ enum class LoadError {
   bad_length,       // length field inconsistent with N·C, trailing bytes, or beyond kMaxStateValues
   checksum,         // a flipped bit anywhere
   non_finite,       // intact checksum but a NaN/±inf value in the payload (never a learned buffer)
+  out_of_bounds,    // intact checksum, finite, but outside what the configuration permits (ChannelBound)
+  bad_trial_index,  // intact checksum, trial index > kMaxTrialIndex
   // Mismatches: an intact file written for other settings (the daemon refuses or ignores it as configured).
   mismatch_trial_length,
   mismatch_channels,
@@ -65,7 +80,7 @@ enum class LoadError {
   return e >= LoadError::mismatch_trial_length;
 }
 [[nodiscard]] constexpr bool is_corruption(LoadError e) noexcept {
-  return e >= LoadError::zero_length && e <= LoadError::non_finite;
+  return e >= LoadError::zero_length && e <= LoadError::bad_trial_index;
 }
 
 struct LoadResult {

@@ -1,0 +1,193 @@
+"""What a hostile or careless user found (issue 19; issue 17 item 5), through the real pmilcd.
+
+usage: hostile_cases.py CASE PMILCD PYDIR SRCDIR WORK
+SRCDIR is test/integration. Every case re-executes itself in private network + mount namespaces
+(`unshare -n -m`: LCM on the namespace's loopback only, mounts for read-only / full file systems)
+and exits 77 (skip) where they are refused. One ctest test per CASE, each a few seconds:
+  state_dir_lock      a second daemon on a running daemon's state dir: exit 2, one line with its PID;
+                      the first one's file index never goes back; the lock dies with its holder
+  state_dir_unusable  missing parent, empty --state-dir, read-only fs, full fs, FIFO / directory /
+                      symlink as the state file, group-writable or foreign-owned ancestors: each exit 2
+                      within seconds, one line naming the cause, nothing created; sticky /tmp-like
+                      ancestors and the plain case still run (controls)
+"""
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+CASE, PMILCD, PYDIR, SRC, WORK = [sys.argv[1]] + [os.path.abspath(a) for a in sys.argv[2:6]]
+URL = "udpm://239.255.76.67:7667?ttl=0"
+SHORT = os.path.join(SRC, "short-trial.toml")  # T = 0.5 s, PD-ILC: C = 3, state file 12 080 B
+NOBODY = 65534
+
+if os.environ.get("PMILC_HOSTILE_NS") != "1":
+    if subprocess.run(["unshare", "-n", "-m", "true"], capture_output=True).returncode != 0:
+        print("SKIP: cannot create network/mount namespaces (unshare -n -m needs CAP_SYS_ADMIN)")
+        sys.exit(77)
+    os.execvpe("unshare", ["unshare", "-n", "-m", sys.executable] + sys.argv, dict(os.environ, PMILC_HOSTILE_NS="1"))
+for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 224.0.0.0/4 dev lo"):
+    subprocess.run(cmd.split(), check=True)
+sys.path.insert(0, PYDIR)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "faults"))
+from driver_util import check, fail, fresh_dir, skip  # noqa: E402,F401
+import state_reader  # noqa: E402
+
+
+def write_config(d, edits=(), base=SHORT):
+    text = open(base).read()
+    for old, new in edits:
+        if old not in text:
+            fail(f"config fragment not found: {old!r}")
+        text = text.replace(old, new, 1)
+    path = os.path.join(d, "config.toml")
+    with open(path, "w") as f:
+        f.write(text)
+    return path
+
+
+def start(cfg, state, extra=(), **kw):
+    args = [PMILCD, "--config", cfg] + ([] if state is None else ["--state-dir", state]) + list(extra)
+    return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def run(cfg, state, extra=(), timeout=20):
+    p = start(cfg, state, extra)
+    try:
+        out, err = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+        return None, out, err
+    return p.returncode, out, err
+
+
+def listing(root):
+    return sorted(os.path.relpath(os.path.join(dp, n), root) for dp, ds, fs in os.walk(root) for n in ds + fs)
+
+
+# ------------------------------------------------------------------ item 3: one daemon per state dir
+def case_state_dir_lock():
+    d = fresh_dir(WORK, "state_dir_lock")
+    cfg = write_config(d)
+    state = os.path.join(d, "state")
+    f = os.path.join(state, "learning.state")
+    a = start(cfg, state, ["--trials", "8", "--quiet"])  # 4 s
+    deadline = time.monotonic() + 10
+    while not os.path.exists(f) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    check(os.path.exists(f), "the first daemon saved trial 1")
+    t0 = time.monotonic()
+    rc, out, err = run(cfg, state, ["--trials", "2", "--quiet"])
+    lines = err.strip().splitlines()
+    check(rc == 2 and time.monotonic() - t0 < 3, f"second daemon on the same state dir: exit 2 at once ({rc})")
+    check(len(lines) == 1 and f"PID {a.pid}" in lines[0] and "in use" in lines[0],
+          f"one line naming the holder's PID {a.pid}: {lines}")
+    check(out.strip() == "", "it ran no trial (nothing on stdout)")
+    trials = []
+    while a.poll() is None:  # the first one's file never goes back while it runs alone
+        try:
+            trials.append(state_reader.load(f)["trial"])
+        except (OSError, state_reader.StateError):
+            pass
+        time.sleep(0.01)
+    out_a, err_a = a.communicate()
+    check(a.returncode == 0 and "rename failed" not in err_a and "not saved" not in err_a,
+          f"the first daemon ran its 8 trials, every save succeeded ({a.returncode}: {err_a.strip()[-200:]})")
+    check(trials == sorted(trials) and state_reader.load(f)["trial"] == 8,
+          f"its file's trial index never went back ({sorted(set(trials))}, final {state_reader.load(f)['trial']})")
+    # The lock dies with its holder, also a SIGKILLed one: the next daemon resumes.
+    k = start(cfg, state, ["--trials", "4", "--quiet"])
+    time.sleep(0.6)
+    k.send_signal(signal.SIGKILL)
+    k.communicate()
+    rc, out, err = run(cfg, state, ["--trials", "1", "--quiet"])
+    check(rc == 0 and "resumed from" in err, f"after the holder was SIGKILLed the next daemon starts ({rc}: {err.strip()})")
+    print(f"RESULT state_dir_lock: second daemon refused naming PID {a.pid}; first saved 8 trials in order")
+
+
+# ------------------------------------------------------------------ items 7, 11; #17 item 5
+def refused(name, cfg, state, fragment, extra=(), guard=None):
+    guard = guard or os.path.dirname(os.path.abspath(state or "."))
+    before = listing(guard)
+    t0 = time.monotonic()
+    rc, out, err = run(cfg, state, ["--trials", "2", "--quiet"] + list(extra), timeout=10)
+    dt = time.monotonic() - t0
+    lines = err.strip().splitlines()
+    check(rc == 2 and dt < 5, f"{name}: exit 2 within {dt:.2f} s (rc {rc}; was it refused before the first tick?)")
+    check(len(lines) == 1 and fragment in lines[0], f"{name}: one line naming '{fragment}': {lines}")
+    check(out.strip() == "", f"{name}: no trial ran ({out.strip()[-120:]})")
+    check(listing(guard) == before, f"{name}: nothing created or removed ({sorted(set(listing(guard)) ^ set(before))})")
+    return lines[0]
+
+
+def case_state_dir_unusable():
+    d = fresh_dir(WORK, "state_dir_unusable")
+    os.chmod(d, 0o755)
+    cfg = write_config(d)
+    refused("missing parent", cfg, os.path.join(d, "no", "such", "state"), "does not exist")
+    refused("empty --state-dir", cfg, "", "empty path", guard=d)
+    # Read-only file system (as root, permissions alone would not stop the write: a ro bind mount).
+    ro = os.path.join(d, "ro")
+    os.makedirs(os.path.join(ro, "state"), mode=0o700)
+    subprocess.run(["mount", "--bind", ro, ro], check=True)
+    subprocess.run(["mount", "-o", "remount,bind,ro", ro, ro], check=True)
+    refused("read-only fs", cfg, os.path.join(ro, "state"), "Read-only file system", guard=ro)
+    refused("read-only fs, dir to create", cfg, os.path.join(ro, "new"), "Read-only file system", guard=ro)
+    subprocess.run(["umount", ro], check=False)
+    # Full: an 8 KiB tmpfs holds no 12 080 B state file.
+    full = os.path.join(d, "full")
+    os.makedirs(full)
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=8k,mode=0700", "tmpfs", full], check=True)
+    refused("full fs", cfg, full, "No space left on device", guard=full)
+    subprocess.run(["umount", full], check=False)
+    # Not a regular file under the state file's name.
+    fifo = os.path.join(d, "fifo")
+    os.makedirs(fifo, mode=0o700)
+    os.mkfifo(os.path.join(fifo, "learning.state"))
+    refused("FIFO as the state file", cfg, fifo, "is a FIFO")
+    sub = os.path.join(d, "subdir")
+    os.makedirs(os.path.join(sub, "learning.state"), mode=0o700)
+    refused("directory as the state file, --fresh", cfg, sub, "is a directory", ["--fresh"])
+    link = os.path.join(d, "link")
+    os.makedirs(link, mode=0o700)
+    os.symlink(os.path.join(d, "elsewhere.state"), os.path.join(link, "learning.state"))
+    refused("symlink as the state file", cfg, link, "is a symlink")
+    # Ancestors (#17 item 5, OpenSSH StrictModes): group/other-writable without sticky, or foreign-owned.
+    ww = os.path.join(d, "ww")
+    os.makedirs(os.path.join(ww, "x"))
+    os.chmod(ww, 0o777)
+    refused("world-writable ancestor", cfg, os.path.join(ww, "x", "state"), f"ancestor directory {ww} is writable")
+    os.chmod(ww, 0o775)
+    refused("group-writable parent", cfg, os.path.join(ww, "state"), f"ancestor directory {ww} is writable")
+    os.chmod(ww, 0o1777)  # sticky, and x below it ours: its other writers cannot rename x
+    rc, out, err = run(cfg, os.path.join(ww, "x", "state"), ["--trials", "1", "--quiet"])
+    check(rc == 0, f"control: sticky world-writable ancestor (as /tmp) with our dir below runs ({rc}: {err.strip()})")
+    if os.geteuid() == 0:
+        foreign = os.path.join(d, "foreign")
+        os.makedirs(foreign)
+        os.chown(foreign, NOBODY, NOBODY)
+        os.chmod(foreign, 0o755)
+        refused("ancestor owned by another user", cfg, os.path.join(foreign, "state"), f"owned by uid {NOBODY}")
+        sticky_foreign = os.path.join(ww, "theirs")
+        os.makedirs(sticky_foreign)
+        os.chown(sticky_foreign, NOBODY, NOBODY)
+        refused("sticky ancestor, the dir below it another user's", cfg, os.path.join(sticky_foreign, "state"),
+                f"owned by uid {NOBODY}")
+    else:
+        print("skip foreign-owned ancestors: needs root to chown")
+    rc, out, err = run(cfg, os.path.join(d, "plain"), ["--trials", "1", "--quiet"])
+    check(rc == 0 and os.listdir(os.path.join(d, "plain")) == ["learning.state"],
+          f"control: a plain new state dir runs and holds only the state file ({rc}: {err.strip()})")
+    print("RESULT state_dir_unusable: every unusable state dir refused at start with one line; controls run")
+
+
+CASES = dict(state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable)
+if __name__ == "__main__":
+    if CASE not in CASES:
+        fail(f"unknown case {CASE}; known: {sorted(CASES)}")
+    CASES[CASE]()
