@@ -1,6 +1,7 @@
 // pmilcd: the real-time pneumatic-muscle learning controller daemon (thin main).
 // Exit codes: see src/daemon/include/pmilc/daemon/daemon.hpp (0 ok, 2 bad input, 3 realtime refused).
 #include <CLI/CLI.hpp>
+#include <signal.h>
 #include <string.h>
 
 #include <atomic>
@@ -17,6 +18,17 @@
 
 namespace {
 std::atomic<bool> g_stop{false};
+
+// CLI11 reads 0x10, 0o20, 0b10000 as 16 and 016 as 14 (octal): an integer flag takes decimal digits
+// only, without a leading zero (issue 19 item 14).
+const CLI::Validator kDecimal(
+    [](std::string& v) {
+      const std::size_t start = !v.empty() && v[0] == '-' ? 1 : 0;
+      const bool ok = v.size() > start && v.find_first_not_of("0123456789", start) == std::string::npos &&
+                      (v[start] != '0' || v.size() == start + 1);
+      return ok ? std::string() : "'" + v + "' is not a decimal integer";
+    },
+    "DECIMAL", "decimal");
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -30,14 +42,15 @@ int main(int argc, char** argv) {
   app.add_option("--config", o.config_path, "daemon TOML file (configs/default.toml)")->required();
   app.add_option("--backend", backend, "sim (simulated PM) or hw (rig)")->check(CLI::IsMember({"sim", "hw"}));
   app.add_option("--trials", trials, "stop after N trials (default: daemon.trials; 0 = until a signal)")
+      ->check(kDecimal)
       ->check(CLI::Range(0LL, 1000000000LL));
   CLI::Option* state_dir_opt =
       app.add_option("--state-dir", state_dir, "directory of the state file (overrides persistence.dir)");
   app.add_option("--lcm-url", url, "LCM URL (overrides telemetry.url), e.g. udpm://239.255.76.67:7667?ttl=0");
   app.add_flag("--fresh", o.fresh, "ignore any state file and learn from zero (a corrupted one is kept as *.corrupt-<time>)");
   app.add_flag("--realtime", o.realtime, "mlockall + SCHED_FIFO (+ --cpu): enforced unless realtime.policy = \"ignore\"");
-  app.add_option("--cpu", cpu, "pin the RT thread to this CPU (with --realtime)")->check(CLI::Range(-1, 1023));
-  app.add_option("--priority", priority, "SCHED_FIFO priority 1..90 (with --realtime)")->check(CLI::Range(1, 90));
+  app.add_option("--cpu", cpu, "pin the RT thread to this CPU (with --realtime)")->check(kDecimal)->check(CLI::Range(-1, 1023));
+  app.add_option("--priority", priority, "SCHED_FIFO priority 1..90 (with --realtime)")->check(kDecimal)->check(CLI::Range(1, 90));
   app.add_flag("--quiet", o.quiet, "no live table (the final summary line stays)");
   app.set_version_flag("--version", std::string("pmilcd ") + PMILC_VERSION_STRING);
   if (const auto rc = pmilc::apps::parse_cli(app, argc, argv, "pmilcd")) return *rc;
@@ -54,7 +67,9 @@ int main(int argc, char** argv) {
   pmilcd::install_stop_signals(&g_stop);
   o.stop = &g_stop;
   const int rc = pmilc::daemon::run(o);
-  if (const int sig = pmilcd::stop_signal(); sig != 0)
-    std::fprintf(stderr, "pmilcd: stopped by SIG%s (%d)\n", sigabbrev_np(sig) ? sigabbrev_np(sig) : "?", sig);
+  if (const int sig = pmilcd::stop_signal(); sig != 0) {
+    const char* name = sigabbrev_np(sig);  // nullptr for the real-time signals
+    std::fprintf(stderr, "pmilcd: stopped by SIG%s (%d)\n", name ? name : ("RTMIN+" + std::to_string(sig - SIGRTMIN)).c_str(), sig);
+  }
   return rc;
 }

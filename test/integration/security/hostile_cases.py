@@ -10,6 +10,9 @@ and exits 77 (skip) where they are refused. One ctest test per CASE, each a few 
                       symlink as the state file, group-writable or foreign-owned ancestors: each exit 2
                       within seconds, one line naming the cause, nothing created; sticky /tmp-like
                       ancestors and the plain case still run (controls)
+  signals             HUP, USR1, USR2, ALRM, QUIT, VTALRM, PROF, XCPU, PWR, IO, RTMIN, INT, TERM: each an
+                      orderly stop (exit 0, summary, file = last trial, stopped event); stdout closed by
+                      `| head -n 2` loses nothing; RLIMIT_FSIZE gives EFBIG, not a death by SIGXFSZ
 """
 import os
 import re
@@ -186,7 +189,93 @@ def case_state_dir_unusable():
     print("RESULT state_dir_unusable: every unusable state dir refused at start with one line; controls run")
 
 
-CASES = dict(state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable)
+# ------------------------------------------------------------------ item 6: signals
+STOP_SIGNALS = ["SIGHUP", "SIGUSR1", "SIGUSR2", "SIGALRM", "SIGQUIT", "SIGVTALRM", "SIGPROF", "SIGXCPU", "SIGPWR",
+                "SIGIO", "SIGRTMIN", "SIGINT", "SIGTERM"]
+
+
+def wait_trial(f, trial, timeout=10):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            if state_reader.load(f)["trial"] >= trial:
+                return
+        except (OSError, state_reader.StateError):
+            pass
+        time.sleep(0.01)
+    fail(f"state file never reached trial {trial}")
+
+
+def case_signals():
+    from driver_util import TelemetryBus
+    from pmilc_lcm import pmilc_event_t
+    d = fresh_dir(WORK, "signals")
+    cfg = write_config(d)
+    for name in STOP_SIGNALS:
+        sig = getattr(signal, name)
+        state = os.path.join(d, name)
+        f = os.path.join(state, "learning.state")
+        bus = TelemetryBus(URL, ("PMILC_EVENT",))
+        p = start(cfg, state, ["--quiet", "--lcm-url", URL])
+        wait_trial(f, 1)
+        p.send_signal(sig)
+        t0 = time.monotonic()
+        try:
+            out, err = p.communicate(timeout=5)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            fail(f"{name}: still running 5 s after the signal")
+        dt = time.monotonic() - t0
+        bus.close()
+        m = re.search(r"stopped after (\d+) trials \(last (\d+)\).*state \S+ \(trial (\d+)\)", out)
+        stopped = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_STOPPED]
+        check(p.returncode == 0 and dt < 2, f"{name}: orderly stop, exit 0 in {dt * 1000:.0f} ms (rc {p.returncode})")
+        check(m is not None and int(m.group(3)) == int(m.group(2)) == state_reader.load(f)["trial"] >= 1,
+              f"{name}: summary line, file = last complete trial ({m.group(0) if m else out.strip()[-200:]})")
+        check(len(stopped) == 1, f"{name}: one 'stopped' event on the bus ({len(stopped)})")
+        check(re.search(rf"stopped by SIG\S+ \({int(sig)}\)", err) is not None,  # SIGIO prints as SIGPOLL (same number)
+              f"{name}: stderr names the signal ({err.strip().splitlines()[-1:]})")
+    # SIGPIPE: `pmilcd … | head -n 2` — stdout's reader goes away after two lines; the daemon runs its
+    # trials on and saves every one (it died by SIGPIPE and lost the trial just finished).
+    state = os.path.join(d, "pipe")
+    r, w = os.pipe()
+    p = subprocess.Popen([PMILCD, "--config", cfg, "--state-dir", state, "--trials", "4"], stdout=w,
+                         stderr=subprocess.PIPE, text=True)
+    os.close(w)
+    with os.fdopen(r) as rd:
+        head = [rd.readline(), rd.readline()]  # header + trial 1
+    err = p.communicate(timeout=20)[1]
+    check(len(head) == 2 and "trial" in head[0], f"head read the table header and trial 1 ({head})")
+    check(p.returncode == 0 and state_reader.load(os.path.join(state, "learning.state"))["trial"] == 4,
+          f"stdout closed after 2 lines: all 4 trials ran and were saved, exit 0 ({p.returncode}: {err.strip()[-200:]})")
+    # SIGXFSZ: a file-size limit below the state file's size makes the start-up probe fail with
+    # EFBIG (one line, exit 2), instead of a death by signal inside the write.
+    import resource
+    p = subprocess.Popen([PMILCD, "--config", cfg, "--state-dir", os.path.join(d, "fsize"), "--trials", "1"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096)))
+    out, err = p.communicate(timeout=10)
+    check(p.returncode == 2 and "File too large" in err, f"RLIMIT_FSIZE 4 KiB: exit 2 naming EFBIG ({p.returncode}: {err.strip()})")
+    print(f"RESULT signals: {len(STOP_SIGNALS)} signals each an orderly stop; SIGPIPE and SIGXFSZ harmless")
+
+
+# ------------------------------------------------------------------ item 14: decimal-only integers
+def case_cli_decimal():
+    d = fresh_dir(WORK, "cli_decimal")
+    cfg = write_config(d)
+    for flag, v in (("--trials", "0x10"), ("--trials", "016"), ("--trials", "0b1"), ("--trials", "0o7"), ("--trials", "1e1"),
+                    ("--trials", " 3"), ("--trials", "+3"), ("--cpu", "0x1"), ("--priority", "010")):
+        state = os.path.join(d, "s")
+        rc, out, err = run(cfg, state, [flag, v, "--quiet"])
+        lines = err.strip().splitlines()
+        check(rc == 2 and len(lines) == 1 and "not a decimal integer" in lines[0] and not os.path.exists(state),
+              f"{flag} {v!r}: exit 2, one line, nothing created ({rc}: {lines})")
+    rc, out, err = run(cfg, os.path.join(d, "ok"), ["--trials", "2", "--quiet"])
+    check(rc == 0 and "stopped after 2 trials" in out, f"control: --trials 2 runs 2 trials ({rc})")
+    print("RESULT cli_decimal: hex/octal/binary/exponent/padded integers refused")
+
+
+CASES = dict(cli_decimal=case_cli_decimal, state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable, signals=case_signals)
 if __name__ == "__main__":
     if CASE not in CASES:
         fail(f"unknown case {CASE}; known: {sorted(CASES)}")
