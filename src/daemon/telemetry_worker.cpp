@@ -30,13 +30,31 @@ void TelemetryWorker::stop_and_flush() {
   running_.store(false);
   if (thread_.joinable()) thread_.join();
   drain();
+  report_rejections(true);
+}
+
+void TelemetryWorker::report_rejections(bool now) {
+  // One summary event per second at most (issue 19 item 12: an event per rejected message let a
+  // flood of garbage raise the loop's overruns); the first rejection after a quiet second at once.
+  const std::uint64_t total = rejected_.load();
+  if (total == rejections_reported_) return;
+  const std::int64_t t = runtime::monotonic_now_ns();
+  if (!now && last_rejection_event_ns_ != 0 && t - last_rejection_event_ns_ < 1'000'000'000) return;
+  info_event(pmilc_lcm::pmilc_event_t::REASON_COMMAND_REJECTED, pmilc_lcm::pmilc_event_t::SEVERITY_WARNING,
+             std::to_string(total - rejections_reported_) +
+                 " command(s) rejected since the last report (bad message, token or code); rejected so far: " +
+                 std::to_string(total));
+  rejections_reported_ = total;
+  last_rejection_event_ns_ = t;
 }
 
 void TelemetryWorker::run() {
   while (running_.load(std::memory_order_relaxed)) {
     drain();
-    if (o_.commands_enabled && pub_)
+    if (o_.commands_enabled && pub_) {
       (void)pub_->lcm().handleTimeout(5);  // waits for commands at most 5 ms
+      report_rejections(false);            // the summary of a burst that has gone quiet
+    }
     else
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
@@ -135,8 +153,7 @@ void TelemetryWorker::on_command(const lcm::ReceiveBuffer* rbuf, const std::stri
   }
   if (!ok) {
     ++rejected_;
-    info_event(pmilc_lcm::pmilc_event_t::REASON_COMMAND_REJECTED, pmilc_lcm::pmilc_event_t::SEVERITY_WARNING,
-               "command rejected (bad message, token or code); rejected so far: " + std::to_string(rejected_.load()));
+    report_rejections(false);
     return;
   }
   ++accepted_;

@@ -609,9 +609,13 @@ def case_lcm_garbage():
     ev = bus.events()
     rej = [e for e in ev if e.reason == pmilc_event_t.REASON_COMMAND_REJECTED]
     counts = [int(re.search(r"rejected so far: (\d+)", e.text).group(1)) for e in rej]
-    check(len(rej) >= 0.99 * len(bad) and len(rej) <= len(bad),
-          f"{len(rej)} command-rejected events for {len(bad)} bad messages (≥ 99 %: loopback UDP)")
-    check(counts == list(range(1, len(rej) + 1)), "each one counted (rejected so far: 1, 2, …)")
+    # Issue 19 item 12: one summary event per second at most (was: one per message, which let a
+    # flood raise the loop's overruns), each with the running total; every message still counted.
+    check(counts and counts[-1] >= 0.99 * len(bad) and counts[-1] <= len(bad),
+          f"rejected so far {counts[-1] if counts else 0} of {len(bad)} bad messages (≥ 99 %: loopback UDP)")
+    check(counts == sorted(counts) and 1 <= len(rej) <= 3, f"{len(rej)} summary events over the ≈ 0.4 s burst, totals rising {counts}")
+    since = [int(re.match(r"(\d+) command", e.text).group(1)) for e in rej]
+    check(sum(since) == counts[-1], f"the per-summary counts {since} add up to the total {counts[-1]}")
     check("command accepted: save now" in err, "a valid command afterwards is still accepted")
     check(len(bus.trials()) == 5 and not any(e.severity == pmilc_event_t.SEVERITY_TRIP for e in ev),
           "5 trial summaries, no trip")

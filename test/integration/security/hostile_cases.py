@@ -275,7 +275,40 @@ def case_cli_decimal():
     print("RESULT cli_decimal: hex/octal/binary/exponent/padded integers refused")
 
 
-CASES = dict(cli_decimal=case_cli_decimal, state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable, signals=case_signals)
+# ------------------------------------------------------------------ item 12: rejection events rate-limited
+def case_command_flood():
+    import lcm
+    from driver_util import TelemetryBus
+    from pmilc_lcm import pmilc_event_t
+    d = fresh_dir(WORK, "command_flood")
+    tok = os.path.join(d, "command.token")
+    fd = os.open(tok, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    os.write(fd, b"flood-test-token-0123456789")
+    os.close(fd)
+    cfg = write_config(d, [('# token_file = "/etc/pmilc/command.token"', f'token_file = "{tok}"'),
+                           ("enabled = false             # off by default", "enabled = true  # on")])
+    bus = TelemetryBus(URL, ("PMILC_EVENT",))
+    p = start(cfg, os.path.join(d, "state"), ["--trials", "6", "--quiet", "--lcm-url", URL])
+    time.sleep(0.4)
+    tx = lcm.LCM(URL)
+    sent, t0 = 0, time.monotonic()
+    while time.monotonic() - t0 < 1.5:  # garbage as fast as one Python sender goes
+        for _ in range(50):
+            tx.publish("PMILC_COMMAND", b"\x00" * 24)
+        sent += 50
+        time.sleep(0.001)
+    burst = time.monotonic() - t0
+    out, err = p.communicate(timeout=30)
+    bus.close()
+    rej = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_COMMAND_REJECTED]
+    total = int(re.search(r"rejected so far: (\d+)", rej[-1].text).group(1)) if rej else 0
+    check(p.returncode == 0 and "stopped after 6 trials" in out, f"6 trials ran, exit 0 ({p.returncode}: {err.strip()[-200:]})")
+    check(total >= 0.5 * sent, f"{total} of {sent} garbage messages counted (≥ 50 %: a flooded loopback socket drops)")
+    check(len(rej) <= burst + 3, f"{len(rej)} rejection events for {total} rejections in {burst:.1f} s (≤ 1 per second + first + final)")
+    print(f"RESULT command_flood: {sent} sent, {total} rejected, {len(rej)} events")
+
+
+CASES = dict(command_flood=case_command_flood, cli_decimal=case_cli_decimal, state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable, signals=case_signals)
 if __name__ == "__main__":
     if CASE not in CASES:
         fail(f"unknown case {CASE}; known: {sorted(CASES)}")

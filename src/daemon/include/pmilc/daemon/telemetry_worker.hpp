@@ -1,7 +1,7 @@
 // Non-RT thread for everything slow the loop produces or consumes: per-trial summaries
 // (PMILC_TRIAL + the live table row), trip events (PMILC_EVENT, with the history the RT
 // thread copied), info events, and operator commands (PMILC_COMMAND, when enabled:
-// token-checked, anything else ignored and counted).
+// token-checked, anything else ignored and counted; one summary event per second at most).
 #pragma once
 
 #include <atomic>
@@ -51,6 +51,9 @@ class TelemetryWorker {
   void run();
   void drain();
   void on_command(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  // Rejected commands since the last summary → one REASON_COMMAND_REJECTED event, ≤ 1 per second
+  // (now: regardless of the second, at stop). Telemetry thread only.
+  void report_rejections(bool now);
 
   ControlLoop& loop_;
   telemetry::Publisher* pub_;
@@ -61,6 +64,8 @@ class TelemetryWorker {
   mutable std::mutex history_mutex_;
   std::vector<TrialStats> history_;
   bool header_printed_ = false;
+  std::uint64_t rejections_reported_ = 0;
+  std::int64_t last_rejection_event_ns_ = 0;
   std::thread thread_;
 };
 
