@@ -425,7 +425,8 @@ def case_state_readonly():
     out, err = p.communicate(timeout=20)
     bus.close()
     subprocess.run(["umount", state], check=False)
-    check(p.returncode == 0, f"SIGTERM: exit 0 ({p.returncode})")
+    # Exit 4 (issue 19 item 7): the run's saves failed for a while; before, it exited 0 as if all was kept.
+    check(p.returncode == 4 and "state saves failed (exit 4)" in err, f"SIGTERM: exit 4, saves failed ({p.returncode})")
     fails = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_STATE_SAVE_FAILED]
     # Trial 3's save (at the 3→4 boundary) always meets the read-only mount; trial 4's is made after row 4
     # is printed, i.e. it races with the remount below (measured: lost under -j3 load), so ≥ 1, one line each.
@@ -457,7 +458,8 @@ def case_state_disk_full():
     leftovers = [n for n in os.listdir(state) if n != "learning.state"]
     st = state_reader.load(f)
     subprocess.run(["umount", state], check=False)
-    check(r.returncode == 0, f"exit 0 ({r.returncode}: {r.stderr.strip()[-200:]})")
+    # Exit 4 (issue 19 item 7): saves failed; before, it exited 0 with the file 3 trials behind.
+    check(r.returncode == 4, f"exit 4, saves failed ({r.returncode}: {r.stderr.strip()[-200:]})")
     fails = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_STATE_SAVE_FAILED]
     check(len(fails) >= 3 and all("space" in e.text for e in fails),
           f"{len(fails)} save-failed events naming ENOSPC ({fails[0].text if fails else ''})")
@@ -607,9 +609,13 @@ def case_lcm_garbage():
     ev = bus.events()
     rej = [e for e in ev if e.reason == pmilc_event_t.REASON_COMMAND_REJECTED]
     counts = [int(re.search(r"rejected so far: (\d+)", e.text).group(1)) for e in rej]
-    check(len(rej) >= 0.99 * len(bad) and len(rej) <= len(bad),
-          f"{len(rej)} command-rejected events for {len(bad)} bad messages (≥ 99 %: loopback UDP)")
-    check(counts == list(range(1, len(rej) + 1)), "each one counted (rejected so far: 1, 2, …)")
+    # Issue 19 item 12: one summary event per second at most (was: one per message, which let a
+    # flood raise the loop's overruns), each with the running total; every message still counted.
+    check(counts and counts[-1] >= 0.99 * len(bad) and counts[-1] <= len(bad),
+          f"rejected so far {counts[-1] if counts else 0} of {len(bad)} bad messages (≥ 99 %: loopback UDP)")
+    check(counts == sorted(counts) and 1 <= len(rej) <= 3, f"{len(rej)} summary events over the ≈ 0.4 s burst, totals rising {counts}")
+    since = [int(re.match(r"(\d+) command", e.text).group(1)) for e in rej]
+    check(sum(since) == counts[-1], f"the per-summary counts {since} add up to the total {counts[-1]}")
     check("command accepted: save now" in err, "a valid command afterwards is still accepted")
     check(len(bus.trials()) == 5 and not any(e.severity == pmilc_event_t.SEVERITY_TRIP for e in ev),
           "5 trial summaries, no trip")
