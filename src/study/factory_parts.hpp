@@ -7,7 +7,7 @@
 
 #include "pmilc/config/scenario.hpp"
 #include "pmilc/core/controller.hpp"
-#include "pmilc/core/discretize.hpp"
+#include "pmilc/core/state_space.hpp"
 
 namespace pmilc::study::detail {
 

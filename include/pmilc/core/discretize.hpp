@@ -5,7 +5,9 @@
 //   x[k+1] = Ad x[k] + Bd u[k],  y[k] = C x[k] + D u[k],
 //   [Ad Bd; 0 I] = exp([A B; 0 0]·dt)                 (Van Loan's augmented matrix)
 // The matrix exponential is Eigen's (unsupported/MatrixFunctions: scaling and
-// squaring with Padé approximants). Configure-time only; nothing here runs per tick.
+// squaring with Padé approximants). Configure-time only; nothing here runs per tick. The model
+// types are in state_space.hpp: include that instead where no exponential is taken (this header
+// is the only one that pulls in MatrixFunctions, ≈ 3× the compile time of a file using it).
 #pragma once
 
 #include <Eigen/Core>
@@ -16,38 +18,9 @@
 
 #include "pmilc/core/physical_model.hpp"
 #include "pmilc/core/reduced_model.hpp"
+#include "pmilc/core/state_space.hpp"
 
 namespace pmilc::core {
-
-// Continuous SISO LTI of order Nx (fixed size: the PM's nominal model is order 2).
-template <int Nx>
-struct ContinuousLti {
-  Eigen::Matrix<double, Nx, Nx> A = Eigen::Matrix<double, Nx, Nx>::Zero();
-  Eigen::Matrix<double, Nx, 1> B = Eigen::Matrix<double, Nx, 1>::Zero();
-  Eigen::Matrix<double, 1, Nx> C = Eigen::Matrix<double, 1, Nx>::Zero();
-  double D = 0.0;
-};
-
-// Discrete SISO LTI of order Nx sampled at dt_s with ZOH on the input.
-template <int Nx>
-struct DiscreteStateSpace {
-  static constexpr int order = Nx;
-  Eigen::Matrix<double, Nx, Nx> A = Eigen::Matrix<double, Nx, Nx>::Identity();
-  Eigen::Matrix<double, Nx, 1> B = Eigen::Matrix<double, Nx, 1>::Zero();
-  Eigen::Matrix<double, 1, Nx> C = Eigen::Matrix<double, 1, Nx>::Zero();
-  double D = 0.0;
-  double dt_s = 0.0;  // sample period [s]
-
-  // One tick of the discrete model (allocation-free: fixed sizes).
-  [[nodiscard]] Eigen::Matrix<double, Nx, 1> next(const Eigen::Matrix<double, Nx, 1>& x, double u) const noexcept {
-    return A * x + B * u;
-  }
-  [[nodiscard]] double output(const Eigen::Matrix<double, Nx, 1>& x, double u) const noexcept {
-    return C.dot(x) + D * u;
-  }
-};
-
-using DiscreteStateSpace2 = DiscreteStateSpace<2>;
 
 // ZOH discretisation; throws on a non-positive or non-finite dt or a non-finite model.
 template <int Nx>

@@ -30,7 +30,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "pmilc/core/discretize.hpp"
+#include "pmilc/core/state_space.hpp"
 
 namespace pmilc::core {
 

@@ -30,7 +30,7 @@
 #include <string_view>
 
 #include "pmilc/core/controller.hpp"
-#include "pmilc/core/discretize.hpp"
+#include "pmilc/core/state_space.hpp"
 
 namespace pmilc::core {
 
@@ -41,40 +41,14 @@ class LiftedModel {
   template <int Nx>
   LiftedModel(const DiscreteStateSpace<Nx>& m, std::size_t trial_length, double rel_tol = 1e-10)
       : n_(trial_length), dt_s_(m.dt_s) {
-    if (trial_length < 2) throw std::invalid_argument("lifted model: trial length N must be ≥ 2 ticks");
-    if (!(rel_tol > 0.0 && rel_tol < 1.0)) throw std::invalid_argument("lifted model: rel_tol must be in (0, 1)");
-    if (!m.A.allFinite() || !m.B.allFinite() || !m.C.allFinite() || !std::isfinite(m.D))
-      throw std::invalid_argument("lifted model: the discrete model has non-finite entries");
-    const auto N = static_cast<Eigen::Index>(trial_length);
-    const Eigen::Index total = N + Nx + 1;  // h_0 … h_{N+Nx}: enough for any d ≤ Nx
-    Eigen::VectorXd h(total);
-    h(0) = m.D;
-    Eigen::Matrix<double, Nx, 1> v = m.B;  // A^{j−1} B
-    for (Eigen::Index j = 1; j < total; ++j) {
-      h(j) = m.C.dot(v);
-      v = m.A * v;
-    }
-    if (!h.allFinite()) throw std::invalid_argument("lifted model: Markov parameters overflow (unstable A over N ticks?)");
-    const double scale = h.cwiseAbs().maxCoeff();
-    Eigen::Index d = -1;
-    for (Eigen::Index j = 0; j <= Nx; ++j)
-      if (std::abs(h(j)) > rel_tol * scale) {
-        d = j;
-        break;
-      }
-    if (scale == 0.0 || d < 0)
-      throw std::invalid_argument("lifted model: all Markov parameters are zero (no input reaches the output)");
-    d_ = static_cast<std::size_t>(d);
-    markov_ = h.segment(d, N);
-    A_ = m.A;
-    B_ = m.B;
-    free_ = Eigen::MatrixXd(N, Nx);
-    Eigen::Matrix<double, 1, Nx> row = m.C;
-    for (Eigen::Index j = 0; j < d; ++j) row = row * m.A;
-    for (Eigen::Index r = 0; r < N; ++r) {
-      free_.row(r) = row;
-      row = row * m.A;
-    }
+    build(m.A, m.B, m.C, m.D, rel_tol);
+  }
+  // Any order, known at run time (the batch laws of ilc/batch_ilc.hpp).
+  LiftedModel(const DiscreteLti& m, std::size_t trial_length, double rel_tol = 1e-10)
+      : n_(trial_length), dt_s_(m.dt_s) {
+    if (!m.consistent())
+      throw std::invalid_argument("lifted model: A must be n × n and B, C of length n (n ≥ 1)");
+    build(m.A, m.B, m.C, m.D, rel_tol);
   }
 
   [[nodiscard]] std::size_t trial_length() const noexcept { return n_; }
@@ -137,6 +111,46 @@ class LiftedModel {
   }
 
  private:
+  // The constructors' work, on fixed-size (DiscreteStateSpace<Nx>: the daemon's, unchanged
+  // arithmetic) or dynamic (DiscreteLti) matrices.
+  template <typename MA, typename MB, typename MC>
+  void build(const MA& A, const MB& B, const MC& C, double D, double rel_tol) {
+    if (n_ < 2) throw std::invalid_argument("lifted model: trial length N must be ≥ 2 ticks");
+    if (!(rel_tol > 0.0 && rel_tol < 1.0)) throw std::invalid_argument("lifted model: rel_tol must be in (0, 1)");
+    if (!A.allFinite() || !B.allFinite() || !C.allFinite() || !std::isfinite(D))
+      throw std::invalid_argument("lifted model: the discrete model has non-finite entries");
+    const auto N = static_cast<Eigen::Index>(n_);
+    const Eigen::Index nx = A.rows();
+    const Eigen::Index total = N + nx + 1;  // h_0 … h_{N+n}: enough for any d ≤ n
+    Eigen::VectorXd h(total);
+    h(0) = D;
+    typename MB::PlainObject v = B;  // A^{j−1} B
+    for (Eigen::Index j = 1; j < total; ++j) {
+      h(j) = C.dot(v);
+      v = A * v;
+    }
+    if (!h.allFinite()) throw std::invalid_argument("lifted model: Markov parameters overflow (unstable A over N ticks?)");
+    const double scale = h.cwiseAbs().maxCoeff();
+    Eigen::Index d = -1;
+    for (Eigen::Index j = 0; j <= nx; ++j)
+      if (std::abs(h(j)) > rel_tol * scale) {
+        d = j;
+        break;
+      }
+    if (scale == 0.0 || d < 0)
+      throw std::invalid_argument("lifted model: all Markov parameters are zero (no input reaches the output)");
+    d_ = static_cast<std::size_t>(d);
+    markov_ = h.segment(d, N);
+    A_ = A;
+    B_ = B;
+    free_ = Eigen::MatrixXd(N, nx);
+    typename MC::PlainObject row = C;
+    for (Eigen::Index j = 0; j < d; ++j) row = row * A;
+    for (Eigen::Index r = 0; r < N; ++r) {
+      free_.row(r) = row;
+      row = row * A;
+    }
+  }
   void check_length(Eigen::Index len, const char* what) const {
     if (len != static_cast<Eigen::Index>(n_))
       throw std::invalid_argument(std::string("lifted model ") + what + " must have N = " + std::to_string(n_) +

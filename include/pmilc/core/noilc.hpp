@@ -41,13 +41,9 @@
 #include <vector>
 
 #include "pmilc/core/lifted_model.hpp"
+#include "pmilc/core/noilc_riccati.hpp"
 
 namespace pmilc::core {
-
-struct NoilcWeights {
-  double rho = 0.0;     // ρ: input-size penalty [m²/Pa²]
-  double lambda = 0.0;  // λ: input-change penalty [m²/Pa²]
-};
 
 class Noilc final : public FeedforwardIlcBase {
  public:
@@ -61,7 +57,7 @@ class Noilc final : public FeedforwardIlcBase {
     nx_ = static_cast<std::size_t>(r.A.rows());
     if (nx_ < 1 || nx_ > max_order)
       throw std::invalid_argument("NOILC: model order " + std::to_string(nx_) + " outside 1 … 8");
-    riccati(r);
+    rc_ = NoilcRiccati(r, w, n_, "NOILC");
     blocks();
     acc_prev_.assign(nb_ * nx_, 0.0);
     acc_cur_ = acc_prev_;
@@ -79,35 +75,6 @@ class Noilc final : public FeedforwardIlcBase {
  private:
   using Vec = std::array<double, max_order>;
 
-  // Backward Riccati recursion (model only): K_r, 1/q_r, Acl_r, Ce_r = Cd − Dd K_r.
-  void riccati(const LiftedModel::Realisation& r) {
-    const auto n = static_cast<Eigen::Index>(nx_);
-    A_ = r.A;
-    B_ = r.B;
-    Dd_ = r.Dd;
-    Cd_ = r.Cd;
-    K_.assign(n_ * nx_, 0.0);
-    Ce_.assign(n_ * nx_, 0.0);
-    Acl_.assign(n_ * nx_ * nx_, 0.0);
-    invq_.assign(n_, 0.0);
-    Eigen::MatrixXd P = Eigen::MatrixXd::Zero(n, n);
-    for (std::size_t k = n_; k-- > 0;) {
-      const Eigen::VectorXd PB = P * r.B;
-      const double q = r.Dd * r.Dd + weights_.rho + weights_.lambda + r.B.dot(PB);
-      const Eigen::RowVectorXd K = (r.Dd * r.Cd + PB.transpose() * r.A) / q;
-      const Eigen::MatrixXd Acl = r.A - r.B * K;
-      P = r.Cd.transpose() * r.Cd + r.A.transpose() * P * r.A - q * K.transpose() * K;
-      P = 0.5 * (P + P.transpose()).eval();
-      if (!P.allFinite() || !K.allFinite() || !(q > 0.0))
-        throw std::invalid_argument("NOILC: the Riccati recursion is not finite (model scale against ρ + λ?)");
-      invq_[k] = 1.0 / q;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        K_[k * nx_ + static_cast<std::size_t>(i)] = K(i);
-        Ce_[k * nx_ + static_cast<std::size_t>(i)] = r.Cd(i) - r.Dd * K(i);
-        for (Eigen::Index j = 0; j < n; ++j) Acl_[(k * nx_ + static_cast<std::size_t>(i)) * nx_ + static_cast<std::size_t>(j)] = Acl(i, j);
-      }
-    }
-  }
   // Block starts t_b (sizes 8, 16, … L), block of each tick, steps per tick; Ψ_j and Φ_b.
   void blocks() {
     std::size_t L = 8;
@@ -147,7 +114,7 @@ class Noilc final : public FeedforwardIlcBase {
     Eigen::MatrixXd M(static_cast<Eigen::Index>(nx_), static_cast<Eigen::Index>(nx_));
     for (std::size_t i = 0; i < nx_; ++i)
       for (std::size_t c = 0; c < nx_; ++c)
-        M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(c)) = Acl_[(j * nx_ + i) * nx_ + c];
+        M(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(c)) = rc_.Acl(j)[i * nx_ + c];
     return M;
   }
 
@@ -156,7 +123,8 @@ class Noilc final : public FeedforwardIlcBase {
   [[nodiscard]] Vec w(std::size_t j, double eps_m, double u_Pa) const noexcept {
     Vec v{};
     const double ru = weights_.rho * u_Pa;
-    for (std::size_t i = 0; i < nx_; ++i) v[i] = Ce_[j * nx_ + i] * eps_m + K_[j * nx_ + i] * ru;
+    const double *Ce = rc_.Ce(j), *K = rc_.K(j);
+    for (std::size_t i = 0; i < nx_; ++i) v[i] = Ce[i] * eps_m + K[i] * ru;
     return v;
   }
   // acc[block of j] += Ψ_j w_j.
@@ -174,15 +142,8 @@ class Noilc final : public FeedforwardIlcBase {
   // s_j = Acl_jᵀ s_{j+1} + w_j on the previous trial's data.
   void sweep(std::size_t j) noexcept {
     ++work_;
-    const Vec v = w(j, lifted_previous(ch_e, j), memory_.previous(j, ch_u));
-    const double* M = Acl_.data() + j * nx_ * nx_;
-    const double* sn = s_.data() + (j + 1) * nx_;
-    double* s = s_.data() + j * nx_;
-    for (std::size_t i = 0; i < nx_; ++i) {
-      double t = v[i];
-      for (std::size_t c = 0; c < nx_; ++c) t += M[c * nx_ + i] * sn[c];
-      s[i] = t;
-    }
+    rc_.costate_step(j, lifted_previous(ch_e, j), memory_.previous(j, ch_u), s_.data() + (j + 1) * nx_,
+                     s_.data() + j * nx_);
   }
   // Start of a learning trial: the late samples (or all of them), the block starts, block 0.
   void start_sweep(bool rebuild) noexcept {
@@ -262,23 +223,9 @@ class Noilc final : public FeedforwardIlcBase {
   // Δ[r] and x ← x[r+1].
   double delta(std::size_t r) noexcept {
     ++work_;
-    const double* K = K_.data() + r * nx_;
-    const double* sn = s_.data() + (r + 1) * nx_;
-    const double eps = lifted_previous(ch_e, r);
-    double fb = 0.0, bs = 0.0;
-    for (std::size_t i = 0; i < nx_; ++i) {
-      fb += K[i] * x_[i];
-      bs += B_(static_cast<Eigen::Index>(i)) * sn[i];
-    }
-    const double d = -fb + (Dd_ * eps - weights_.rho * memory_.previous(r, ch_u) + bs) * invq_[r];
-    Vec nx{};
-    for (std::size_t i = 0; i < nx_; ++i) {
-      double t = B_(static_cast<Eigen::Index>(i)) * d;
-      for (std::size_t c = 0; c < nx_; ++c) t += A_(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(c)) * x_[c];
-      nx[i] = t;
-    }
-    x_ = nx;
-    return d;
+    Vec scratch{};
+    return rc_.delta_step(r, lifted_previous(ch_e, r), memory_.previous(r, ch_u), s_.data() + (r + 1) * nx_,
+                          x_.data(), scratch.data());
   }
   void trial_ended() noexcept override {
     acc_prev_.swap(acc_cur_);  // pointer swap, no copy
@@ -295,11 +242,7 @@ class Noilc final : public FeedforwardIlcBase {
   std::vector<std::size_t> start_;         // block starts t_0 = 0 … t_nb = N
   std::vector<std::uint32_t> block_of_;    // block of each tick
   std::vector<std::size_t> steps_;         // inner-sweep steps per tick during block b
-  Eigen::MatrixXd A_;
-  Eigen::VectorXd B_;
-  Eigen::RowVectorXd Cd_;
-  double Dd_ = 0.0;
-  std::vector<double> K_, Ce_, Acl_, invq_;  // per tick r: K_r (n), Ce_r (n), Acl_r (n×n), 1/q_r
+  NoilcRiccati rc_;                          // K_r, Ce_r, Acl_r, 1/q_r and the two sweep steps
   std::vector<double> Psi_, Phi_;            // Ψ_j per tick, Φ_b per block (n×n, row-major)
   std::vector<double> acc_prev_, acc_cur_;   // Σ Ψ_j w_j per block: the trial learnt from, this trial
   std::vector<double> s_;                    // costate s_0 … s_N of the trial learnt from

@@ -26,6 +26,12 @@ struct PdIlcOptions {
   PdFeedback feedback{};
 };
 
+// One row of (46): u_prev + s·(Γ e + Υ ė), shared by PdIlc and the batch law (ilc/batch_ilc.hpp).
+[[nodiscard]] inline double pd_ilc_update(double u_prev, const PdIlcGains& g, double sign, double e,
+                                          double edot) noexcept {
+  return u_prev + sign * (g.Gamma_Pa_per_m * e + g.Upsilon_Pa_per_mps * edot);
+}
+
 class PdIlc final : public FeedforwardIlcBase {
  public:
   PdIlc(std::size_t trial_length, PdIlcGains gains, PdIlcOptions opt = {})
@@ -42,9 +48,8 @@ class PdIlc final : public FeedforwardIlcBase {
  private:
   [[nodiscard]] double learned_input(std::size_t k) const noexcept override {
     // (46) with the one-tick (d-tick) shift.
-    return memory_.previous(k, ch_u) +
-           sign_ * (gains_.Gamma_Pa_per_m * lifted_previous(ch_e, k) +
-                    gains_.Upsilon_Pa_per_mps * lifted_previous(ch_edot, k));
+    return pd_ilc_update(memory_.previous(k, ch_u), gains_, sign_, lifted_previous(ch_e, k),
+                         lifted_previous(ch_edot, k));
   }
   PdIlcGains gains_;
   double sign_;
