@@ -90,23 +90,31 @@ def check(models):
     TTT = T.T @ T
     a = np.zeros(N)
     yr = simulate(d["Gr_actual"], r)
-    for it in range(5):
+    norms = []
+    for _ in range(5):
         e = r - (yr + simulate(d["Gu_actual"], a))
-        print(f"trial {it + 1}: ||e|| = {np.linalg.norm(e):.16g}")
+        norms.append(float(np.linalg.norm(e)))
         a = np.linalg.solve((rho + lam) * np.eye(N) + TTT, (lam * np.eye(N) + TTT) @ a + T.T @ e)
+    return norms
+
+
+def models():
+    out = []
+    for tag, G in (("model", double_mass(Jl=1.0)), ("actual", double_mass(Jl=1.5))):
+        Gr, Gu = closed_loops(G)
+        out += [(f"Gr_{tag}", Gr), (f"Gu_{tag}", Gu)]
+    return out
 
 
 def main():
     args = [a for a in sys.argv[1:] if a != "--check"]
     out = args[0] if args else "test/vectors/ilc2jl-double-mass.txt"
-    models = []
-    for tag, G in (("model", double_mass(Jl=1.0)), ("actual", double_mass(Jl=1.5))):
-        Gr, Gu = closed_loops(G)
-        models += [(f"Gr_{tag}", Gr), (f"Gu_{tag}", Gu)]
-    write(out, models)
+    ms = models()
+    write(out, ms)
     print(f"wrote {out}")
     if "--check" in sys.argv:
-        check(models)
+        for i, n in enumerate(check(ms)):
+            print(f"trial {i + 1}: ||e|| = {n:.16g}")
 
 
 if __name__ == "__main__":
