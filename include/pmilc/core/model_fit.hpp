@@ -1,0 +1,571 @@
+// THE parameter estimator of model (1) (issue 15; issue 14's trial-domain θ̂ is its small case).
+// Batch least squares from sampled data: position x = x_s − x0 (x0 = the rest position under P0,
+// as the sensor is calibrated), the valve command, the tick, the known load and friction.
+//
+//   fit_model():  the whole three-element model (1): F(P) = F1 P + F0, K(P) per spring branch with
+//                 the switch pressure found in the data, B(P) per inflation/deflation branch, the
+//                 valve lag τ̂, and x0. Equation error of (1) integrated over windows
+//                 (model_fit_regression.hpp), linear in the coefficients of B, K and
+//                 G_s(P) = F(P) − M g − K_s(P) x0 per spring branch s; F and x0 then follow from
+//                 the four G/K equations (both branches needed: with one, F and x0 are not
+//                 separable — x_s is not measured, only x). τ̂ and the switch pressure are
+//                 separable: a 1-D search each with the least squares inside.
+//   fit_scales(): θ = (F, K, B scale factors against a nominal model, τ̂): the same regression
+//                 with three columns — one trial of data is enough (issue 14).
+//
+// Every parameter comes with a standard error and a 95 % interval (coefficients: from the
+// residual covariance, conditional on τ̂ and the switch; τ̂ and the switch: profile likelihood)
+// and an `identified` flag: a parameter the data do not excite is NaN and not identified, never
+// guessed. The residual on held-back blocks (every `holdout_every`-th block of the log, so that
+// every phase of an excitation is represented) is both the equation error and the output error
+// of the fitted model simulated open loop over each held-back block.
+// Configure-time / between-trials code: allocates, never on the RT thread.
+#pragma once
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pmilc/core/model_fit_regression.hpp"
+#include "pmilc/core/model_fit_sim.hpp"
+#include "pmilc/core/model_fit_valve.hpp"
+#include "pmilc/core/physical_model.hpp"
+
+namespace pmilc::core {
+
+struct ModelFitData {
+  std::span<const double> x_m;            // measured x = x_s − x0 [m] read at tick k
+  std::span<const double> command_Pa;     // valve command written at tick k [Pa]
+  std::span<const std::uint8_t> valid;    // optional: 0 = sample k not usable (stale, gap); empty = all
+  double dt_s = 1e-3;
+  double mass_kg = 49.0 / kStandardGravity;  // known load M
+  double gravity_mps2 = kStandardGravity;
+  int measurement_delay_ticks = 0;        // x_m[k] is the state of tick k − d
+  double initial_pressure_Pa = model_fit_detail::kNaN;  // valve state before tick 0; NaN = command_Pa[0]
+  FitValve valve{};                       // known valve properties (τ is fitted)
+  KnownFriction friction{};               // known friction d(x), physical sign
+};
+
+struct ModelFitOptions {
+  double lag_min_s = 0.0, lag_max_s = 0.05;
+  double lag_grid_s = 1e-3;               // coarse grid before the golden-section refinement
+  double window_s = 0.1;                  // integration window of (1)
+  double derivative_half_width_s = 0.015; // ±h of the local slope for the window-end velocities
+  double smooth_half_width_s = 0.02;      // ±m of the position's Savitzky–Golay smoothing (0 = raw)
+  double holdout_block_s = 2.0;           // blocks of this length; every holdout_every-th is held back
+  int holdout_every = 5;                  // < 2: nothing held back
+  int min_branch_windows = 40;            // a branch seen in fewer windows is not excited
+  double min_branch_span_Pa = 2e4;        // an affine branch seen over a narrower pressure span: unidentified
+  double max_rel_stderr = 0.01;           // identified: 1σ of the function ≤ this fraction at both ends of its span
+  double max_lag_halfwidth_s = 1e-3;      // identified: 95 % interval of τ̂ within ±this
+  bool fit_switch_pressure = true;
+  double switch_pressure_Pa = 1.75528e5;  // start of the search; the value used when not fitted
+  // F's zero-force pressure P_zero = −F0/F1 [Pa], taken from the prior model ((44): 61 167 Pa). With one
+  // load and a heavily damped muscle, (F − M g, K, B) scaled by a common factor (F0 moving to keep M g)
+  // fit the data alike up to the inertia term, which is too small to fix the scale (measured: 17 %
+  // off on noise-free data); fixing P_zero removes exactly that direction. Scaled muscles keep it.
+  double force_zero_pressure_Pa = 146.8 / 0.0024;
+  double x0_min_m = 0.005, x0_max_m = 0.1;  // search range of the rest position x0 under P0 [m]
+};
+
+struct FitParameter {
+  double value = model_fit_detail::kNaN;
+  double stderr_ = model_fit_detail::kNaN;  // 1σ
+  double lo = model_fit_detail::kNaN, hi = model_fit_detail::kNaN;  // 95 % interval
+  bool identified = false;
+};
+
+// One affine function of pressure of (1), on one branch.
+struct AffineFit {
+  FitParameter slope, offset;
+  double P_lo_Pa = model_fit_detail::kNaN, P_hi_Pa = model_fit_detail::kNaN;  // excited span
+  std::size_t windows = 0;
+  double rel_stderr = model_fit_detail::kNaN;  // max 1σ/|value| at the span's ends
+  bool identified = false;
+};
+
+struct FitResidual {
+  double fit_rms_Ns = model_fit_detail::kNaN;        // equation error per window on the fit data [N·s]
+  double heldback_rms_Ns = model_fit_detail::kNaN;   // the same on held-back windows
+  double heldback_rms_m = model_fit_detail::kNaN;    // output error: fitted model open loop vs measured x
+  double heldback_max_m = model_fit_detail::kNaN;
+  std::size_t fit_windows = 0, heldback_windows = 0;
+};
+
+struct ModelFitResult {
+  std::vector<std::string> missing;  // what the data lack, one phrase each ("the deflation branch was never excited")
+  PhysicalParams params{};           // the fitted model (NaN where not identified); mass = the known load
+  AffineFit force, spring_low, spring_high, damping_inflation, damping_deflation;
+  FitParameter switch_pressure_Pa, lag_s, x0_m;
+  FitResidual residual;
+  [[nodiscard]] bool complete() const noexcept { return missing.empty(); }
+  [[nodiscard]] std::string error() const {
+    std::string s;
+    for (const std::string& m : missing) s += (s.empty() ? "" : "; ") + m;
+    return s;
+  }
+};
+
+struct ScaleFitResult {
+  std::vector<std::string> missing;
+  FitParameter force, spring, damping, lag_s;  // scale factors of F, K, B (slope and offset alike); τ̂ [s]
+  FitResidual residual;
+};
+
+namespace model_fit_detail {
+
+struct Problem {
+  const ModelFitData& d;
+  const ModelFitOptions& o;
+  Aligned a;
+  std::vector<Window> windows;
+  std::size_t W = 0;
+  std::vector<double> P;
+  std::vector<DampingBranch> branch;
+  double cached_lag = kNaN;
+
+  Problem(const ModelFitData& data, const ModelFitOptions& opt) : d(data), o(opt) {
+    W = static_cast<std::size_t>(std::max(2.0, std::round(o.window_s / d.dt_s)));
+    const int h = static_cast<int>(std::max(1.0, std::round(o.derivative_half_width_s / d.dt_s)));
+    a = align(d.x_m, d.valid, d.measurement_delay_ticks, d.dt_s, h,
+              static_cast<int>(std::round(o.smooth_half_width_s / d.dt_s)));
+    const auto block = static_cast<std::size_t>(std::max(1.0, std::round(o.holdout_block_s / (static_cast<double>(W) * d.dt_s))));
+    windows = make_windows(a, W, block, o.holdout_every);
+  }
+  void pressures(double lag_s) {
+    if (lag_s == cached_lag) return;
+    const double p0 = std::isfinite(d.initial_pressure_Pa) ? d.initial_pressure_Pa
+                                                           : (d.command_Pa.empty() ? 0.0 : d.command_Pa[0]);
+    applied_pressures(d.command_Pa, d.dt_s, d.valve, lag_s, p0, P, branch);
+    cached_lag = lag_s;
+  }
+  // The known left side of a window: M (v_b − v_a) + friction.
+  [[nodiscard]] double known_lhs(std::size_t s) const {
+    const double M = d.mass_kg;
+    double lhs = M * (a.v[s + W] - a.v[s]);
+    if (d.friction.viscous_per_s > 0.0) lhs += M * d.friction.viscous_per_s * (a.x[s + W] - a.x[s]);
+    if (d.friction.coulomb_mps2 > 0.0) {
+      double sg = 0.0;
+      for (std::size_t k = s; k < s + W; ++k) {
+        const double v = 0.5 * (a.x[k + 1] - a.x[k]);  // direction of motion over the tick
+        const double vs = std::isfinite(a.v[k]) ? a.v[k] : v;
+        sg += vs > 0.0 ? 1.0 : (vs < 0.0 ? -1.0 : 0.0);
+      }
+      lhs += M * d.friction.coulomb_mps2 * sg * d.dt_s;
+    }
+    return lhs;
+  }
+};
+
+// Column layout of the full model: F1 (F0 = −F1·P_zero), K per spring branch, B per damping branch.
+enum Col : int { F1, Kl1, Kl0, Kh1, Kh0, Bi1, Bi0, Bd1, Bd0, kCols };
+inline constexpr double kPs = 1e5;  // pressure unit inside the regression (conditioning)
+
+struct FullEval {
+  LsSolution ls;
+  std::vector<bool> active;
+  std::size_t n_low = 0, n_high = 0, n_infl = 0, n_defl = 0;  // fit windows touching each branch
+  double span[4][2];  // per branch (low, high, infl, defl): min/max P of the fit windows
+};
+
+// Which branches a window's ticks touch (bits: low, high, inflation, deflation).
+inline std::uint8_t touched(const Problem& pr, std::size_t first, double thr_Pa) {
+  std::uint8_t t = 0;
+  for (std::size_t k = first; k < first + pr.W; ++k)
+    t |= static_cast<std::uint8_t>((1u << (pr.P[k] <= thr_Pa ? 0 : 1)) |
+                                   (1u << (pr.branch[k] == DampingBranch::inflation ? 2 : 3)));
+  return t;
+}
+
+// One window's row of the full model for rest position x0 [m]; returns the known side.
+inline double full_row(const Problem& pr, std::size_t s0, double thr_Pa, double x0_m, double P_zero_Pa,
+                       double (&acc)[kCols]) {
+  const double dt = pr.d.dt_s;
+  for (double& a : acc) a = 0.0;
+  for (std::size_t k = s0; k < s0 + pr.W; ++k) {
+    const double p = pr.P[k] / kPs, xs = 0.5 * (pr.a.x[k] + pr.a.x[k + 1]) + x0_m, dx = pr.a.x[k + 1] - pr.a.x[k];
+    acc[F1] += dt * (pr.P[k] - P_zero_Pa) / kPs;
+    const int g = pr.P[k] <= thr_Pa ? 0 : 2;
+    acc[Kl1 + g] -= dt * p * xs;
+    acc[Kl0 + g] -= dt * xs;
+    const int bb = pr.branch[k] == DampingBranch::inflation ? 0 : 2;
+    acc[Bi1 + bb] -= p * dx;
+    acc[Bi0 + bb] -= dx;
+  }
+  return pr.known_lhs(s0) + pr.d.mass_kg * pr.d.gravity_mps2 * dt * static_cast<double>(pr.W);
+}
+
+// (1) integrated over each window: M Δv + M g T_w + friction = F1 Σ(P − P_zero)dt − Σ K(P)(x̄ + x0)dt − Σ B(P)Δx.
+// Windows touching a branch seen in fewer than min_branch_windows fit windows are left out.
+inline FullEval eval_full(Problem& pr, double lag_s, double thr_Pa, double x0_m, double P_zero_Pa,
+                          bool counts_only = false) {
+  pr.pressures(lag_s);
+  FullEval e;
+  for (auto& s : e.span) { s[0] = 1e300; s[1] = -1e300; }
+  std::vector<std::uint8_t> touch(pr.windows.size());
+  for (std::size_t i = 0; i < pr.windows.size(); ++i) {
+    const Window& w = pr.windows[i];
+    touch[i] = touched(pr, w.first, thr_Pa);
+    if (w.held_back) continue;
+    for (std::size_t k = w.first; k < w.first + pr.W; ++k) {
+      const double P = pr.P[k];
+      const int sb = P <= thr_Pa ? 0 : 1, db = pr.branch[k] == DampingBranch::inflation ? 2 : 3;
+      for (int b : {sb, db}) { e.span[b][0] = std::min(e.span[b][0], P); e.span[b][1] = std::max(e.span[b][1], P); }
+    }
+    e.n_low += (touch[i] & 1u) != 0; e.n_high += (touch[i] & 2u) != 0;
+    e.n_infl += (touch[i] & 4u) != 0; e.n_defl += (touch[i] & 8u) != 0;
+  }
+  const auto mw = static_cast<std::size_t>(pr.o.min_branch_windows);
+  const bool on[4] = {e.n_low >= mw, e.n_high >= mw, e.n_infl >= mw, e.n_defl >= mw};
+  e.active.assign(kCols, false);
+  e.active[F1] = on[0] || on[1];
+  for (int c : {Kl1, Kl0}) e.active[c] = on[0];
+  for (int c : {Kh1, Kh0}) e.active[c] = on[1];
+  for (int c : {Bi1, Bi0}) e.active[c] = on[2];
+  for (int c : {Bd1, Bd0}) e.active[c] = on[3];
+  if (counts_only) return e;
+  std::uint8_t allowed = 0;
+  for (int i = 0; i < 4; ++i) allowed |= static_cast<std::uint8_t>(on[i] ? (1u << i) : 0u);
+  std::vector<std::size_t> used;
+  for (std::size_t i = 0; i < pr.windows.size(); ++i)
+    if (!pr.windows[i].held_back && (touch[i] & ~allowed) == 0) used.push_back(i);
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(used.size()), kCols);
+  Eigen::VectorXd b(static_cast<Eigen::Index>(used.size()));
+  double acc[kCols];
+  for (std::size_t r = 0; r < used.size(); ++r) {
+    b(static_cast<Eigen::Index>(r)) = full_row(pr, pr.windows[used[r]].first, thr_Pa, x0_m, P_zero_Pa, acc);
+    for (int c = 0; c < kCols; ++c) A(static_cast<Eigen::Index>(r), c) = acc[c];
+  }
+  e.ls = solve_ls(A, b, e.active);
+  return e;
+}
+
+// Equation-error RMS of θ on the held-back windows (full model) [N·s].
+inline double heldback_eq_rms_full(const Problem& pr, const Eigen::VectorXd& th, double thr_Pa, double x0_m,
+                                   double P_zero_Pa, const std::vector<bool>& active, std::size_t& count) {
+  double ss = 0.0, acc[kCols];
+  count = 0;
+  for (const Window& w : pr.windows) {
+    if (!w.held_back) continue;
+    const double known = full_row(pr, w.first, thr_Pa, x0_m, P_zero_Pa, acc);
+    double pred = 0.0;
+    bool usable = true;
+    for (int c = 0; c < kCols; ++c) {
+      if (acc[c] != 0.0 && !active[static_cast<std::size_t>(c)]) usable = false;
+      pred += acc[c] * th(c);
+    }
+    if (!usable) continue;
+    ss += (known - pred) * (known - pred);
+    ++count;
+  }
+  return count ? std::sqrt(ss / static_cast<double>(count)) : kNaN;
+}
+
+// Output error of a parameter set on the held-back blocks: each run of consecutive held-back
+// windows simulated open loop from its first (smoothed) sample [m].
+inline void heldback_output_error(Problem& pr, const PhysicalParams& p, double x0_m, double lag_s, FitResidual& r) {
+  pr.pressures(lag_s);
+  double ss = 0.0, mx = 0.0;
+  std::size_t n = 0;
+  std::vector<double> xs;
+  std::size_t i = 0;
+  while (i < pr.windows.size()) {
+    if (!pr.windows[i].held_back) { ++i; continue; }
+    std::size_t j = i;
+    while (j + 1 < pr.windows.size() && pr.windows[j + 1].held_back &&
+           pr.windows[j + 1].first == pr.windows[j].first + pr.W)
+      ++j;
+    const std::size_t first = pr.windows[i].first, count = pr.windows[j].first + pr.W - first;
+    xs.assign(count + 1, 0.0);
+    simulate_model(p, x0_m, pr.d.friction, pr.P, pr.branch, first, count, pr.d.dt_s, pr.a.x[first], pr.a.v[first], xs);
+    for (std::size_t k = 1; k <= count; ++k) {
+      const double e = xs[k] - pr.a.x[first + k];
+      ss += e * e;
+      mx = std::max(mx, std::abs(e));
+      ++n;
+    }
+    i = j + 1;
+  }
+  r.heldback_rms_m = n ? std::sqrt(ss / static_cast<double>(n)) : kNaN;
+  r.heldback_max_m = n ? mx : kNaN;
+}
+
+inline FitParameter parameter(double v, double var, bool identified) {
+  // The estimate is kept even when not identified (diagnostics: its interval shows why);
+  // ModelFitResult::params holds NaN for it.
+  FitParameter f;
+  f.identified = identified && std::isfinite(v) && std::isfinite(var);
+  f.value = v;
+  f.stderr_ = std::sqrt(std::max(0.0, var));
+  f.lo = v - 1.96 * f.stderr_;
+  f.hi = v + 1.96 * f.stderr_;
+  return f;
+}
+
+// One affine branch from its columns (slope in 1/kPs units), over its excited span.
+inline AffineFit affine(const LsSolution& ls, int c1, int c0, bool active, const double span[2], std::size_t windows,
+                        const ModelFitOptions& o) {
+  AffineFit a;
+  a.windows = windows;
+  if (!active || !ls.ok) return a;
+  a.P_lo_Pa = span[0];
+  a.P_hi_Pa = span[1];
+  const double s = ls.theta(c1) / kPs, off = ls.theta(c0);
+  const double vs = ls.cov(c1, c1) / (kPs * kPs), vo = ls.cov(c0, c0), cso = ls.cov(c1, c0) / kPs;
+  double rel = 0.0;
+  for (double P : {span[0], span[1]}) {
+    const double val = s * P + off, var = P * P * vs + 2 * P * cso + vo;
+    rel = std::max(rel, std::sqrt(std::max(0.0, var)) / std::abs(val));
+  }
+  a.rel_stderr = rel;
+  a.identified = (span[1] - span[0]) >= o.min_branch_span_Pa && rel <= o.max_rel_stderr;
+  a.slope = parameter(s, vs, a.identified);
+  a.offset = parameter(off, vo, a.identified);
+  return a;
+}
+
+inline FitParameter profiled(double value, double lo, double hi, bool identified) {
+  FitParameter f;
+  f.value = value;
+  f.lo = lo;
+  f.hi = hi;
+  f.stderr_ = (hi - lo) / (2 * 1.96);
+  f.identified = identified;
+  return f;
+}
+
+}  // namespace model_fit_detail
+
+inline ModelFitResult fit_model(const ModelFitData& data, const ModelFitOptions& opt = {}) {
+  namespace D = model_fit_detail;
+  ModelFitResult R;
+  R.params.mass_kg = data.mass_kg;
+  R.params.gravity_mps2 = data.gravity_mps2;
+  if (data.command_Pa.size() != data.x_m.size() || !(data.dt_s > 0.0) || !(data.mass_kg > 0.0)) {
+    R.missing.push_back("positions and commands of equal length, dt > 0 and a load mass > 0");
+    return R;
+  }
+  D::Problem pr(data, opt);
+  std::size_t n_fit = 0;
+  for (const D::Window& w : pr.windows) n_fit += !w.held_back;
+  const auto min_total = static_cast<std::size_t>(4 * opt.min_branch_windows);
+  if (n_fit < min_total) {
+    R.missing.push_back("enough usable samples: " + std::to_string(n_fit * pr.W) + " ticks in fit windows, at least " +
+                        std::to_string(min_total * pr.W) + " needed");
+    return R;
+  }
+  const double Pz = opt.force_zero_pressure_Pa;
+  const double lag_start = std::clamp(0.01, opt.lag_min_s, opt.lag_max_s);
+  double thr = opt.switch_pressure_Pa, x0 = std::clamp(0.035, opt.x0_min_m, opt.x0_max_m);
+  const D::FullEval probe = D::eval_full(pr, lag_start, thr, x0, Pz, true);
+  const bool both_springs = probe.active[D::Kl0] && probe.active[D::Kh0];
+  const bool fit_switch = opt.fit_switch_pressure && both_springs;
+  auto rss = [&](double lag, double t, double x) {
+    const D::FullEval e = D::eval_full(pr, lag, t, x, Pz);
+    return e.ls.ok ? e.ls.rss : 1e300;
+  };
+  // Switch search range: where both sides keep min_branch_windows fit windows.
+  double thr_lo = thr, thr_hi = thr;
+  if (fit_switch) {
+    pr.pressures(lag_start);
+    std::vector<double> Ps;
+    for (const D::Window& w : pr.windows)
+      if (!w.held_back) Ps.push_back(pr.P[w.first + pr.W / 2]);
+    std::sort(Ps.begin(), Ps.end());
+    const auto m = static_cast<std::size_t>(opt.min_branch_windows);
+    thr_lo = Ps[m];
+    thr_hi = Ps[Ps.size() - 1 - m];
+  }
+  const int lag_points =
+      std::max(2, static_cast<int>(std::round((opt.lag_max_s - opt.lag_min_s) / opt.lag_grid_s)) + 1);
+  const double lag_tol = 2e-6, x0_tol = 1e-7, thr_tol = 20.0;
+  const double x0_step = (opt.x0_max_m - opt.x0_min_m) / 59.0, thr_step = (thr_hi - thr_lo) / 79.0;
+  // Coordinate descent over the three separable parameters: coarse grids, then refinements.
+  x0 = D::grid_golden_min([&](double x) { return rss(lag_start, thr, x); }, opt.x0_min_m, opt.x0_max_m, 60, x0_tol);
+  double lag = D::grid_golden_min([&](double t) { return rss(t, thr, x0); }, opt.lag_min_s, opt.lag_max_s, lag_points, lag_tol);
+  for (int pass = 0; pass < 2; ++pass) {
+    if (fit_switch) {
+      const double lo = pass ? std::max(thr_lo, thr - 2 * thr_step) : thr_lo, hi = pass ? std::min(thr_hi, thr + 2 * thr_step) : thr_hi;
+      thr = D::grid_golden_min([&](double t) { return rss(lag, t, x0); }, lo, hi, pass ? 9 : 80, thr_tol);
+    }
+    x0 = D::grid_golden_min([&](double x) { return rss(lag, thr, x); }, std::max(opt.x0_min_m, x0 - 2 * x0_step),
+                            std::min(opt.x0_max_m, x0 + 2 * x0_step), 9, x0_tol);
+    lag = D::grid_golden_min([&](double t) { return rss(t, thr, x0); }, std::max(opt.lag_min_s, lag - 2 * opt.lag_grid_s),
+                             std::min(opt.lag_max_s, lag + 2 * opt.lag_grid_s), 9, lag_tol);
+  }
+  const D::FullEval e = D::eval_full(pr, lag, thr, x0, Pz);
+  if (!e.ls.ok) {
+    R.missing.push_back("data that determine the model: the least squares is singular (too little excitation)");
+    return R;
+  }
+  // τ̂, the switch and x0: profile-likelihood intervals.
+  double lo = 0, hi = 0;
+  D::profile_interval([&](double t) { return rss(t, thr, x0); }, lag, e.ls.rss, e.ls.dof, opt.lag_min_s, opt.lag_max_s,
+                      2e-5, lo, hi);
+  R.lag_s = D::profiled(lag, lo, hi, std::max(hi - lag, lag - lo) <= opt.max_lag_halfwidth_s && hi < opt.lag_max_s);
+  D::profile_interval([&](double x) { return rss(lag, thr, x); }, x0, e.ls.rss, e.ls.dof, opt.x0_min_m, opt.x0_max_m,
+                      1e-6, lo, hi);
+  R.x0_m = D::profiled(x0, lo, hi, lo > opt.x0_min_m && hi < opt.x0_max_m);
+  if (fit_switch) {
+    D::profile_interval([&](double t) { return rss(lag, t, x0); }, thr, e.ls.rss, e.ls.dof, thr_lo, thr_hi, 50.0, lo, hi);
+    R.switch_pressure_Pa = D::profiled(thr, lo, hi, lo > thr_lo && hi < thr_hi);
+  }
+  R.spring_low = D::affine(e.ls, D::Kl1, D::Kl0, e.active[D::Kl0], e.span[0], e.n_low, opt);
+  R.spring_high = D::affine(e.ls, D::Kh1, D::Kh0, e.active[D::Kh0], e.span[1], e.n_high, opt);
+  R.damping_inflation = D::affine(e.ls, D::Bi1, D::Bi0, e.active[D::Bi0], e.span[2], e.n_infl, opt);
+  R.damping_deflation = D::affine(e.ls, D::Bd1, D::Bd0, e.active[D::Bd0], e.span[3], e.n_defl, opt);
+  {  // F(P) = F1 (P − P_zero)
+    AffineFit& f = R.force;
+    f.windows = e.ls.rows;
+    f.P_lo_Pa = std::min(e.span[0][0], e.span[1][0]);
+    f.P_hi_Pa = std::max(e.span[0][1], e.span[1][1]);
+    const double s1 = e.ls.theta(D::F1) / D::kPs, v1 = e.ls.cov(D::F1, D::F1) / (D::kPs * D::kPs);
+    f.rel_stderr = std::sqrt(v1) / std::abs(s1);
+    f.identified = e.active[D::F1] && f.rel_stderr <= opt.max_rel_stderr && R.x0_m.identified;
+    f.slope = D::parameter(s1, v1, f.identified);
+    f.offset = D::parameter(-s1 * Pz, v1 * Pz * Pz, f.identified);
+  }
+  if (!e.active[D::Kl0]) R.missing.push_back("the low spring branch (P below the switch pressure) was never excited");
+  else if (!R.spring_low.identified) R.missing.push_back("the low spring branch was excited too little to identify K (span or scatter)");
+  if (!e.active[D::Kh0]) R.missing.push_back("the high spring branch (P above the switch pressure) was never excited");
+  else if (!R.spring_high.identified) R.missing.push_back("the high spring branch was excited too little to identify K (span or scatter)");
+  if (!e.active[D::Bi0]) R.missing.push_back("the inflation branch was never excited");
+  else if (!R.damping_inflation.identified) R.missing.push_back("the inflation branch was excited too little to identify B");
+  if (!e.active[D::Bd0]) R.missing.push_back("the deflation branch was never excited");
+  else if (!R.damping_deflation.identified) R.missing.push_back("the deflation branch was excited too little to identify B");
+  if (!R.force.identified) R.missing.push_back("enough static range to identify F and the rest position x0");
+  if (!R.lag_s.identified) R.missing.push_back("fast pressure changes to identify the valve lag (steps or a multisine)");
+  if (fit_switch && !R.switch_pressure_Pa.identified) R.missing.push_back("pressures on both sides of the spring switch to locate it");
+
+  auto put = [](AffineInPressure& dst, const AffineFit& f) {
+    dst.slope = f.identified ? f.slope.value : D::kNaN;
+    dst.offset = f.identified ? f.offset.value : D::kNaN;
+  };
+  put(R.params.spring_low, R.spring_low);
+  put(R.params.spring_high, R.spring_high);
+  put(R.params.damping_inflation, R.damping_inflation);
+  put(R.params.damping_deflation, R.damping_deflation);
+  put(R.params.force, R.force);
+  R.params.spring_threshold_Pa = fit_switch ? thr : opt.switch_pressure_Pa;
+
+  R.residual.fit_windows = e.ls.rows;
+  R.residual.fit_rms_Ns = std::sqrt(e.ls.rss / static_cast<double>(e.ls.rows));
+  pr.pressures(lag);
+  R.residual.heldback_rms_Ns = D::heldback_eq_rms_full(pr, e.ls.theta, thr, x0, Pz, e.active, R.residual.heldback_windows);
+  if (R.complete()) D::heldback_output_error(pr, R.params, x0, lag, R.residual);
+  return R;
+}
+
+// θ = (F, K, B scale factors, τ̂) against `nominal` (each scales slope and offset, as
+// [plant.model_error] does), x calibrated to the rest position under P0_Pa. With x0 of the
+// scaled model, (1) in x is linear in θ:
+//   M ẍ + s_B B_n(P) ẋ + s_K K_n(P) x = s_F [F_n(P) − K_n(P) F_n(P0)/K_n(P0)] − M g [1 − K_n(P)/K_n(P0)].
+// A factor whose relative 1σ exceeds opt.max_rel_stderr·4 is not identified; it is then held at
+// `prior` (the caller's current θ̂: F, K, B) and the others are refitted with it fixed.
+inline ScaleFitResult fit_scales(const ModelFitData& data, const PhysicalParams& nominal, double P0_Pa,
+                                 const ModelFitOptions& opt = {}, const double prior[3] = nullptr) {
+  namespace D = model_fit_detail;
+  ScaleFitResult R;
+  if (data.command_Pa.size() != data.x_m.size() || !(data.dt_s > 0.0) || !(data.mass_kg > 0.0)) {
+    R.missing.push_back("positions and commands of equal length, dt > 0 and a load mass > 0");
+    return R;
+  }
+  D::Problem pr(data, opt);
+  std::vector<std::size_t> fit;
+  for (std::size_t i = 0; i < pr.windows.size(); ++i)
+    if (!pr.windows[i].held_back) fit.push_back(i);
+  if (fit.size() < static_cast<std::size_t>(opt.min_branch_windows)) {
+    R.missing.push_back("enough usable samples: " + std::to_string(fit.size() * pr.W) + " ticks");
+    return R;
+  }
+  const double Mg = data.mass_kg * data.gravity_mps2, K0n = nominal.spring(P0_Pa), F0n = nominal.contraction_force(P0_Pa);
+  const double one[3] = {1.0, 1.0, 1.0};
+  const double* pri = prior ? prior : one;
+  auto rows = [&](double lag, const std::vector<std::size_t>& which, Eigen::MatrixXd& A, Eigen::VectorXd& b) {
+    pr.pressures(lag);
+    A.setZero(static_cast<Eigen::Index>(which.size()), 3);
+    b.resize(static_cast<Eigen::Index>(which.size()));
+    const double dt = data.dt_s;
+    for (std::size_t r = 0; r < which.size(); ++r) {
+      const std::size_t s0 = pr.windows[which[r]].first;
+      double cF = 0, cK = 0, cB = 0, known = 0;
+      for (std::size_t k = s0; k < s0 + pr.W; ++k) {
+        const double P = pr.P[k], Kn = nominal.spring(P);
+        const double xm = 0.5 * (pr.a.x[k] + pr.a.x[k + 1]), dx = pr.a.x[k + 1] - pr.a.x[k];
+        cF += dt * (nominal.contraction_force(P) - Kn * F0n / K0n);
+        cK -= dt * Kn * xm;
+        cB -= nominal.damping(P, pr.branch[k]) * dx;
+        known += dt * Mg * (1.0 - Kn / K0n);
+      }
+      const auto ri = static_cast<Eigen::Index>(r);
+      A(ri, 0) = cF; A(ri, 1) = cK; A(ri, 2) = cB;
+      b(ri) = pr.known_lhs(s0) + known;
+    }
+  };
+  std::vector<bool> active(3, true);
+  auto solve = [&](double lag) {
+    Eigen::MatrixXd A;
+    Eigen::VectorXd b;
+    rows(lag, fit, A, b);
+    for (int j = 0; j < 3; ++j)
+      if (!active[static_cast<std::size_t>(j)]) { b -= A.col(j) * pri[j]; }
+    return D::solve_ls(A, b, active);
+  };
+  auto rss = [&](double lag) { const D::LsSolution s = solve(lag); return s.ok ? s.rss : 1e300; };
+  const int lag_points = std::max(2, static_cast<int>(std::round((opt.lag_max_s - opt.lag_min_s) / opt.lag_grid_s)) + 1);
+  double lag = D::grid_golden_min(rss, opt.lag_min_s, opt.lag_max_s, lag_points, 2e-6);
+  D::LsSolution s = solve(lag);
+  if (!s.ok) { R.missing.push_back("data that determine the scale factors (singular least squares)"); return R; }
+  bool refit = false;
+  for (int j = 0; j < 3; ++j) {
+    const double rel = std::sqrt(s.cov(j, j)) / std::abs(s.theta(j));
+    if (!(rel <= 4 * opt.max_rel_stderr)) { active[static_cast<std::size_t>(j)] = false; refit = true; }
+  }
+  if (refit) {
+    lag = D::grid_golden_min(rss, opt.lag_min_s, opt.lag_max_s, lag_points, 2e-6);
+    s = solve(lag);
+  }
+  FitParameter* out[3] = {&R.force, &R.spring, &R.damping};
+  static const char* names[3] = {"F", "K", "B"};
+  for (int j = 0; j < 3; ++j) {
+    const bool id = active[static_cast<std::size_t>(j)] && s.ok;
+    *out[j] = D::parameter(s.ok ? s.theta(j) : D::kNaN, s.ok ? s.cov(j, j) : D::kNaN, id);
+    if (!id) R.missing.push_back(std::string("excitation that identifies the ") + names[j] + " scale factor");
+  }
+  if (s.ok) {
+    double lo = 0, hi = 0;
+    D::profile_interval(rss, lag, s.rss, s.dof, opt.lag_min_s, opt.lag_max_s, 2e-5, lo, hi);
+    R.lag_s.value = lag; R.lag_s.lo = lo; R.lag_s.hi = hi; R.lag_s.stderr_ = (hi - lo) / (2 * 1.96);
+    R.lag_s.identified = std::max(hi - lag, lag - lo) <= opt.max_lag_halfwidth_s && hi < opt.lag_max_s;
+    if (!R.lag_s.identified) R.missing.push_back("fast pressure changes to identify the valve lag");
+    R.residual.fit_windows = s.rows;
+    R.residual.fit_rms_Ns = std::sqrt(s.rss / static_cast<double>(s.rows));
+    std::vector<std::size_t> held;
+    for (std::size_t i = 0; i < pr.windows.size(); ++i)
+      if (pr.windows[i].held_back) held.push_back(i);
+    if (!held.empty()) {
+      Eigen::MatrixXd A;
+      Eigen::VectorXd b;
+      rows(lag, held, A, b);
+      Eigen::Vector3d th;
+      for (int j = 0; j < 3; ++j) th(j) = active[static_cast<std::size_t>(j)] ? s.theta(j) : pri[j];
+      R.residual.heldback_windows = held.size();
+      R.residual.heldback_rms_Ns = std::sqrt((A * th - b).squaredNorm() / static_cast<double>(held.size()));
+      PhysicalParams p = nominal;
+      p.mass_kg = data.mass_kg;
+      p.gravity_mps2 = data.gravity_mps2;
+      for (AffineInPressure* a : {&p.force}) { a->slope *= th(0); a->offset *= th(0); }
+      for (AffineInPressure* a : {&p.spring_low, &p.spring_high}) { a->slope *= th(1); a->offset *= th(1); }
+      for (AffineInPressure* a : {&p.damping_inflation, &p.damping_deflation}) { a->slope *= th(2); a->offset *= th(2); }
+      D::heldback_output_error(pr, p, p.equilibrium_contraction(P0_Pa), lag, R.residual);
+    }
+  }
+  return R;
+}
+
+}  // namespace pmilc::core
