@@ -20,6 +20,9 @@
 # DMA: cyclictest holds /dev/cpu_dma_latency at 0 by default (no deep C-states), which alone
 # halves its median wake-up latency here. "on": both hold it (pmilc-latency
 # --cpu-dma-latency-zero); "off": neither (cyclictest --laptop). Same conditions either way.
+# Stress mode (issue 17): STRESS="--cpu 2 --io 1" (stress-ng arguments) keeps that load running, bounded by
+# --timeout, for the whole comparison (both tools see it; MODE alt spreads any drift over both); the
+# output files get "_stress" in their names and the JSON records the arguments.
 set -eu
 BUILD=${1:-build}
 DUR=${2:-30}
@@ -55,6 +58,17 @@ if [ "${PMILC_IN_NETNS:-}" != 1 ]; then
   PMILC_IN_NETNS=1 exec unshare -n "$0" "$BUILD" "$DUR" "$PRIO" "$LAW" "$DMA" "$TAG" "$MODE"
 fi
 ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo || { echo "netns setup failed"; exit 1; }
+STRESS=${STRESS:-}
+if [ -n "$STRESS" ]; then
+  command -v stress-ng >/dev/null 2>&1 || { echo "latency-vs-cyclictest: STRESS needs stress-ng (scripts/setup.sh installs it)"; exit 1; }
+  # shellcheck disable=SC2086
+  stress-ng $STRESS --timeout "$((DUR * 3 + 60))s" --quiet &
+  SPID=$!
+  trap 'kill $SPID 2>/dev/null; wait $SPID 2>/dev/null || true' EXIT INT TERM
+  TAG="${TAG}_stress"
+  sleep 2
+  echo "== stress-ng $STRESS running (pid $SPID) for the whole comparison"
+fi
 
 echo "== $(nproc) CPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), kernel $(uname -r)"
 SUF="_dma_$DMA$TAG"
@@ -101,9 +115,9 @@ else
 fi
 LOAD2=$(cut -d' ' -f1-3 /proc/loadavg)
 echo "== load average after: $LOAD2"
-"$PY" - "$OUT" "$SUF" "$LOAD0" "$LOAD1" "$LOAD2" "$ROUNDS" <<'PYEOF'
+"$PY" - "$OUT" "$SUF" "$LOAD0" "$LOAD1" "$LOAD2" "$ROUNDS" "$STRESS" <<'PYEOF'
 import json, sys, pathlib
-out, suf, rounds = pathlib.Path(sys.argv[1]), sys.argv[2], int(sys.argv[6])
+out, suf, rounds, stress = pathlib.Path(sys.argv[1]), sys.argv[2], int(sys.argv[6]), sys.argv[7]
 loads = {k: [float(x) for x in v.split()] for k, v in zip(("before", "between", "after"), sys.argv[3:6])}
 # One file set per round (MODE alt: suffix .r1 … .rR, pooled), else one.
 sufs = [f"{suf}.r{i}" for i in range(1, rounds + 1)] if rounds else [suf]
@@ -159,5 +173,5 @@ ok = pm["p99"] <= 1.2 * cyc["p99"]
 print("target pmilc p99 <= 1.2 x cyclictest p99:", "HOLDS" if ok else "MISSED")
 pmilc = {k: j[k] for k in ("overruns", "trips", "published", "dropped", "received", "cpu_per_s", "compute")}
 (out / f"cyclictest_comparison{suf}.json").write_text(json.dumps({"cyclictest_us": cyc, "pmilc_us": pm, "ratio": ratio,
-    "target_holds": ok, "pmilc": pmilc, "loadavg": loads, "rounds": rounds}, indent=1) + "\n")
+    "target_holds": ok, "pmilc": pmilc, "loadavg": loads, "rounds": rounds, "stress_ng": stress}, indent=1) + "\n")
 PYEOF

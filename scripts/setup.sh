@@ -10,7 +10,8 @@ debs=(build-essential cmake ninja-build pkg-config git
       libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev libtomlplusplus-dev libcli11-dev
       libglib2.0-0 iproute2 util-linux python3 python3-venv
       clang libclang-rt-14-dev  # clang 14 + its sanitizer/libFuzzer runtimes: scripts/fuzz.sh
-      rt-tests)                 # cyclictest: scripts/latency-vs-cyclictest.sh
+      rt-tests                  # cyclictest: scripts/latency-vs-cyclictest.sh
+      stress-ng)                # scripts/stress-{ctest,campaign}.sh, latency-vs-cyclictest.sh --stress, make soak
 
 missing=()
 for p in "${debs[@]}"; do

@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 from .io_codec import (NODE_HEARTBEAT, SENSOR, VALVE_SETPOINT, FrameError, IoCodec, SequenceTracker,
                        crc8_sae_j1850)
 from .pm_plant import PmParams, PmPlant
+from .rt_timing import GapStats, GcPaused, enter_realtime
 
 FAULT_KINDS = ("drop", "corrupt", "freeze", "delay", "reorder", "duplicate", "heartbeat-stop", "adc-fault",
                "valve-fault", "reject-setpoints")
@@ -405,6 +406,15 @@ examples:
     p.add_argument("--duration", type=float, default=math.inf, help="exit after this many seconds")
     p.add_argument("--exit-when-host-leaves", action="store_true", help="unix link: exit when the host disconnects")
     p.add_argument("--quiet", action="store_true")
+    t = p.add_argument_group("timing (the host trips sensor-stale on a SENSOR gap > its stale_after_s)")
+    t.add_argument("--realtime", action="store_true",
+                   help="SCHED_FIFO --rt-priority and locked memory (one line says so when not permitted)")
+    t.add_argument("--rt-priority", type=int, default=70, metavar="1-99",
+                   help="SCHED_FIFO priority for --realtime (default 70: above pmilcd's I/O threads, below its loop's 80)")
+    t.add_argument("--gap-stats", nargs="?", const="-", metavar="FILE",
+                   help="at exit, print the SENSOR gap distribution (p50/p99/p99.9/max); as JSON to FILE if given")
+    t.add_argument("--gap-limit-ms", type=float, default=1.25,
+                   help="gaps above this are counted (default 1.25 = a quarter of rig-hw.toml's 5 ms stale window)")
     return p
 
 
@@ -447,29 +457,16 @@ def run(a: argparse.Namespace) -> int:
         threading.Thread(target=_stdin_commands, args=(node,), daemon=True).start()
     if not a.quiet:
         print(f"pmilc-rig: node on {a.can or a.lcm} at {a.rate_hz:g} Hz", file=sys.stderr, flush=True)
+    if a.realtime:
+        enter_realtime(a.rt_priority)
+    gaps = GapStats(a.gap_limit_ms * 1e-3)
+    sensor_id = node.codec.frame_id(SENSOR)
     period = 1.0 / a.rate_hz
     t_start = time.monotonic()
-    next_t = t_start
+    next_t = t_start  # absolute deadlines: next_t advances by exactly one period per tick
     try:
-        while time.monotonic() - t_start < a.duration and not stop.is_set():
-            # Take in setpoints until the next node tick is due.
-            while True:
-                remaining = next_t - time.monotonic()
-                got = link.recv(max(0.0, remaining))
-                if got is not None:
-                    node.on_frame(got[0], got[1], time.monotonic())
-                elif remaining <= 0:
-                    break
-            now = time.monotonic()
-            present = link.peer_present
-            if a.exit_when_host_leaves and link.ever_connected and not present:
-                break
-            for frame_id, data in node.tick(now):
-                if present:
-                    node.stats["sent" if link.send(frame_id, data) else "send_failed"] += 1
-            next_t += period
-            if now - next_t > 50 * period:  # we were descheduled: restart the schedule, do not burst
-                next_t = now + period
+        with GcPaused() as gc_paused:
+            _node_loop(a, node, link, stop, gaps, sensor_id, period, t_start, next_t)
     except KeyboardInterrupt:
         pass
     finally:
@@ -479,12 +476,45 @@ def run(a: argparse.Namespace) -> int:
         for f in node.faults:
             if f.onset_mono_s is not None:
                 print(f"pmilc-rig: fault {f.kind} began at monotonic {f.onset_mono_s:.6f} s", file=sys.stderr)
+    if a.gap_stats:
+        gaps.report(a.gap_stats)
+        if gc_paused.cycles_found:
+            print(f"pmilc-rig: the collector found {gc_paused.cycles_found} objects in cycles after the run",
+                  file=sys.stderr)
     return 0
+
+
+def _node_loop(a, node, link, stop, gaps, sensor_id, period, t_start, next_t) -> None:
+    """The node's periodic loop: setpoints taken in until the next deadline, then one node tick."""
+    while time.monotonic() - t_start < a.duration and not stop.is_set():
+        # Take in setpoints until the next node tick is due.
+        while True:
+            remaining = next_t - time.monotonic()
+            got = link.recv(max(0.0, remaining))
+            if got is not None:
+                node.on_frame(got[0], got[1], time.monotonic())
+            elif remaining <= 0:
+                break
+        now = time.monotonic()
+        present = link.peer_present
+        if a.exit_when_host_leaves and link.ever_connected and not present:
+            break
+        for frame_id, data in node.tick(now):
+            if present:
+                sent = link.send(frame_id, data)
+                node.stats["sent" if sent else "send_failed"] += 1
+                if sent and frame_id == sensor_id:
+                    gaps.event(time.monotonic())
+        next_t += period
+        if now - next_t > 50 * period:  # we were descheduled: restart the schedule, do not burst
+            next_t = now + period
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     a = parser.parse_args(argv)
+    if not 1 <= a.rt_priority <= 99:
+        parser.error(f"--rt-priority {a.rt_priority}: SCHED_FIFO priorities are 1-99")
     try:
         return run(a)
     except ValueError as e:

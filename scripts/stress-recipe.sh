@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# The documented emulator recipe (docs/hardware.md "Against the emulator"), RUNS times: pmilc-rig
+# --realtime on the unix CAN link, pmilcd --backend hw --realtime, 3 trials of configs/rig-hw.toml
+# (T = 2 s). Per run: the trips with the stall each names (the daemon's own lateness record), and
+# the emulator's SENSOR gap distribution. Issue 17 item 2: goal 0 trips in 50 runs, idle and with
+# `stress-ng --cpu 1` beside it (STRESS="--cpu 1").
+# usage: scripts/stress-recipe.sh [RUNS=50] [BUILD=build]
+# env:   STRESS (stress-ng arguments, default none), TRIALS (default 3), RIG_ARGS (extra pmilc-rig
+#        arguments), WORK (default BUILD/stress-recipe). Runs inside a private network namespace
+#        (scripts/netns-run.sh: the daemon's telemetry stays there).
+set -uo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+[ "${PMILC_IN_NETNS:-}" = 1 ] || exec "$root/scripts/netns-run.sh" "$0" "$@"
+RUNS=${1:-50}
+BUILD=${2:-build}
+TRIALS=${TRIALS:-3}
+STRESS=${STRESS:-}
+WORK=${WORK:-$BUILD/stress-recipe}
+PMILCD="$BUILD/bin/pmilcd"
+RIG="$root/.venv/bin/pmilc-rig"
+[ -x "$PMILCD" ] || { echo "stress-recipe: $PMILCD not built" >&2; exit 2; }
+[ -x "$RIG" ] || { echo "stress-recipe: $RIG missing (scripts/setup.sh)" >&2; exit 2; }
+rm -rf "$WORK" && mkdir -p "$WORK"
+sock="$WORK/pmilc-rig.sock"
+# The recipe's "copy of configs/rig-hw.toml with link = unix:…".
+sed "s|^link = .*|link = \"unix:$sock\"|" "$root/configs/rig-hw.toml" > "$WORK/my-rig-hw.toml"
+
+stress_pid=""
+cleanup() { [ -n "$stress_pid" ] && kill "$stress_pid" 2>/dev/null && wait "$stress_pid" 2>/dev/null; }
+trap cleanup EXIT INT TERM
+if [ -n "$STRESS" ]; then
+  # shellcheck disable=SC2086
+  stress-ng $STRESS --timeout "$((RUNS * 30 + 60))s" --quiet & stress_pid=$!
+  sleep 1
+fi
+echo "stress-recipe: $RUNS runs of $TRIALS trials, stress-ng ${STRESS:-(none)}; $(nproc) CPUs, load $(cut -d' ' -f1-3 /proc/loadavg)"
+tripped_runs=0 total_trips=0 worst_gap=0 failed=0
+for i in $(seq 1 "$RUNS"); do
+  rm -f "$sock"
+  # shellcheck disable=SC2086
+  "$RIG" --can "pmilc_unix:$sock" --exit-when-host-leaves --realtime --gap-stats "$WORK/gaps-$i.json" ${RIG_ARGS:-} \
+    > "$WORK/rig-$i.log" 2>&1 &
+  rig=$!
+  for _ in $(seq 50); do [ -S "$sock" ] && break; sleep 0.1; done
+  "$PMILCD" --config "$WORK/my-rig-hw.toml" --backend hw --realtime --trials "$TRIALS" --state-dir "$WORK/st-$i" \
+    > "$WORK/pmilcd-$i.out" 2> "$WORK/pmilcd-$i.err"
+  rc=$?
+  wait "$rig"
+  trips=$(grep -c 'supervisor trip:' "$WORK/pmilcd-$i.err")
+  gaps=$(python3 -c "import json,sys; s=json.load(open(sys.argv[1])); print(f\"{s['p99_us']:.0f} {s['max_us']:.0f} {s['over_limit']}\")" \
+         "$WORK/gaps-$i.json" 2>/dev/null || echo "- - -")
+  read -r p99 mx over <<< "$gaps"
+  [ "$mx" != "-" ] && [ "${mx%.*}" -gt "$worst_gap" ] && worst_gap=${mx%.*}
+  [ "$rc" -eq 0 ] || failed=$((failed + 1))
+  if [ "$trips" -gt 0 ]; then tripped_runs=$((tripped_runs + 1)); total_trips=$((total_trips + trips)); fi
+  echo "run $i: exit $rc, trips $trips; rig SENSOR gaps p99 ${p99} µs max ${mx} µs, ${over} > 1250 µs; load $(cut -d' ' -f1 /proc/loadavg)"
+  grep 'supervisor trip:' "$WORK/pmilcd-$i.err" | sed 's/^/    /'
+  [ "$rc" -eq 0 ] || tail -3 "$WORK/pmilcd-$i.err" | sed 's/^/    /'
+done
+echo "stress-recipe: $tripped_runs of $RUNS runs tripped ($total_trips trips), $failed exited non-zero; worst SENSOR gap ${worst_gap} µs; stress-ng ${STRESS:-(none)}"
+[ "$tripped_runs" -eq 0 ] && [ "$failed" -eq 0 ]
