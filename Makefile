@@ -1,6 +1,6 @@
 # pmilc — the two commands a newcomer needs are `make run` and `make test`.
 # Everything else here is for developers.
-.PHONY: setup configure build run test bench asan sanitize fuzz clean help results
+.PHONY: setup configure build run test bench asan sanitize fuzz clean help results soak
 
 BUILD      ?= build
 BUILD_TYPE ?= Release
@@ -22,6 +22,7 @@ help:
 	@echo "make sanitize - ASan+UBSan of every C++ test and TSan of the threaded parts, in build-san/"
 	@echo "make fuzz   - libFuzzer targets (clang), 12 s each (5 targets) from test/fuzz/corpus, in build-fuzz/"
 	@echo "make results - build pmilc-sim, regenerate docs/results/ and the tables of docs/results.md"
+	@echo "make soak   - 60 min of pmilcd --realtime (sim) with a subscriber and lcm-logger; RSS/fds flat, replay bit-exact (SOAK_S=…)"
 
 setup:
 	@scripts/setup.sh
@@ -60,6 +61,12 @@ asan:
 results: configure
 	cmake --build $(BUILD) -j $(JOBS) --target pmilc-sim
 	scripts/study-all.sh $(BUILD)
+
+# Not in CI (issue 17): SOAK_S seconds (default 3600), figures in $(BUILD)/soak/soak.json (docs/performance.md).
+SOAK_S ?= 3600
+soak: configure
+	cmake --build $(BUILD) -j $(JOBS) --target pmilcd pmilc-replay
+	scripts/stress-soak.sh $(BUILD) $(SOAK_S)
 
 clean:
 	rm -rf $(BUILD) build-asan build-san build-fuzz

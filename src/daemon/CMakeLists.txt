@@ -11,6 +11,7 @@ add_library(pmilc_daemon STATIC
   command_auth.cpp
   persistence_worker.cpp
   telemetry_worker.cpp
+  trip_note.cpp
   daemon.cpp)
 add_library(pmilc::daemon ALIAS pmilc_daemon)
 pmilc_gcc_vptr_pmf_workaround(telemetry_worker.cpp)  # lcm-cpp member subscribe (cmake/PmilcWarnings.cmake)

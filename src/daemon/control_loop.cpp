@@ -1,5 +1,7 @@
 #include "pmilc/daemon/control_loop.hpp"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
@@ -59,7 +61,10 @@ ControlLoop::~ControlLoop() {
 }
 
 runtime::RealtimeReport ControlLoop::start() {
-  thread_ = std::thread([this] { thread_main(); });
+  thread_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "pmilc-loop");  // ps -L / /proc/PID/task/*/comm: which thread is which
+    thread_main();
+  });
   while (rt_state_.load(std::memory_order_acquire) == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   return rt_report_;
 }

@@ -1,5 +1,6 @@
 #include "pmilc/daemon/daemon.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -47,6 +48,8 @@ Built build(const RunOptions& o) {
   if (o.realtime) c.realtime.enabled = true;
   if (o.cpu) c.realtime.cpu = *o.cpu;
   if (o.priority) c.realtime.priority = *o.priority;
+  // --priority below the file's io_priority: the I/O threads stay one below the loop (never above it).
+  if (o.priority && c.realtime.io_priority >= c.realtime.priority) c.realtime.io_priority = std::max(0, c.realtime.priority - 1);
   if (c.backend == BackendKind::hw) {
     if (!c.has_hw_section)
       throw StartupError("pmilcd: hw backend: " + c.source_file + " has no [backend.hw] section (link, calibration; docs/hardware.md)");
@@ -133,6 +136,23 @@ int run(const RunOptions& o) {
     return 2;
   }
   for (const std::string& n : mem.notes) std::fprintf(o.err, "%s\n", n.c_str());
+
+  // --realtime: this thread, and so every thread it starts from here on (they inherit its policy:
+  // the hw link's receive thread in configure(), the publisher, the telemetry/command receiver, state
+  // saving), runs SCHED_FIFO io_priority; the loop thread then raises itself to realtime.priority.
+  if (c.realtime.enabled && c.realtime.io_priority > 0) {
+    runtime::RealtimeRequest io;
+    io.lock_memory = false;
+    io.priority = c.realtime.io_priority;
+    io.policy = c.realtime.policy;
+    const runtime::RealtimeReport r = runtime::apply_realtime(io);
+    for (const std::string& g : r.granted)
+      std::fprintf(o.err, "pmilcd: realtime: I/O threads (LCM publish/receive, hw link, state saving): %s\n", g.c_str());
+    for (const std::string& f : r.refusals)
+      std::fprintf(o.err, "pmilcd: realtime refused: I/O threads (realtime.io_priority): %s%s\n", f.c_str(),
+                   r.ok ? "; they run SCHED_OTHER" : " (realtime.policy = \"enforce\", stopping, nothing was driven)");
+    if (!r.ok) return 3;
+  }
 
   std::string err;
   // hw: configure() opens the link and waits (startup_timeout_s) for the node's first sample.

@@ -1,5 +1,7 @@
 #include "pmilc/daemon/daemon_config.hpp"
 
+#include <algorithm>
+
 #include <bit>
 #include <cstring>
 
@@ -78,6 +80,10 @@ RealtimeSection read_realtime(const TableReader& t) {
   RealtimeSection c;
   c.enabled = t.boolean("enabled", false);
   c.priority = static_cast<int>(t.integer("priority", 80, 1, runtime::kMaxRealtimePriority));
+  c.io_priority = static_cast<int>(t.integer("io_priority", std::min(60, c.priority - 1), 0, runtime::kMaxRealtimePriority - 1));
+  if (c.io_priority != 0 && c.io_priority >= c.priority)
+    t.fail("io_priority", "0 or 1.." + std::to_string(c.priority - 1) + " (below realtime.priority = " +
+                              std::to_string(c.priority) + ": the I/O threads must not preempt the loop)");
   c.cpu = static_cast<int>(t.integer("cpu", -1, -1, 1023));
   c.lock_memory = t.boolean("lock_memory", true);
   c.policy = t.choice("policy", "enforce", {"enforce", "ignore"}) == "ignore" ? runtime::RealtimePolicy::ignore

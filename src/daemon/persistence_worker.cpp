@@ -1,5 +1,7 @@
 #include "pmilc/daemon/persistence_worker.hpp"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <chrono>
 
@@ -25,7 +27,10 @@ PersistenceWorker::~PersistenceWorker() {
 void PersistenceWorker::start() {
   (void)pass(true);  // before the loop starts: the buffers the first trial reads (nothing races yet)
   running_.store(true);
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "pmilc-persist");  // ps -L / /proc/PID/task/*/comm: which thread is which
+    run();
+  });
 }
 
 void PersistenceWorker::stop_and_flush() {

@@ -1,8 +1,11 @@
 #include "pmilc/daemon/telemetry_worker.hpp"
 
+#include <pthread.h>
+
 #include <chrono>
 
 #include "pmilc/daemon/command_auth.hpp"
+#include "pmilc/daemon/trip_note.hpp"
 #include "pmilc/telemetry/convert.hpp"
 #include "pmilc/telemetry/publisher.hpp"
 #include "pmilc_lcm/pmilc_command_t.hpp"
@@ -23,7 +26,10 @@ TelemetryWorker::~TelemetryWorker() {
 
 void TelemetryWorker::start() {
   running_.store(true);
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "pmilc-telemetry");  // ps -L / /proc/PID/task/*/comm: which thread is which
+    run();
+  });
 }
 
 void TelemetryWorker::stop_and_flush() {
@@ -102,13 +108,14 @@ void TelemetryWorker::drain() {
     if (pub_) {
       const auto reason = static_cast<supervisor::TripReason>(e->reason);
       const std::string text = "supervisor trip: " + std::string(supervisor::to_string(reason)) + " at trial " +
-                               std::to_string(e->trial) + " k " + std::to_string(e->k) + "; valve at safe pressure";
+                               std::to_string(e->trial) + " k " + std::to_string(e->k) + "; valve at safe pressure; " +
+                               stall_note(e->states.data(), e->size, loop_.setup().period_ns);
       pub_->publish_event(telemetry::make_event(e->utime_us, e->trial, e->k, pmilc_lcm::pmilc_event_t::SEVERITY_TRIP,
                                                 e->reason, text, e->states.data(), e->size));
     }
-    std::fprintf(stderr, "pmilcd: supervisor trip: %s at trial %lld k %d (valve at safe pressure, learning held)\n",
+    std::fprintf(stderr, "pmilcd: supervisor trip: %s at trial %lld k %d (valve at safe pressure, learning held); %s\n",
                  std::string(supervisor::to_string(static_cast<supervisor::TripReason>(e->reason))).c_str(),
-                 static_cast<long long>(e->trial), e->k);
+                 static_cast<long long>(e->trial), e->k, stall_note(e->states.data(), e->size, loop_.setup().period_ns).c_str());
     loop_.release_event(e);
   }
 }

@@ -1,5 +1,6 @@
 #include "pmilc/hw/lcm_transport.hpp"
 
+#include <pthread.h>
 
 #include <lcm/lcm-cpp.hpp>
 #include <stdexcept>
@@ -18,7 +19,10 @@ LcmTransport::LcmTransport(const LcmChannels& ch) : ch_(ch), lcm_(std::make_uniq
   // (a heap allocation for names longer than the SSO buffer), which the RT path must not do.
   lcm_subscribe(lcm_->getUnderlyingLCM(), ch_.sensor.c_str(), &LcmTransport::c_on_sensor, this);
   lcm_subscribe(lcm_->getUnderlyingLCM(), ch_.heartbeat.c_str(), &LcmTransport::c_on_heartbeat, this);
-  rx_ = std::thread([this] { rx_loop(); });
+  rx_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "pmilc-hw-rx");  // ps -L / /proc/PID/task/*/comm: which thread is which
+    rx_loop();
+  });
 }
 
 LcmTransport::~LcmTransport() {

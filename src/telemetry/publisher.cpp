@@ -1,5 +1,7 @@
 #include "pmilc/telemetry/publisher.hpp"
 
+#include <pthread.h>
+
 #include <ctime>
 #include <stdexcept>
 
@@ -52,7 +54,10 @@ void Publisher::publish_buffers(const pmilc_lcm::pmilc_buffers_t& m) { publish_l
 
 void Publisher::start() {
   if (running_.exchange(true)) return;
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "pmilc-publish");  // ps -L / /proc/PID/task/*/comm: which thread is which
+    run();
+  });
 }
 
 void Publisher::stop() noexcept {

@@ -28,6 +28,13 @@ def fresh_dir(root, name):
     return d
 
 
+def receiving_url(url):
+    """url with a 4 MiB socket receive buffer (the kernel grants up to net.core.rmem_max): ≈ 6 s of
+    1 kHz telemetry instead of the default 208 KiB's ≈ 0.3 s, which a loaded host can starve a
+    SCHED_OTHER Python subscriber for (issue 17: datagrams lost, the test failed on the host)."""
+    return url + ("&" if "?" in url else "?") + "recv_buf_size=4194304" if url.startswith("udpm://") else url
+
+
 class TelemetryBus:
     """Collects the daemon's telemetry on a thread (raw bytes; decoded after the run). The lcm
     module and the generated pmilc_lcm package must be importable (the driver puts them on sys.path)."""
@@ -39,7 +46,7 @@ class TelemetryBus:
 
         import lcm
 
-        self.lc = lcm.LCM(url)
+        self.lc = lcm.LCM(receiving_url(url))
         self.raw = {c: [] for c in channels}
         for c in channels:
             self.lc.subscribe(c, lambda ch, data: self.raw[ch].append(data))

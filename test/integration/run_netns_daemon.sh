@@ -11,7 +11,10 @@ N=500
 pmilcd=$1 py=$2 pydir=$3 config=$4 work=$5
 here=$(dirname "$0")
 rm -rf "$work" && mkdir -p "$work"
-PYTHONPATH="$pydir" "$py" "$here/lcm_subscriber.py" "$URL" $TRIALS $N "$work/ready-fast" > "$work/fast.log" 2>&1 &
+# The checking subscriber asks for a 4 MiB receive buffer (≈ 6 s of 1 kHz states; the default 208 KiB
+# is ≈ 0.3 s, which a loaded host can starve a SCHED_OTHER Python process for: issue 17). The slow one
+# keeps the default: it exists to fall behind.
+PYTHONPATH="$pydir" "$py" "$here/lcm_subscriber.py" "$URL&recv_buf_size=4194304" $TRIALS $N "$work/ready-fast" > "$work/fast.log" 2>&1 &
 fast=$!
 PYTHONPATH="$pydir" "$py" "$here/lcm_subscriber.py" "$URL" $TRIALS $N "$work/ready-slow" slow > "$work/slow.log" 2>&1 &
 slow=$!

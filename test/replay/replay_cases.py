@@ -11,13 +11,14 @@ import sys
 
 pydir, lcmbin, pmilcd, replay, srcdir, pysrc, work = sys.argv[1:8]
 sys.path[:0] = [pydir, pysrc]
-from replay_util import URL, Cases, rewrite  # noqa: E402
+import lcm  # noqa: E402
+from replay_util import URL, Cases, rewrite, states  # noqa: E402
 from replay_util import verify as verify_log  # noqa: E402
 from pmilc_lcm import pmilc_config_t, pmilc_state_t  # noqa: E402
 
 TRIALS, N = 4, 500                        # replay-trial.toml: T = 0.5 s at 1 kHz
 C = Cases(pydir, lcmbin, pysrc)
-check, run, record = C.check, C.run, C.record
+check, run, record_complete = C.check, C.run, C.record_complete
 
 
 def verify(log, *extra):
@@ -29,10 +30,18 @@ os.makedirs(work)
 log = os.path.join(work, "run.lcmlog")
 cfg = os.path.join(srcdir, "replay-trial.toml")
 
-# 1. A real daemon run on the sim backend, recorded by LCM's own logger.
+# 1. A real daemon run on the sim backend, recorded by LCM's own logger (again, from a fresh state
+# dir, only if the kernel dropped datagrams to a starved logger: replay_util.record_complete).
 drc = []
-record(log, lambda: drc.append(run(pmilcd, "--config", cfg, "--trials", str(TRIALS), "--lcm-url", URL,
-                                   "--state-dir", os.path.join(work, "state"), "--quiet")))
+
+
+def daemon_run():
+    shutil.rmtree(os.path.join(work, "state"), ignore_errors=True)
+    drc[:] = [run(pmilcd, "--config", cfg, "--trials", str(TRIALS), "--lcm-url", URL,
+                  "--state-dir", os.path.join(work, "state"), "--quiet")]
+
+
+record_complete(log, daemon_run, lambda p: len(states(p, pmilc_state_t)) == TRIALS * N, "pmilcd → lcm-logger")
 check(drc[0][0] == 0, f"pmilcd ran {TRIALS} trials (exit {drc[0][0]}: {drc[0][2].strip()[:200]})")
 
 # 2. --verify: bit-exact over every logged tick.
@@ -144,11 +153,35 @@ rows = open(os.path.join(rdir, "trials.csv")).read().splitlines() if rc == 0 els
 check(len(rows) == TRIALS + 1, f"trials.csv: one row per trial ({len(rows) - 1})")
 
 # 7. Interop: played back by lcm-logplayer, recorded again by lcm-logger: still verifies.
+# UDP may lose datagrams to a starved logger on a loaded host (CI, issue 17: 1 657 of 2 000 states
+# re-recorded): such a copy is recorded again, up to 3 times, only when the kernel counted the drops.
 again = os.path.join(work, "replayed.lcmlog")
-record(again, lambda: run(os.path.join(lcmbin, "lcm-logplayer"), "--lcm-url", URL, log))
+
+
+def pmilc_events(p):
+    return [(ev.channel, ev.data) for ev in lcm.EventLog(p, "r") if ev.channel.startswith("PMILC_")]
+
+
+orig = pmilc_events(log)
+complete, _ = record_complete(again, lambda: run(os.path.join(lcmbin, "lcm-logplayer"), "--lcm-url", URL, log),
+                              lambda p: pmilc_events(p) == orig, "lcm-logplayer → lcm-logger")
+copy, it = pmilc_events(again), iter(orig)
+check(all(ev in it for ev in copy), f"the copy's {len(copy)} events are the original's {len(orig)}, byte-exact and in order")
 rc, out, err, res = verify(again)
 print(out + err)
-check(rc == 0 and res.get("ticks") == TRIALS * N, "lcm-logplayer → lcm-logger copy verifies bit-exact")
+if complete:
+    check(rc == 0 and res.get("ticks") == TRIALS * N, "lcm-logplayer → lcm-logger copy verifies bit-exact")
+else:
+    # Still lossy after 3 kernel-counted drops: the parts that arrived verify, and the gap is named
+    # at the first tick the copy skips to (pmilc-replay's "incomplete", exit 3).
+    ms = states(again, pmilc_state_t)
+    skip = next(((b.trial, b.k) for a, b in zip(ms, ms[1:]) if (b.trial, b.k) != (a.trial, a.k + 1)
+                 and (b.trial, b.k) != (a.trial + 1, 0)), None)
+    # (Only other channels lost, no state: what arrived verifies identical.)
+    check((rc == 3 and res.get("status") == "incomplete" and (res.get("trial"), res.get("k")) == skip) if skip
+          else (rc == 0 and res.get("status") == "identical"),
+          f"lossy copy: --verify reports the gap at trial/k {skip} (got rc {rc}, {res.get('status')} at "
+          f"{res.get('trial')}, {res.get('k')} after {res.get('ticks')} bit-exact ticks)")
 rc, out, err = run(sys.executable, "-m", "pmilc_tools.report", again, "--out", os.path.join(work, "report2"))
 check(rc == 0, "pmilc-report reads the re-recorded log")
 

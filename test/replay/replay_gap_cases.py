@@ -25,7 +25,7 @@ FAULT_TRIAL, FAULT_START_S, FAULT_S = 2, 0.2, 0.03  # inside stale_after_s = 0.2
 OLD_FINGERPRINT, OLD_SIZE = bytes.fromhex("ad4dcfd85b6590e3"), 175
 ESTIMATOR_OUT = ("x1 (estimator)", "x2 (estimator)")  # --verify's first fields, the estimator's output
 C = Cases(pydir, lcmbin, pysrc)
-check, run, record = C.check, C.run, C.record
+check, run, record_complete = C.check, C.run, C.record_complete
 
 
 def verify(log):
@@ -47,8 +47,13 @@ for est in ("finite-difference", "kalman"):
         f.write(base.replace(KALMAN, f'kind = "{est}"') + fault)
     log = os.path.join(work, f"{est}.lcmlog")
     drc = []
-    record(log, lambda: drc.append(run(pmilcd, "--config", cfg, "--trials", str(TRIALS), "--lcm-url", URL,
-                                       "--state-dir", os.path.join(work, f"state-{est}"), "--quiet")))
+
+    def daemon_run():  # a fresh state dir each attempt (record_complete records again only on kernel-counted loss)
+        shutil.rmtree(os.path.join(work, f"state-{est}"), ignore_errors=True)
+        drc[:] = [run(pmilcd, "--config", cfg, "--trials", str(TRIALS), "--lcm-url", URL,
+                      "--state-dir", os.path.join(work, f"state-{est}"), "--quiet")]
+
+    record_complete(log, daemon_run, lambda p: len(states(p, pmilc_state_t)) == TRIALS * N, f"{est}: pmilcd → lcm-logger")
     check(drc[0][0] == 0, f"{est}: pmilcd ran {TRIALS} trials (exit {drc[0][0]}: {drc[0][2].strip()[:200]})")
     ms = states(log, pmilc_state_t)
     # The gap is in the log: ticks whose sample repeats the previous tick's (same sequence).

@@ -5,8 +5,8 @@ pmilcd --backend hw against the rig emulator (test/integration/hw, case "learnga
 its SENSOR frames for 30, 40 and 50 ms; finite-difference estimator), recorded by lcm-logger:
 --verify is bit-exact over every tick, across the repeated samples and the ticks that spanned
 several periods (the daemon counts skipped periods on hardware: LoopSetup::count_skipped_periods).
-A recording that lost messages (the logger starved on this shared machine: --verify says
-"incomplete", exit 3) is not a replay result: recorded again, up to 3 times.
+A recording that lost messages (the logger starved on this shared machine and the kernel counted the
+dropped datagrams) is not a replay result: recorded again, up to 3 times (replay_util.record_complete).
 """
 import os
 import shutil
@@ -27,15 +27,17 @@ check = C.check
 shutil.rmtree(work, ignore_errors=True)
 os.makedirs(work)
 log = os.path.join(work, "hw.lcmlog")
-for attempt in range(1, 4):
-    case = []
-    C.record(log, lambda: case.append(C.run(python, os.path.join(hwdir, "daemon_hw_cases.py"), "unix", "learngaps", pmilcd,
-                                            python, os.path.join(hwdir, "daemon-hw.toml"), os.path.join(work, "case"))),
-             prefix=rt_prefix(50))
-    rc, out, err, res = verify(C, replay, work, log)
-    print(f"attempt {attempt}: the hw case exited {case[0][0]}; --verify: {out.strip().splitlines()[0] if out.strip() else err.strip()}")
-    if rc != 3:
-        break
+case = []
+
+
+def hw_case():
+    case[:] = [C.run(python, os.path.join(hwdir, "daemon_hw_cases.py"), "unix", "learngaps", pmilcd,
+                     python, os.path.join(hwdir, "daemon-hw.toml"), os.path.join(work, "case"))]
+
+
+C.record_complete(log, hw_case, lambda p: len(states(p, pmilc_state_t)) == TRIALS * N, "hw case → lcm-logger",
+                  prefix=rt_prefix(50))
+rc, out, err, res = verify(C, replay, work, log)
 # The case's own claims (learning, sample ages) are pmilcd_hw_unix_learngaps's to judge; here only the log
 # matters, so its exit code is information (the tick count and --verify below are the checks).
 print(f"info: the hw learngaps case exited {case[0][0]}: {case[0][1].strip()[-200:]}")

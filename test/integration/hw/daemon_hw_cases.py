@@ -44,7 +44,7 @@ cfg, sock = prepare(CONFIG, WORK, LINK, edits=[(r'^kind = "hw" .*$', 'kind = "si
 
 # --- subscriber (a thread of this process) -------------------------------------------
 states, trials, events, setpoints = [], [], [], []
-lc = lcm.LCM(URL)
+lc = lcm.LCM(URL + "&recv_buf_size=4194304")  # ≈ 6 s of backlog: a loaded host must not make it lose telemetry
 lc.subscribe("PMILC_STATE", lambda ch, d: states.append(pmilc_state_t.decode(d)))
 lc.subscribe("PMILC_TRIAL", lambda ch, d: trials.append(pmilc_trial_t.decode(d)))
 lc.subscribe("PMILC_EVENT", lambda ch, d: events.append(pmilc_event_t.decode(d)))

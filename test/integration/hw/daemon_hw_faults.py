@@ -71,7 +71,7 @@ state_dir = os.path.join(WORK, "state")
 # --- telemetry subscriber (a thread; raw bytes, decoded after the run) ------------------
 CHANNELS = ("PMILC_STATE", "PMILC_EVENT", "PMILC_BUFFERS", "PMILC_TRIAL", "PMILC_IO_SETPOINT")
 raw = {c: [] for c in CHANNELS}
-lc = lcm.LCM(URL)
+lc = lcm.LCM(URL + "&recv_buf_size=4194304")  # ≈ 6 s of backlog: a loaded host must not make it lose telemetry
 for c in CHANNELS:
     lc.subscribe(c, lambda ch, d: raw[ch].append(d))
 stop = threading.Event()

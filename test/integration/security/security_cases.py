@@ -397,14 +397,16 @@ def case_nonroot():
             return None
         pol = {int(t): (os.sched_getscheduler(int(t)), os.sched_getparam(int(t)).sched_priority)
                for t in os.listdir(f"/proc/{p.pid}/task")}
-        return (pol, proc_status(p.pid)) if any(v[0] == os.SCHED_FIFO for v in pol.values()) else None
+        return (pol, proc_status(p.pid)) if any(v == (os.SCHED_FIFO, 80) for v in pol.values()) else None  # the loop raised
     got = sample_while_running(p, fifo_threads)
     out, err = finish(p)
     check(got is not None, f"a SCHED_FIFO thread seen while running ({err.strip()[-300:]})")
     pol, st = got
     fifo = [t for t, v in pol.items() if v == (os.SCHED_FIFO, 80)]
-    check(len(fifo) == 1 and all(v[0] == os.SCHED_OTHER for t, v in pol.items() if t not in fifo),
-          f"exactly one thread SCHED_FIFO 80, the others SCHED_OTHER ({pol})")
+    # Since issue 17 the I/O threads (LCM publish/receive, state saving, the main thread) run SCHED_FIFO
+    # realtime.io_priority (default 60) under --realtime; before, "the others SCHED_OTHER" held.
+    check(len(fifo) == 1 and all(v in ((os.SCHED_FIFO, 60), (os.SCHED_OTHER, 0)) for t, v in pol.items() if t not in fifo),
+          f"exactly one thread SCHED_FIFO 80, the I/O threads FIFO 60 ({pol})")
     want = (1 << CAP_IPC_LOCK) | (1 << CAP_SYS_NICE)
     check(set(st["Uid"]) == {str(NOBODY)} and int(st["CapEff"][0], 16) == want and int(st["CapBnd"][0], 16) == want,
           f"uid {NOBODY} with CapEff = CapBnd = CAP_SYS_NICE|CAP_IPC_LOCK ({st['CapEff'][0]}, {st['CapBnd'][0]})")

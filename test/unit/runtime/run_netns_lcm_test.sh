@@ -9,7 +9,9 @@ N=500
 pub=$1 py=$2 sub=$3 pydir=$4
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-PYTHONPATH="$pydir" "$py" "$sub" "$URL" "$N" "$tmp/ready" &
+# The subscriber's 4 MiB receive buffer holds the whole run's 500 states (the default 208 KiB held
+# ≈ 0.3 s: a loaded host could starve the Python process that long and lose states; issue 17).
+PYTHONPATH="$pydir" "$py" "$sub" "$URL&recv_buf_size=4194304" "$N" "$tmp/ready" &
 spid=$!
 i=0
 while [ ! -e "$tmp/ready" ] && [ $i -lt 100 ]; do sleep 0.1; i=$((i + 1)); done

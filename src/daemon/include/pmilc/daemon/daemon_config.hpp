@@ -35,6 +35,9 @@ struct PersistenceSection {
 struct RealtimeSection {
   bool enabled = false;                // also switched on by --realtime
   int priority = 80;                   // SCHED_FIFO 1..90
+  // SCHED_FIFO of the I/O threads (LCM publish and command receive, the hw link's receive thread,
+  // state saving) under --realtime: below the loop's, above SCHED_OTHER load; 0 = leave them alone.
+  int io_priority = 60;
   int cpu = -1;                        // −1: no pinning
   bool lock_memory = true;             // mlockall
   runtime::RealtimePolicy policy = runtime::RealtimePolicy::enforce;  // when enabled
