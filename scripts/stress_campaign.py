@@ -43,8 +43,13 @@ def explained(reason, note, stale_after_ms):
     return reason == "sensor-stale" and m is not None and float(m.group(1)) >= stale_after_ms
 
 
-def judge(out, err, stale_after_ms, stress_end_trial):
-    """-> (failures, figures) from pmilcd's stdout/stderr."""
+SKIPPED = re.compile(r"(\d+) trial snapshots not saved")
+
+
+def judge(out, err, stale_after_ms, stress_end_trial, strict_saves=True):
+    """-> (failures, figures) from pmilcd's stdout/stderr. strict_saves False (the CI smoke): a skipped
+    snapshot (the previous save still in its fsync when the next trial ended: the host's disk latency) is
+    a figure, not a failure; it is counted and reported by pmilcd either way, never silent."""
     fails, rows = [], [int(m.group(1)) for m in map(ROW.match, out.splitlines()) if m]
     if rows != list(range(rows[0], rows[0] + len(rows))) if rows else True:
         fails.append(f"trials not consecutive / repeated / none: {rows[:5]}…{rows[-5:]}")
@@ -59,13 +64,15 @@ def judge(out, err, stale_after_ms, stress_end_trial):
     n, last, overruns, p50, p99, mx, ntrips, saved = st.groups()
     if int(saved) != int(last):
         fails.append(f"state file holds trial {saved}, the last trial was {last}")
-    if "state saves failed" in err or "snapshots not saved" in err:
-        fails.append("a state save failed or a snapshot was skipped: " +
-                     next(x for x in err.splitlines() if "saves failed" in x or "not saved" in x))
+    if "state saves failed" in err:
+        fails.append("a state save failed: " + next(x for x in err.splitlines() if "saves failed" in x))
+    skipped = sum(int(m.group(1)) for m in map(SKIPPED.search, err.splitlines()) if m)
+    if skipped and strict_saves:
+        fails.append(f"{skipped} trial snapshots skipped (not saved at their boundary)")
     if int(ntrips) != len(trips):
         fails.append(f"summary says {ntrips} trips, {len(trips)} trip lines")
     calm = [t for t in trips if int(t[1]) > stress_end_trial]
-    return fails, {"trials": int(n), "trips": len(trips), "trips_after_stress": len(calm), "overruns": int(overruns),
+    return fails, {"trials": int(n), "trips": len(trips), "snapshots_skipped": skipped, "trips_after_stress": len(calm), "overruns": int(overruns),
                    "p50_us": float(p50), "p99_us": float(p99), "max_us": float(mx),
                    "trip_lines": [f"{r} trial {t} k {k}: {note}" for r, t, k, note in trips]}
 
@@ -134,7 +141,7 @@ def case(build, backend, stressor, stress_s, calm_s, work):
             rig.kill()
     open(os.path.join(w, "pmilcd.out"), "w").write(out)
     open(os.path.join(w, "pmilcd.err"), "w").write(err)
-    fails, fig = judge(out, err, stale_after_ms, stress_end_trial)
+    fails, fig = judge(out, err, stale_after_ms, stress_end_trial, os.environ.get("STRICT_SAVES", "1") == "1")
     gaps = open(os.path.join(w, "rig.log")).read().strip().splitlines()[-1:] if rig else []
     return fails, fig, gaps
 
@@ -154,7 +161,11 @@ def self_test():
     ok.append(("lost trial fails", any("consecutive" in x for x in judge(rows.replace("      2 ", "      4 "), good, 5.0, 3)[0])))
     ok.append(("repeated trial fails", any("consecutive" in x for x in judge(rows + rows, good, 5.0, 3)[0])))
     ok.append(("unsaved last trial fails", any("state file" in x for x in judge(rows + stop.replace("(trial 3)", "(trial 2)"), good, 5.0, 3)[0])))
-    ok.append(("skipped snapshot fails", any("snapshot" in x for x in judge(rows + stop, good + "pmilcd: 1 trial snapshots not saved (…)\n", 5.0, 3)[0])))
+    skip = good + "pmilcd: 1 trial snapshots not saved (…)\n"
+    ok.append(("skipped snapshot fails", any("snapshot" in x for x in judge(rows + stop, skip, 5.0, 3)[0])))
+    ok.append(("skipped snapshot counted when not strict", judge(rows + stop, skip, 5.0, 3, False) == ([], judge(rows + stop, skip, 5.0, 3, False)[1])
+               and judge(rows + stop, skip, 5.0, 3, False)[1]["snapshots_skipped"] == 1))
+    ok.append(("failed save fails", any("save failed" in x for x in judge(rows + stop, good + "pmilcd: 2 state saves failed\n", 5.0, 3, False)[0])))
     for what, passed in ok:
         print(("ok   " if passed else "FAIL ") + "self-test: " + what)
     return all(p for _, p in ok)
@@ -176,7 +187,7 @@ def main():
             bad += bool(fails)
             print(f"{backend:3s} {stressor:9s}: {'ok  ' if not fails else 'FAIL'} {fig.get('trials', 0)} trials, trips "
                   f"{fig.get('trips', '-')} ({fig.get('trips_after_stress', '-')} after the stress), overruns "
-                  f"{fig.get('overruns', '-')}, lateness p50 {fig.get('p50_us', '-')} p99 {fig.get('p99_us', '-')} max "
+                  f"{fig.get('overruns', '-')}, snapshots skipped {fig.get('snapshots_skipped', '-')}, lateness p50 {fig.get('p50_us', '-')} p99 {fig.get('p99_us', '-')} max "
                   f"{fig.get('max_us', '-')} µs; load {open('/proc/loadavg').read().split()[0]}", flush=True)
             for line in fig.get("trip_lines", [])[:5] + gaps + fails:
                 print("      " + line, flush=True)

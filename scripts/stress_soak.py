@@ -41,7 +41,10 @@ os.makedirs(WORK)
 log = os.path.join(WORK, "soak.lcmlog")
 lcmbin = os.path.join(ROOT, ".venv/lib/python3.11/site-packages/bin")
 drops0 = rcvbuf_errors()
-logger = subprocess.Popen([os.path.join(lcmbin, "lcm-logger"), "-f", "-q", "--lcm-url", LOGGER_URL, log])
+# SCHED_FIFO 50 where permitted (as the replay tests' recorder: liblcm's 30-message queue overflows when
+# a SCHED_OTHER logger's main thread is starved ≥ 30 ms at 1 kHz).
+fifo = ["chrt", "-f", "50"] if subprocess.run(["chrt", "-f", "1", "true"], capture_output=True).returncode == 0 else []
+logger = subprocess.Popen(fifo + [os.path.join(lcmbin, "lcm-logger"), "-f", "-q", "--lcm-url", LOGGER_URL, log])
 counts = {"PMILC_STATE": 0, "PMILC_TRIAL": 0}
 lc = lcm.LCM(URL)
 for ch in counts:

@@ -33,7 +33,9 @@ endif()
 # then 3 s of stress-ng CPU hogs and 3 s of LCM garbage on the sim backend, 1 s calm after each. ≈ 15 s.
 add_test(NAME stress_campaign_smoke COMMAND ${PROJECT_SOURCE_DIR}/scripts/stress-campaign.sh 3 ${CMAKE_BINARY_DIR})
 set_tests_properties(stress_campaign_smoke PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
-  ENVIRONMENT "CALM_S=1;BACKENDS=sim;STRESSORS=cpu,lcm-flood;WORK=${_work}/stress_campaign")
+  ENVIRONMENT "CALM_S=1;BACKENDS=sim;STRESSORS=cpu,lcm-flood;STRICT_SAVES=0;WORK=${_work}/stress_campaign")
+# STRICT_SAVES=0: under CI load a 0.5 s trial can end while the previous save is still in fsync; pmilcd
+# counts and reports that skipped snapshot (a figure here); the long campaign fails on it.
 pmilc_add_gtest(test_trip_note SOURCES test_trip_note.cpp LIBS pmilc_daemon)  # the trip event names its stall
 pmilc_add_gtest(test_daemon_rt SOURCES test_daemon_rt.cpp LIBS pmilc_daemon pmilc_test_support)
 target_compile_definitions(test_daemon_rt PRIVATE PMILC_TEST_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/short-trial.toml")

@@ -49,7 +49,8 @@ class TelemetryBus:
         self.lc = lcm.LCM(receiving_url(url))
         self.raw = {c: [] for c in channels}
         for c in channels:
-            self.lc.subscribe(c, lambda ch, data: self.raw[ch].append(data))
+            # liblcm's default queue of 30 messages per subscription: a starved subscriber lost delivered ones.
+            self.lc.subscribe(c, lambda ch, data: self.raw[ch].append(data)).set_queue_capacity(100_000)
         self.stop = False
 
         def run():

@@ -28,9 +28,12 @@ def on_state(ch, data):
     states.append((m.trial, m.k, m.utime))
 
 
-lc.subscribe("PMILC_STATE", on_state)
-lc.subscribe("PMILC_TRIAL", lambda ch, data: summaries.append(pmilc_trial_t.decode(data)))
-lc.subscribe("PMILC_BUFFERS", lambda ch, data: buffers.append(pmilc_buffers_t.decode(data)))
+subs = [lc.subscribe("PMILC_STATE", on_state),
+        lc.subscribe("PMILC_TRIAL", lambda ch, data: summaries.append(pmilc_trial_t.decode(data))),
+        lc.subscribe("PMILC_BUFFERS", lambda ch, data: buffers.append(pmilc_buffers_t.decode(data)))]
+if not slow:  # liblcm's default queue of 30 messages per subscription loses states to a starved subscriber (issue 17)
+    for sub in subs:
+        sub.set_queue_capacity(100_000)
 open(ready, "w").close()
 deadline = time.monotonic() + 60.0
 while len(summaries) < trials and time.monotonic() < deadline:

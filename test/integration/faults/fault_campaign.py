@@ -74,10 +74,20 @@ def Bus():
     return TelemetryBus(URL)
 
 
-def run_daemon(cfg, state, trials, timeout=60, env=None):
+def rt_flags(rt=True):
+    """["--realtime"] where SCHED_FIFO is permitted (probed with chrt), else []. Under load a SCHED_OTHER
+    daemon stalled 22 ms and tripped sensor-stale (stale_after 20 ms) in trial 1, before the fault the
+    case injects in trial 3 (issue 17, stress-ng --cpu 4 --io 2 --vm 1): that verdict was the host's.
+    The overrun cases keep SCHED_OTHER (rt=False): their load is the point."""
+    ok = rt and os.environ.get("PMILC_TEST_NO_RT") != "1" and \
+        subprocess.run(["chrt", "-f", "1", "true"], capture_output=True).returncode == 0
+    return ["--realtime"] if ok else []
+
+
+def run_daemon(cfg, state, trials, timeout=60, env=None, rt=True):
     bus = Bus()
-    r = subprocess.run([PMILCD, "--config", cfg, "--state-dir", state, "--trials", str(trials), "--lcm-url", URL],
-                       capture_output=True, text=True, timeout=timeout, env=env)
+    r = subprocess.run([PMILCD, "--config", cfg, "--state-dir", state, "--trials", str(trials), "--lcm-url", URL]
+                       + rt_flags(rt), capture_output=True, text=True, timeout=timeout, env=env)
     bus.close()
     return r, bus
 
@@ -248,7 +258,7 @@ def case_overrun_burst():
     cfg, d = config("overrun", FAST10 + [("dt_s = 0.001 ", "dt_s = 0.00001 "),
                                 ("overrun_run_limit = 1000", "overrun_run_limit = 5")])
     state = os.path.join(d, "state")
-    r, bus = run_daemon(cfg, state, 1)
+    r, bus = run_daemon(cfg, state, 1, rt=False)
     check(r.returncode == 0, f"exit 0 after the trial ({r.returncode}: {r.stderr.strip()[-300:]})")
     trips = [e for e in bus.events() if e.severity == pmilc_event_t.SEVERITY_TRIP]
     check(len(trips) == 1 and trips[0].reason == pmilc_event_t.REASON_OVERRUN_RUN,
@@ -288,7 +298,7 @@ def case_overrun_cpu_load():
     burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2 * (os.cpu_count() or 2))]
     try:
         time.sleep(0.2)
-        p = start_daemon(cfg, state, ["--trials", "4"])
+        p = start_daemon(cfg, state, ["--trials", "4"], rt=False)
         out, err = p.communicate(timeout=60)
     finally:
         for b in burners:
@@ -363,8 +373,8 @@ def case_trip_reset_not_learned():
 
 
 # ------------------------------------------------------------------ state directory faults
-def start_daemon(cfg, state, extra=()):
-    return subprocess.Popen([PMILCD, "--config", cfg, "--state-dir", state, "--lcm-url", URL] + list(extra),
+def start_daemon(cfg, state, extra=(), rt=True):
+    return subprocess.Popen([PMILCD, "--config", cfg, "--state-dir", state, "--lcm-url", URL] + list(extra) + rt_flags(rt),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, bufsize=1)
 
 

@@ -45,12 +45,13 @@ cfg, sock = prepare(CONFIG, WORK, LINK, edits=[(r'^kind = "hw" .*$', 'kind = "si
 # --- subscriber (a thread of this process) -------------------------------------------
 states, trials, events, setpoints = [], [], [], []
 lc = lcm.LCM(URL + "&recv_buf_size=4194304")  # ≈ 6 s of backlog: a loaded host must not make it lose telemetry
-lc.subscribe("PMILC_STATE", lambda ch, d: states.append(pmilc_state_t.decode(d)))
-lc.subscribe("PMILC_TRIAL", lambda ch, d: trials.append(pmilc_trial_t.decode(d)))
-lc.subscribe("PMILC_EVENT", lambda ch, d: events.append(pmilc_event_t.decode(d)))
+# set_queue_capacity: liblcm queues 30 messages per subscription by default; a starved subscriber lost delivered ones.
+lc.subscribe("PMILC_STATE", lambda ch, d: states.append(pmilc_state_t.decode(d))).set_queue_capacity(100_000)
+lc.subscribe("PMILC_TRIAL", lambda ch, d: trials.append(pmilc_trial_t.decode(d))).set_queue_capacity(100_000)
+lc.subscribe("PMILC_EVENT", lambda ch, d: events.append(pmilc_event_t.decode(d))).set_queue_capacity(100_000)
 if LINK == "lcm":
     from pmilc_io import pmilc_io_setpoint_t
-    lc.subscribe("PMILC_IO_SETPOINT", lambda ch, d: setpoints.append((time.monotonic(), pmilc_io_setpoint_t.decode(d))))
+    lc.subscribe("PMILC_IO_SETPOINT", lambda ch, d: setpoints.append((time.monotonic(), pmilc_io_setpoint_t.decode(d)))).set_queue_capacity(100_000)
 stop = threading.Event()
 
 

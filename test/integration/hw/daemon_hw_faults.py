@@ -73,7 +73,7 @@ CHANNELS = ("PMILC_STATE", "PMILC_EVENT", "PMILC_BUFFERS", "PMILC_TRIAL", "PMILC
 raw = {c: [] for c in CHANNELS}
 lc = lcm.LCM(URL + "&recv_buf_size=4194304")  # ≈ 6 s of backlog: a loaded host must not make it lose telemetry
 for c in CHANNELS:
-    lc.subscribe(c, lambda ch, d: raw[ch].append(d))
+    lc.subscribe(c, lambda ch, d: raw[ch].append(d)).set_queue_capacity(100_000)  # liblcm default 30: lost when starved
 stop = threading.Event()
 
 

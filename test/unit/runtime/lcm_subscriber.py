@@ -13,8 +13,12 @@ url, expected, ready_file = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 lc = lcm.LCM(url)
 ks = []
 trial = []
-lc.subscribe("PMILC_STATE", lambda ch, data: ks.append(pmilc_state_t.decode(data).k))
-lc.subscribe("PMILC_TRIAL", lambda ch, data: trial.append(pmilc_trial_t.decode(data)))
+# liblcm hands messages from its receive thread to handle() through a queue of 30 per subscription
+# by default: a subscriber starved ≥ 30 ms at 1 kHz lost states the kernel had delivered (issue 17:
+# 452 of 500 under stress-ng). The whole run fits in the larger queue.
+for sub in (lc.subscribe("PMILC_STATE", lambda ch, data: ks.append(pmilc_state_t.decode(data).k)),
+            lc.subscribe("PMILC_TRIAL", lambda ch, data: trial.append(pmilc_trial_t.decode(data)))):
+    sub.set_queue_capacity(100_000)
 open(ready_file, "w").close()
 deadline = time.monotonic() + 20.0
 while not trial and time.monotonic() < deadline:
