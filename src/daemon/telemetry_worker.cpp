@@ -1,8 +1,11 @@
 #include "pmilc/daemon/telemetry_worker.hpp"
 
+#include <pthread.h>
+
 #include <chrono>
 
 #include "pmilc/daemon/command_auth.hpp"
+#include "pmilc/daemon/trip_note.hpp"
 #include "pmilc/telemetry/convert.hpp"
 #include "pmilc/telemetry/publisher.hpp"
 #include "pmilc_lcm/pmilc_command_t.hpp"
@@ -23,20 +26,41 @@ TelemetryWorker::~TelemetryWorker() {
 
 void TelemetryWorker::start() {
   running_.store(true);
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "pmilc-telemetry");  // ps -L / /proc/PID/task/*/comm: which thread is which
+    run();
+  });
 }
 
 void TelemetryWorker::stop_and_flush() {
   running_.store(false);
   if (thread_.joinable()) thread_.join();
   drain();
+  report_rejections(true);
+}
+
+void TelemetryWorker::report_rejections(bool now) {
+  // One summary event per second at most (issue 19 item 12: an event per rejected message let a
+  // flood of garbage raise the loop's overruns); the first rejection after a quiet second at once.
+  const std::uint64_t total = rejected_.load();
+  if (total == rejections_reported_) return;
+  const std::int64_t t = runtime::monotonic_now_ns();
+  if (!now && last_rejection_event_ns_ != 0 && t - last_rejection_event_ns_ < 1'000'000'000) return;
+  info_event(pmilc_lcm::pmilc_event_t::REASON_COMMAND_REJECTED, pmilc_lcm::pmilc_event_t::SEVERITY_WARNING,
+             std::to_string(total - rejections_reported_) +
+                 " command(s) rejected since the last report (bad message, token or code); rejected so far: " +
+                 std::to_string(total));
+  rejections_reported_ = total;
+  last_rejection_event_ns_ = t;
 }
 
 void TelemetryWorker::run() {
   while (running_.load(std::memory_order_relaxed)) {
     drain();
-    if (o_.commands_enabled && pub_)
+    if (o_.commands_enabled && pub_) {
       (void)pub_->lcm().handleTimeout(5);  // waits for commands at most 5 ms
+      report_rejections(false);            // the summary of a burst that has gone quiet
+    }
     else
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
@@ -103,13 +127,14 @@ void TelemetryWorker::drain() {
     if (pub_) {
       const auto reason = static_cast<supervisor::TripReason>(e->reason);
       const std::string text = "supervisor trip: " + std::string(supervisor::to_string(reason)) + " at trial " +
-                               std::to_string(e->trial) + " k " + std::to_string(e->k) + "; valve at safe pressure";
+                               std::to_string(e->trial) + " k " + std::to_string(e->k) + "; valve at safe pressure; " +
+                               stall_note(e->states.data(), e->size, loop_.setup().period_ns);
       pub_->publish_event(telemetry::make_event(e->utime_us, e->trial, e->k, pmilc_lcm::pmilc_event_t::SEVERITY_TRIP,
                                                 e->reason, text, e->states.data(), e->size));
     }
-    std::fprintf(stderr, "pmilcd: supervisor trip: %s at trial %lld k %d (valve at safe pressure, learning held)\n",
+    std::fprintf(stderr, "pmilcd: supervisor trip: %s at trial %lld k %d (valve at safe pressure, learning held); %s\n",
                  std::string(supervisor::to_string(static_cast<supervisor::TripReason>(e->reason))).c_str(),
-                 static_cast<long long>(e->trial), e->k);
+                 static_cast<long long>(e->trial), e->k, stall_note(e->states.data(), e->size, loop_.setup().period_ns).c_str());
     loop_.release_event(e);
   }
 }
@@ -136,8 +161,7 @@ void TelemetryWorker::on_command(const lcm::ReceiveBuffer* rbuf, const std::stri
   }
   if (!ok) {
     ++rejected_;
-    info_event(pmilc_lcm::pmilc_event_t::REASON_COMMAND_REJECTED, pmilc_lcm::pmilc_event_t::SEVERITY_WARNING,
-               "command rejected (bad message, token or code); rejected so far: " + std::to_string(rejected_.load()));
+    report_rejections(false);
     return;
   }
   ++accepted_;

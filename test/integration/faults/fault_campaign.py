@@ -74,10 +74,20 @@ def Bus():
     return TelemetryBus(URL)
 
 
-def run_daemon(cfg, state, trials, timeout=60, env=None):
+def rt_flags(rt=True):
+    """["--realtime"] where SCHED_FIFO is permitted (probed with chrt), else []. Under load a SCHED_OTHER
+    daemon stalled 22 ms and tripped sensor-stale (stale_after 20 ms) in trial 1, before the fault the
+    case injects in trial 3 (issue 17, stress-ng --cpu 4 --io 2 --vm 1): that verdict was the host's.
+    The overrun cases keep SCHED_OTHER (rt=False): their load is the point."""
+    ok = rt and os.environ.get("PMILC_TEST_NO_RT") != "1" and \
+        subprocess.run(["chrt", "-f", "1", "true"], capture_output=True).returncode == 0
+    return ["--realtime"] if ok else []
+
+
+def run_daemon(cfg, state, trials, timeout=60, env=None, rt=True):
     bus = Bus()
-    r = subprocess.run([PMILCD, "--config", cfg, "--state-dir", state, "--trials", str(trials), "--lcm-url", URL],
-                       capture_output=True, text=True, timeout=timeout, env=env)
+    r = subprocess.run([PMILCD, "--config", cfg, "--state-dir", state, "--trials", str(trials), "--lcm-url", URL]
+                       + rt_flags(rt), capture_output=True, text=True, timeout=timeout, env=env)
     bus.close()
     return r, bus
 
@@ -248,7 +258,7 @@ def case_overrun_burst():
     cfg, d = config("overrun", FAST10 + [("dt_s = 0.001 ", "dt_s = 0.00001 "),
                                 ("overrun_run_limit = 1000", "overrun_run_limit = 5")])
     state = os.path.join(d, "state")
-    r, bus = run_daemon(cfg, state, 1)
+    r, bus = run_daemon(cfg, state, 1, rt=False)
     check(r.returncode == 0, f"exit 0 after the trial ({r.returncode}: {r.stderr.strip()[-300:]})")
     trips = [e for e in bus.events() if e.severity == pmilc_event_t.SEVERITY_TRIP]
     check(len(trips) == 1 and trips[0].reason == pmilc_event_t.REASON_OVERRUN_RUN,
@@ -288,7 +298,7 @@ def case_overrun_cpu_load():
     burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2 * (os.cpu_count() or 2))]
     try:
         time.sleep(0.2)
-        p = start_daemon(cfg, state, ["--trials", "4"])
+        p = start_daemon(cfg, state, ["--trials", "4"], rt=False)
         out, err = p.communicate(timeout=60)
     finally:
         for b in burners:
@@ -363,8 +373,8 @@ def case_trip_reset_not_learned():
 
 
 # ------------------------------------------------------------------ state directory faults
-def start_daemon(cfg, state, extra=()):
-    return subprocess.Popen([PMILCD, "--config", cfg, "--state-dir", state, "--lcm-url", URL] + list(extra),
+def start_daemon(cfg, state, extra=(), rt=True):
+    return subprocess.Popen([PMILCD, "--config", cfg, "--state-dir", state, "--lcm-url", URL] + list(extra) + rt_flags(rt),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, bufsize=1)
 
 
@@ -425,7 +435,8 @@ def case_state_readonly():
     out, err = p.communicate(timeout=20)
     bus.close()
     subprocess.run(["umount", state], check=False)
-    check(p.returncode == 0, f"SIGTERM: exit 0 ({p.returncode})")
+    # Exit 4 (issue 19 item 7): the run's saves failed for a while; before, it exited 0 as if all was kept.
+    check(p.returncode == 4 and "state saves failed (exit 4)" in err, f"SIGTERM: exit 4, saves failed ({p.returncode})")
     fails = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_STATE_SAVE_FAILED]
     # Trial 3's save (at the 3→4 boundary) always meets the read-only mount; trial 4's is made after row 4
     # is printed, i.e. it races with the remount below (measured: lost under -j3 load), so ≥ 1, one line each.
@@ -457,7 +468,8 @@ def case_state_disk_full():
     leftovers = [n for n in os.listdir(state) if n != "learning.state"]
     st = state_reader.load(f)
     subprocess.run(["umount", state], check=False)
-    check(r.returncode == 0, f"exit 0 ({r.returncode}: {r.stderr.strip()[-200:]})")
+    # Exit 4 (issue 19 item 7): saves failed; before, it exited 0 with the file 3 trials behind.
+    check(r.returncode == 4, f"exit 4, saves failed ({r.returncode}: {r.stderr.strip()[-200:]})")
     fails = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_STATE_SAVE_FAILED]
     check(len(fails) >= 3 and all("space" in e.text for e in fails),
           f"{len(fails)} save-failed events naming ENOSPC ({fails[0].text if fails else ''})")
@@ -607,9 +619,13 @@ def case_lcm_garbage():
     ev = bus.events()
     rej = [e for e in ev if e.reason == pmilc_event_t.REASON_COMMAND_REJECTED]
     counts = [int(re.search(r"rejected so far: (\d+)", e.text).group(1)) for e in rej]
-    check(len(rej) >= 0.99 * len(bad) and len(rej) <= len(bad),
-          f"{len(rej)} command-rejected events for {len(bad)} bad messages (≥ 99 %: loopback UDP)")
-    check(counts == list(range(1, len(rej) + 1)), "each one counted (rejected so far: 1, 2, …)")
+    # Issue 19 item 12: one summary event per second at most (was: one per message, which let a
+    # flood raise the loop's overruns), each with the running total; every message still counted.
+    check(counts and counts[-1] >= 0.99 * len(bad) and counts[-1] <= len(bad),
+          f"rejected so far {counts[-1] if counts else 0} of {len(bad)} bad messages (≥ 99 %: loopback UDP)")
+    check(counts == sorted(counts) and 1 <= len(rej) <= 3, f"{len(rej)} summary events over the ≈ 0.4 s burst, totals rising {counts}")
+    since = [int(re.match(r"(\d+) command", e.text).group(1)) for e in rej]
+    check(sum(since) == counts[-1], f"the per-summary counts {since} add up to the total {counts[-1]}")
     check("command accepted: save now" in err, "a valid command afterwards is still accepted")
     check(len(bus.trials()) == 5 and not any(e.severity == pmilc_event_t.SEVERITY_TRIP for e in ev),
           "5 trial summaries, no trip")
