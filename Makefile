@@ -46,7 +46,12 @@ spy: configure
 	cmake --build $(BUILD) --target pmilc_lcm_jar
 	PMILC_BUILD_DIR=$(CURDIR)/$(BUILD) scripts/pmilc-spy.sh
 
-test: build
+# PMILC_SETUP_TEST: setup also installs the JDK and Xvfb of the Java/lcm-spy tests; cmake re-run so
+# that a JDK installed just now (after make run configured without one) builds the jar.
+test: export PMILC_SETUP_TEST := 1
+test: configure
+	cmake $(BUILD) >/dev/null
+	cmake --build $(BUILD) -j $(JOBS)
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600
 ifeq ($(SAFETY),1)
 	JOBS=$(JOBS) scripts/sanitize.sh ci

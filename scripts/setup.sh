@@ -12,6 +12,11 @@ debs=(build-essential cmake ninja-build pkg-config git
       clang libclang-rt-14-dev  # clang 14 + its sanitizer/libFuzzer runtimes: scripts/fuzz.sh
       rt-tests                  # cyclictest: scripts/latency-vs-cyclictest.sh
       stress-ng)                # scripts/stress-{ctest,campaign}.sh, latency-vs-cyclictest.sh --stress, make soak
+# Only for make test (PMILC_SETUP_TEST=1), so that make run's first start does not wait for a JDK:
+# the jar of the LCM types for lcm-spy / lcm-java and its tests (CMake skips them, one line, without).
+if [ "${PMILC_SETUP_TEST:-0}" = 1 ]; then
+  debs+=(default-jdk-headless xvfb xauth)
+fi
 
 missing=()
 for p in "${debs[@]}"; do

@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
                "trial after trial; publishes LCM telemetry; persists the learned buffers. Stops on SIGINT/SIGTERM\n"
                "(safe pressure, buffers saved, summary line, exit 0) or after --trials N."};
   pmilc::daemon::RunOptions o;
-  std::string backend, state_dir, url, link;
+  std::string backend, state_dir, url, link, can_log;
   long long trials = -1;
   int cpu = -2, priority = -1;
   app.add_option("--config", o.config_path, "daemon TOML file (configs/default.toml)")->required();
@@ -50,6 +50,8 @@ int main(int argc, char** argv) {
   app.add_option("--link", link,
                  "hw backend on this link (overrides backend.hw.link, implies --backend hw): "
                  "unix:/path (pmilc-rig), socketcan:IF or lcm");
+  app.add_option("--can-log", can_log, "hw backend: write every CAN frame sent and received to this candump .log "
+                 "(cantools decode, python -m can.player)");
   app.add_flag("--fresh", o.fresh, "ignore any state file and learn from zero (a corrupted one is kept as *.corrupt-<time>)");
   app.add_flag("--realtime", o.realtime, "mlockall + SCHED_FIFO (+ --cpu): enforced unless realtime.policy = \"ignore\"");
   app.add_option("--cpu", cpu, "pin the RT thread to this CPU (with --realtime)")->check(kDecimal)->check(CLI::Range(-1, 1023));
@@ -61,7 +63,8 @@ int main(int argc, char** argv) {
   if (trials >= 0) o.trials = trials;
   if (state_dir_opt->count() > 0) o.state_dir = state_dir;  // "" is refused, never "the config's dir"
   if (!url.empty()) o.lcm_url = url;
-  if (app.count("--link") > 0) o.link = link;  // an empty spec is refused by the daemon (exit 2)
+  if (app.count("--link") > 0) o.link = link;
+  if (app.count("--can-log") > 0) o.can_log = can_log;  // an empty spec is refused by the daemon (exit 2)
   if (cpu != -2) o.cpu = cpu;
   if (priority != -1) o.priority = priority;
 

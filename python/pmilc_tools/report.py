@@ -158,7 +158,11 @@ def figures(s: Scan, out: str, lim: dict, dt: float) -> list[tuple[str, str]]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
     figs = []
+
+    def trial_axis(ax):  # trials are whole numbers: no 2.5 ticks
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
 
     def save(fig, name, caption):
         p = os.path.join(out, name)
@@ -186,27 +190,45 @@ def figures(s: Scan, out: str, lim: dict, dt: float) -> list[tuple[str, str]]:
     ax.set_xlabel("t in trial [s]"); ax.set_ylabel("position x1 [mm]"); ax.legend(fontsize=7); ax.grid(alpha=0.3)
     save(fig, "trajectory.png", "Position of the chosen trials against the reference, barrier band and constraints")
 
+    # The tracking error itself: at the trajectory's 30 mm scale a 0.03 mm error is invisible.
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for tr in kept:
+        d = s.kept[tr]
+        ax.plot(np.asarray(d["k"]) * dt, np.asarray(d["z1"]) * 1e3, lw=1, label=f"z1, trial {tr}")
+    if lim["kb1"]:
+        ax.axhspan(-lim["kb1"] * 1e3, lim["kb1"] * 1e3, color="0.92", zorder=0, label="barrier ±kb1 (14)")
+        for sgn in (1, -1):
+            ax.axhline(sgn * lim["kb1"] * 1e3, color="tab:red", lw=0.8, ls="--")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("t in trial [s]"); ax.set_ylabel("tracking error z1 = x1 − x_r1 [mm]")
+    ax.legend(fontsize=7); ax.grid(alpha=0.3)
+    save(fig, "error.png", "Tracking error z1(t) of the chosen trials, with the barrier band ±kb1")
+
     trials = sorted(s.aggs)
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.semilogy(trials, [max(s.aggs[t].max_abs_z1, 1e-12) for t in trials], "o-", ms=3)
-    ax.set_xlabel("trial i"); ax.set_ylabel("max |z1| [m]"); ax.grid(alpha=0.3, which="both")
+    ax.set_xlabel("trial i"); ax.set_ylabel("max |z1| [m]"); ax.grid(alpha=0.3, which="both"); trial_axis(ax)
     save(fig, "convergence.png", "Max tracking error per trial (learning convergence)")
 
-    fig, ax = plt.subplots(figsize=(8, 4))
+    # u ≈ u_ilc once learned: u drawn wide and pale under a thin dashed u_ilc (both visible), and
+    # u_robust (a small correction) in its own panel on its own scale.
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True, height_ratios=(2, 1))
     if kept:
         d = s.kept[kept[-1]]
         t = np.asarray(d["k"]) * dt
-        for k, lab in (("u", "u (16)"), ("u_ilc", "u_ilc (16b)"), ("u_robust", "u_robust (16a)")):
-            ax.plot(t, np.asarray(d[k]) * 1e-5, label=lab)
+        ax.plot(t, np.asarray(d["u"]) * 1e-5, lw=4, alpha=0.35, color="tab:blue", label="u (16)")
+        ax.plot(t, np.asarray(d["u_ilc"]) * 1e-5, lw=1.2, ls="--", color="tab:orange", label="u_ilc (16b)")
+        ax2.plot(t, np.asarray(d["u_robust"]) * 1e-5, lw=1, color="tab:green", label="u_robust (16a)")
         ax.set_title(f"trial {kept[-1]}")
-    ax.set_xlabel("t in trial [s]"); ax.set_ylabel("pressure deviation [bar]"); ax.legend(fontsize=8); ax.grid(alpha=0.3)
-    save(fig, "control.png", "Control signal decomposition: u = u_ilc + u_robust")
+    ax.set_ylabel("pressure deviation [bar]"); ax.legend(fontsize=8); ax.grid(alpha=0.3)
+    ax2.set_xlabel("t in trial [s]"); ax2.set_ylabel("u_robust [bar]"); ax2.legend(fontsize=8); ax2.grid(alpha=0.3)
+    save(fig, "control.png", "Control signal decomposition: u = u_ilc + u_robust (u_robust on its own scale)")
 
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(trials, [s.aggs[t].min_margin1 for t in trials], "o-", ms=3, label="min 1 − |z1|/kb1")
     ax.plot(trials, [s.aggs[t].min_margin2 for t in trials], "s-", ms=3, label="min 1 − |z2|/kb2")
     ax.axhline(0, color="r", lw=1, label="breach")
-    ax.set_xlabel("trial i"); ax.set_ylabel("barrier margin [1]"); ax.legend(fontsize=8); ax.grid(alpha=0.3)
+    ax.set_xlabel("trial i"); ax.set_ylabel("barrier margin [1]"); ax.legend(fontsize=8); ax.grid(alpha=0.3); trial_axis(ax)
     save(fig, "barrier.png", "Smallest barrier margin per trial (≤ 0: barrier breached)")
 
     fig, ax = plt.subplots(figsize=(8, 3.5))
@@ -226,7 +248,7 @@ def figures(s: Scan, out: str, lim: dict, dt: float) -> list[tuple[str, str]]:
         ax.legend(fontsize=8)
     else:
         ax.text(0.5, 0.5, "no supervisor events", ha="center", transform=ax.transAxes)
-    ax.set_xlabel("trial i"); ax.set_ylabel("reason code"); ax.grid(alpha=0.3)
+    ax.set_xlabel("trial i"); ax.set_ylabel("reason code"); ax.grid(alpha=0.3); trial_axis(ax)
     save(fig, "events.png", "Supervisor and daemon events (reason codes of pmilc_event_t)")
     return figs
 

@@ -414,6 +414,8 @@ examples:
     p.add_argument("--stdin-commands", action="store_true", help="read 'KIND [DURATION] [ARG]' lines on stdin")
     p.add_argument("--duration", type=float, default=math.inf, help="exit after this many seconds")
     p.add_argument("--exit-when-host-leaves", action="store_true", help="unix link: exit when the host disconnects")
+    p.add_argument("--can-log", metavar="FILE", help="write every frame sent and received (python-can logger: "
+                   ".log candump, .asc, .blf, …), any link")
     p.add_argument("--quiet", action="store_true")
     t = p.add_argument_group("timing (the host trips sensor-stale on a SENSOR gap > its stale_after_s)")
     t.add_argument("--realtime", action="store_true",
@@ -439,14 +441,59 @@ def make_node(a: argparse.Namespace) -> IoNode:
     return IoNode(plant, s, [parse_fault(f) for f in a.fault])
 
 
+class CaptureLink:
+    """--can-log FILE: every frame the node sends and receives, written by python-can's can.Logger
+    (format by extension: .log candump, .asc Vector, .blf, .csv, …), whatever the link."""
+
+    def __init__(self, link, path: str, channel: str):
+        import can
+
+        self.link, self.can, self.channel = link, can, channel
+        try:
+            self.logger = can.Logger(path)
+        except (ValueError, OSError) as e:
+            link.close()
+            raise LinkSpecError(f"--can-log {path!r}: {e}") from None
+
+    def __getattr__(self, name):  # peer_present, ever_connected: the link's
+        return getattr(self.link, name)
+
+    def _log(self, frame_id: int, data: bytes, rx: bool) -> None:
+        self.logger(self.can.Message(timestamp=time.time(), arbitration_id=frame_id, data=data, is_extended_id=False,
+                                     is_rx=rx, channel=self.channel))
+
+    def recv(self, timeout: float):
+        got = self.link.recv(timeout)
+        if got is not None:
+            self._log(got[0], got[1], True)
+        return got
+
+    def send(self, frame_id: int, data: bytes) -> bool:
+        ok = self.link.send(frame_id, data)
+        if ok:
+            self._log(frame_id, data, False)
+        return ok
+
+    def close(self) -> None:
+        self.link.close()
+        self.logger.stop()
+
+
 def open_link(a: argparse.Namespace, codec: IoCodec):
-    """--link SPEC / --can SPEC / --lcm URL → the link; LinkSpecError (one line) if unusable."""
+    """--link SPEC / --can SPEC / --lcm URL (+ --can-log FILE) → the link; LinkSpecError (one line) if unusable."""
     if a.link is not None and parse_link(a.link).kind != "lcm":
-        return CanLink(a.link)
-    if a.can is not None:
-        return CanLink(a.can)
-    url = a.lcm if a.lcm is not None else a.lcm_url
-    return LcmLink(url, a.lcm_setpoint_channel, a.lcm_sensor_channel, a.lcm_heartbeat_channel, codec)
+        link = CanLink(a.link)
+    elif a.can is not None:
+        link = CanLink(a.can)
+    else:
+        url = a.lcm if a.lcm is not None else a.lcm_url
+        link = LcmLink(url, a.lcm_setpoint_channel, a.lcm_sensor_channel, a.lcm_heartbeat_channel, codec)
+    if not a.can_log:
+        return link
+    spec = a.link or a.can or "lcm"
+    ls = parse_link(spec, allow_python_can=True)
+    channel = ls.channel if ls.kind == "socketcan" else {"unix": "unix0", "lcm": "lcm0"}.get(ls.kind, "can0")
+    return CaptureLink(link, a.can_log, channel)
 
 
 def _stdin_commands(node: IoNode) -> None:

@@ -52,6 +52,12 @@ Built build(const RunOptions& o) {
     c.backend = BackendKind::hw;
     c.hw.transport.link = *o.link;
   }
+  if (o.can_log) {
+    if (c.backend != BackendKind::hw) throw StartupError("pmilcd: --can-log: only the hw backend has CAN frames (--link or --backend hw)");
+    if (o.can_log->size() < 5 || o.can_log->compare(o.can_log->size() - 4, 4, ".log") != 0)
+      throw StartupError("pmilcd: --can-log " + *o.can_log + ": expected a .log file (candump format)");
+    c.hw.transport.capture_path = *o.can_log;
+  }
   if (o.realtime) c.realtime.enabled = true;
   if (o.cpu) c.realtime.cpu = *o.cpu;
   if (o.priority) c.realtime.priority = *o.priority;

@@ -1,9 +1,12 @@
 # pmilc_hw: the hardware backend (issue 5): I/O-node frame codec, calibration, transports
 # (SocketCAN / AF_UNIX seqpacket CanPort, LCM), HwBackend : hal::Backend, [backend.hw] reader.
-add_library(pmilc_hw STATIC io_codec.cpp calibration.cpp can_port.cpp transport.cpp hw_backend.cpp hw_settings.cpp)
+add_library(pmilc_hw STATIC io_codec.cpp calibration.cpp can_port.cpp can_capture.cpp transport.cpp hw_backend.cpp hw_settings.cpp)
 add_library(pmilc::hw ALIAS pmilc_hw)
 target_include_directories(pmilc_hw PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pmilc_hw PUBLIC pmilc::core PRIVATE pmilc_config pmilc_warnings)
+# can_capture.cpp: runtime's SpscRing and a writer thread.
+find_package(Threads REQUIRED)
+target_link_libraries(pmilc_hw PRIVATE pmilc_runtime Threads::Threads)
 
 # The I/O node's messages as LCM types (package pmilc_io), generated like src/telemetry's
 # (cmake/PmilcLcmGen.cmake): C++ headers under ${CMAKE_BINARY_DIR}/lcmtypes/cpp/pmilc_io, Python

@@ -1,5 +1,6 @@
 #include <stdexcept>
 
+#include "pmilc/hw/can_capture.hpp"
 #include "pmilc/hw/can_port.hpp"
 #include "pmilc/hw/transport.hpp"
 #ifdef PMILC_HW_HAVE_LCM
@@ -8,7 +9,8 @@
 
 namespace pmilc::hw {
 
-std::unique_ptr<FrameTransport> open_transport(const TransportSettings& s) {
+namespace {
+std::unique_ptr<FrameTransport> open_link(const TransportSettings& s) {
   const std::string& l = s.link;
   if (l.rfind("socketcan:", 0) == 0) return CanPort::open_socketcan(l.substr(10));
   if (l.rfind("unix:", 0) == 0) return CanPort::open_unix(l.substr(5), s.connect_timeout_s);
@@ -20,6 +22,13 @@ std::unique_ptr<FrameTransport> open_transport(const TransportSettings& s) {
 #endif
   }
   throw std::runtime_error("hw: link \"" + l + "\": expected socketcan:<ifname>, unix:<path> or lcm");
+}
+}  // namespace
+
+std::unique_ptr<FrameTransport> open_transport(const TransportSettings& s) {
+  auto t = open_link(s);
+  if (s.capture_path.empty()) return t;
+  return std::make_unique<CaptureTransport>(std::move(t), s.capture_path, capture_channel_name(s.link));
 }
 
 }  // namespace pmilc::hw

@@ -13,7 +13,10 @@ rm -rf "$work"; mkdir -p "$work"
 log="$work/run.lcmlog"
 "$src/scripts/lcm-record.sh" "$log" --lcm-url "$url" -q & rec=$!
 sleep 1
-"$pmilcd" --config "$src/test/replay/replay-trial.toml" --trials 2 --lcm-url "$url" --state-dir "$work/state" --quiet 2>"$work/pmilcd.err" || { cat "$work/pmilcd.err"; echo "FAIL pmilcd"; exit 1; }
+if ! "$pmilcd" --config "$src/test/replay/replay-trial.toml" --trials 2 --lcm-url "$url" --state-dir "$work/state" \
+     --quiet 2>"$work/pmilcd.err"; then
+  cat "$work/pmilcd.err"; echo "FAIL pmilcd"; kill -INT $rec; wait $rec; exit 1
+fi
 sleep 0.5
 kill -INT $rec; wait $rec; rc=$?
 if kill -0 $rec 2>/dev/null; then echo "FAIL the logger still runs after kill -INT"; exit 1; fi

@@ -16,4 +16,8 @@ r = subprocess.run([os.path.join(venv_bin, "pmilc-report"), log, "--out", out], 
 print(r.stderr.strip())
 ok = r.returncode == 0 and os.path.getsize(os.path.join(out, "report.html")) > 10000
 print(("ok   " if ok else "FAIL ") + f"pmilc-report with a clean env: exit {r.returncode}, report.html written")
+err_png = os.path.join(out, "error.png")
+ok2 = ok and os.path.getsize(err_png) > 5000  # z1(t) [mm] with ±kb1 (issue 18 finding 9)
+print(("ok   " if ok2 else "FAIL ") + "the tracking-error figure error.png is written")
+ok = ok and ok2
 sys.exit(0 if ok else 1)

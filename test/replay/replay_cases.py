@@ -145,10 +145,11 @@ check(rc == 0 and rel < 0.05, "what-if with the logged config reproduces the log
 rdir = os.path.join(work, "report")
 rc, out, err = run(sys.executable, "-m", "pmilc_tools.report", log, "--out", rdir)
 print(err.strip())
-figs = ["trajectory.png", "convergence.png", "control.png", "barrier.png", "lateness.png", "events.png"]
-check(rc == 0 and all(os.path.getsize(os.path.join(rdir, f)) > 5000 for f in figs), "report: six PNG figures")
+# seven since issue 18 added error.png (z1(t) in mm with the ±kb1 band)
+figs = ["trajectory.png", "error.png", "convergence.png", "control.png", "barrier.png", "lateness.png", "events.png"]
+check(rc == 0 and all(os.path.getsize(os.path.join(rdir, f)) > 5000 for f in figs), "report: seven PNG figures")
 html = open(os.path.join(rdir, "report.html")).read() if rc == 0 else ""
-check(html.count("data:image/png;base64,") == 6, "report.html embeds the six figures (self-contained)")
+check(html.count("data:image/png;base64,") == 7, "report.html embeds the seven figures (self-contained)")
 rows = open(os.path.join(rdir, "trials.csv")).read().splitlines() if rc == 0 else []
 check(len(rows) == TRIALS + 1, f"trials.csv: one row per trial ({len(rows) - 1})")
 

@@ -25,6 +25,7 @@ struct RunOptions {
   std::optional<std::string> state_dir;
   std::optional<std::string> lcm_url;
   std::optional<std::string> link;      // hw link spec (hw::link_problem); selects the hw backend
+  std::optional<std::string> can_log;   // hw: every frame sent/received → this candump .log
   bool fresh = false;
   bool realtime = false;
   std::optional<int> cpu;

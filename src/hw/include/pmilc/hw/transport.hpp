@@ -45,6 +45,7 @@ struct TransportSettings {
   std::string link = "unix:/tmp/pmilc-rig.sock";
   double connect_timeout_s = 5.0;  // unix: retry connecting this long (the emulator listens)
   LcmChannels lcm{};
+  std::string capture_path;  // non-empty: every frame sent/received is logged there (candump .log, can_capture.hpp)
 };
 
 // Opens the link; throws std::runtime_error with one line (configure time).
