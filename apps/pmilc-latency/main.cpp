@@ -23,7 +23,8 @@
 #include "pmilc/daemon/control_loop.hpp"
 #include "pmilc/daemon/daemon_config.hpp"
 #include "pmilc/sim/sim_backend.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/laws/factory.hpp"
+#include "pmilc/study/sim_settings.hpp"
 #include "pmilc/supervisor/supervisor.hpp"
 #include "pmilc/telemetry/publisher.hpp"
 #include "timing_probe.hpp"
@@ -132,9 +133,10 @@ int main(int argc, char** argv) {
   std::unique_ptr<pmilc::core::VelocityEstimator> est;
   try {
     cfg = pmilc::daemon::load_daemon_config(config_path);
+    for (const std::string& n : cfg.scenario.notices) std::fprintf(stderr, "%s\n", n.c_str());
     if (!controller.empty()) cfg.scenario.controller.kind = pmilc::config::parse_controller_kind(controller);
-    law = pmilc::study::make_controller(cfg.scenario);
-    est = pmilc::study::make_estimator(cfg.scenario);
+    law = pmilc::laws::make_controller(cfg.scenario);
+    est = pmilc::laws::make_estimator(cfg.scenario);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pmilc-latency: %s\n", e.what());
     return 2;
@@ -202,9 +204,9 @@ int main(int argc, char** argv) {
   ls.period_ns = period_ns;
   ls.ks1_m = s.constraints.ks1_m;
   ls.ks2_mps = s.constraints.ks2_mps;
-  ls.kb1_m = s.controller.rcilc.kb1_m;
-  ls.kb2_mps = s.controller.rcilc.kb2_mps;
-  ls.kappa1 = s.controller.rcilc.kappa1;
+  ls.kb1_m = s.controller.barrier.kb1_m;
+  ls.kb2_mps = s.controller.barrier.kb2_mps;
+  ls.kappa1 = s.controller.barrier.kappa1;
   ls.realtime_requested = priority > 0 || cpu >= 0 || mlock;
   ls.realtime.lock_memory = mlock;
   ls.realtime.priority = priority;

@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
     if (!plot_dir.empty() && json_path.empty()) json_path = plot_dir + "/study.json";
 
     pmilc::config::Scenario s = pmilc::config::load_scenario(config_path);
+    for (const std::string& n : s.notices) std::fprintf(stderr, "%s\n", n.c_str());
     if (dt_override > 0.0) {
       s.controller.dt_s = dt_override;
       try {

@@ -151,8 +151,10 @@ def _limits(config_text: str) -> dict:
         return out
     out["ks1"] = t.get("constraints", {}).get("ks1")
     out["ks2"] = t.get("constraints", {}).get("ks2")
-    out["kb1"] = t.get("controller", {}).get("rcilc", {}).get("kb1")
-    out["kb2"] = t.get("controller", {}).get("rcilc", {}).get("kb2")
+    # [controller.barrier] (issue 16); an old config has kb1, kb2 in [controller.rcilc]
+    ctl = t.get("controller", {})
+    for k in ("kb1", "kb2"):
+        out[k] = ctl.get("barrier", {}).get(k, ctl.get("rcilc", {}).get(k))
     return out
 
 

@@ -117,11 +117,32 @@ ReferenceSection read_reference(const TableReader& t, const std::string& base_di
   return r;
 }
 
+// [controller.barrier]; a key still in [controller.rcilc] (its place before issue 16) is read there,
+// with a one-line notice naming the new place; in both places it is refused.
+BarrierGains read_barrier(const TableReader& ctl, const std::string& source, std::vector<std::string>& notices) {
+  BarrierGains g;
+  const TableReader now = ctl.table("barrier"), old = ctl.table("rcilc");
+  auto read = [&](std::string_view key, double def, std::string_view unit) {
+    if (!old.has(key)) return now.number(key, def, Range::positive(), unit);
+    if (now.has(key)) old.fail(key, "given in [controller.barrier] too: keep only controller.barrier." + std::string(key));
+    notices.push_back("config notice: " + source + ": controller.rcilc." + std::string(key) +
+                      " has moved to controller.barrier." + std::string(key) + " (read from the old place)");
+    return old.number(key, def, Range::positive(), unit);
+  };
+  g.kb1_m = read("kb1", g.kb1_m, "m");
+  g.kb2_mps = read("kb2", g.kb2_mps, "m/s");
+  g.kappa1 = read("kappa1", g.kappa1, "1/s");
+  return g;
+}
+
+// The table of the file that holds a barrier key (for a (15) refusal that names where it was set).
+TableReader barrier_table(const TableReader& ctl, std::string_view key) {
+  const TableReader old = ctl.table("rcilc");
+  return old.has(key) ? old : ctl.table("barrier");
+}
+
 RcilcGains read_rcilc(const TableReader& t) {
   RcilcGains g;
-  g.kb1_m = t.number("kb1", g.kb1_m, Range::positive(), "m");
-  g.kb2_mps = t.number("kb2", g.kb2_mps, Range::positive(), "m/s");
-  g.kappa1 = t.number("kappa1", g.kappa1, Range::positive(), "1/s");
   g.kappa2 = t.number("kappa2", g.kappa2, Range::positive(), "1/s");
   g.p = t.number("p", g.p, Range::non_negative(), "Pa/(m/s)");
   g.q = t.number("q", g.q, Range::non_negative(), "1/(m^2)");
@@ -139,10 +160,11 @@ RcilcGains read_rcilc(const TableReader& t) {
   return g;
 }
 
-ControllerSection read_controller(const TableReader& t) {
+ControllerSection read_controller(const TableReader& t, const std::string& source, std::vector<std::string>& notices) {
   ControllerSection c;
   c.kind = parse_controller_kind(t.choice("kind", "rcilc", {"rcilc", "rcilc-paper", "pd-ilc", "inverse-ilc", "noilc"}));
   c.dt_s = t.number("dt_s", c.dt_s, Range::closed(1e-7, 1.0), "s");
+  c.barrier = read_barrier(t, source, notices);
   c.rcilc = read_rcilc(t.table("rcilc"));
   const TableReader sm = t.table("sampled");
   SampledRcilcGains& g = c.sampled;
@@ -210,7 +232,7 @@ std::vector<FaultSpec> read_faults(const TableReader& root) {
 
 core::ControllerKind parse_controller_kind(std::string_view s) {
   using K = core::ControllerKind;
-  for (K k : {K::rcilc, K::rcilc_paper, K::pd_ilc, K::inverse_ilc, K::noilc})
+  for (K k : {K::rcilc_sampled, K::rcilc_paper, K::pd_ilc, K::inverse_ilc, K::noilc})
     if (core::to_string(k) == s) return k;
   throw ConfigError("config error: (command line): controller = " + std::string(s) +
                     ": one of rcilc, rcilc-paper, pd-ilc, inverse-ilc, noilc");
@@ -237,7 +259,7 @@ std::string_view to_string(FaultKind k) noexcept {
   return "unknown";
 }
 
-Condition15 check_condition_15(const ConstraintsSection& c, const RcilcGains& g) noexcept {
+Condition15 check_condition_15(const ConstraintsSection& c, const BarrierGains& g) noexcept {
   Condition15 r;
   r.kb1_max = c.ks1_m - c.kc1_m;
   r.kb2_max = c.ks2_mps - c.kc2_mps - g.kappa1 * g.kb1_m;
@@ -269,7 +291,7 @@ Scenario read_scenario(const Document& doc) {
   const TableReader ref_t = root.table("reference");
   s.reference = read_reference(ref_t, doc.base_dir());
   const TableReader ctl_t = root.table("controller");
-  s.controller = read_controller(ctl_t);
+  s.controller = read_controller(ctl_t, s.source_file, s.notices);
 
   // N·dt = T (the loop wraps the phase at N).
   try {
@@ -303,13 +325,12 @@ Scenario read_scenario(const Document& doc) {
     con.fail("kc2", "a bound < ks2 = " + format_number(s.constraints.ks2_mps) + " m/s (Section II.B)");
 
   // (15), unless the file explicitly allows running outside it.
-  const Condition15 c15 = check_condition_15(s.constraints, s.controller.rcilc);
+  const Condition15 c15 = check_condition_15(s.constraints, s.controller.barrier);
   if (!s.controller.rcilc.allow_violating_15) {
-    const TableReader rc = ctl_t.table("rcilc");
     if (!c15.kb1_ok)
-      rc.fail("kb1", "kb1 <= ks1 - kc1 = " + format_number(c15.kb1_max) + " m (15)");
+      barrier_table(ctl_t, "kb1").fail("kb1", "kb1 <= ks1 - kc1 = " + format_number(c15.kb1_max) + " m (15)");
     if (!c15.kb2_ok)
-      rc.fail("kb2", "kb2 <= ks2 - kc2 - kappa1*kb1 = " + format_number(c15.kb2_max) + " m/s (15)");
+      barrier_table(ctl_t, "kb2").fail("kb2", "kb2 <= ks2 - kc2 - kappa1*kb1 = " + format_number(c15.kb2_max) + " m/s (15)");
   }
   s.estimator = read_estimator(root.table("estimator"));
   s.faults = read_faults(root);

@@ -15,7 +15,8 @@
 #include "pmilc/daemon/telemetry_worker.hpp"
 #include "pmilc/hw/hw_backend.hpp"
 #include "pmilc/sim/sim_backend.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/laws/factory.hpp"
+#include "pmilc/study/sim_settings.hpp"
 #include "pmilc/telemetry/publisher.hpp"
 #include "pmilc_lcm/pmilc_config_t.hpp"
 
@@ -54,8 +55,8 @@ Built build(const RunOptions& o) {
   }
   if (c.commands.enabled) b.token = read_token_file(c.commands.token_file);
 
-  b.law = study::make_controller(c.scenario);
-  b.estimator = study::make_estimator(c.scenario);  // nullptr: "plant-state" (sim only)
+  b.law = laws::make_controller(c.scenario);
+  b.estimator = laws::make_estimator(c.scenario);  // nullptr: "plant-state" (sim only)
   if (c.backend == BackendKind::hw) {
     b.backend = std::make_unique<hw::HwBackend>(c.hw);  // opens the link in configure()
   } else {
@@ -132,6 +133,7 @@ int run(const RunOptions& o) {
     std::fprintf(o.err, "%s\n", e.what());
     return 2;
   }
+  for (const std::string& n : s.notices) std::fprintf(o.err, "%s\n", n.c_str());
   for (const std::string& n : mem.notes) std::fprintf(o.err, "%s\n", n.c_str());
 
   std::string err;
@@ -158,9 +160,9 @@ int run(const RunOptions& o) {
   ls.count_skipped_periods = b.sim == nullptr;  // hardware: the plant runs in real time; the sim steps per tick
   ls.ks1_m = s.constraints.ks1_m;
   ls.ks2_mps = s.constraints.ks2_mps;
-  ls.kb1_m = s.controller.rcilc.kb1_m;
-  ls.kb2_mps = s.controller.rcilc.kb2_mps;
-  ls.kappa1 = s.controller.rcilc.kappa1;
+  ls.kb1_m = s.controller.barrier.kb1_m;
+  ls.kb2_mps = s.controller.barrier.kb2_mps;
+  ls.kappa1 = s.controller.barrier.kappa1;
   ls.p = s.controller.rcilc.p > 0 ? s.controller.rcilc.p : 1.0;
   ls.q = s.controller.rcilc.q > 0 ? s.controller.rcilc.q : 1.0;
   ls.realtime_requested = c.realtime.enabled;

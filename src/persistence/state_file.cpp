@@ -97,7 +97,7 @@ std::string foreign_symlink_on_path(const std::filesystem::path& dir) {
 
 std::uint32_t kind_code(core::ControllerKind k) noexcept {
   switch (k) {
-    case core::ControllerKind::rcilc: return 1;
+    case core::ControllerKind::rcilc_sampled: return 1;
     case core::ControllerKind::rcilc_paper: return 2;
     case core::ControllerKind::pd_ilc: return 3;
     case core::ControllerKind::inverse_ilc: return 4;

@@ -11,7 +11,7 @@
 #include "pmilc/config/reader.hpp"
 #include "pmilc/daemon/control_loop.hpp"
 #include "pmilc/persistence/state_file.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/laws/factory.hpp"
 
 namespace pmilc::replay {
 
@@ -72,8 +72,8 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
   if (!buf)
     throw LogError("pmilc-replay: trial " + std::to_string(first) + " has no logged buffers; replayable trials: " +
                    replayable_trials(ix));
-  std::unique_ptr<core::Controller> law = study::make_controller(s);
-  std::unique_ptr<core::VelocityEstimator> est = study::make_estimator(s);
+  std::unique_ptr<core::Controller> law = laws::make_controller(s);
+  std::unique_ptr<core::VelocityEstimator> est = laws::make_estimator(s);
   const std::size_t N = s.ticks_per_trial();
   const std::size_t C = law->channel_count();
   auto check_layout = [&](const pmilc_lcm::pmilc_buffers_t& b) {

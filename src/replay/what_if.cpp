@@ -107,7 +107,7 @@ WhatIfResult what_if(const LogIndex& ix, const WhatIfOptions& o) {
   };
   FileCloser csv;
   if (!o.csv_dir.empty()) {
-    so.on_tick = [&](const study::TickRecord& r) {
+    so.on_tick = [&](const study::StudyTick& r) {
       if (r.k == 0) {  // one file per trial
         if (r.trial == so.first_trial) std::filesystem::create_directories(o.csv_dir);
         if (csv.f) std::fclose(csv.f);

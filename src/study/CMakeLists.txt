@@ -1,6 +1,6 @@
 # pmilc::study — offline study runner: scenario → sim + law → per-trial metrics, JSON, CSV.
 # Needs the simulated plant and the comparison laws; skipped (with a note) until they exist.
-set(_study_needs pd_ilc inverse_ilc noilc lifted_model discretize estimator rcilc cef)
+set(_study_needs pd_ilc inverse_ilc noilc lifted_model discretize estimator rcilc_paper cef)
 set(_study_ok TRUE)
 foreach(h IN LISTS _study_needs)
   if(NOT EXISTS ${PROJECT_SOURCE_DIR}/include/pmilc/core/${h}.hpp)
@@ -11,7 +11,7 @@ if(NOT TARGET pmilc::sim OR NOT _study_ok)
   message(STATUS "pmilc_study: skipped (needs pmilc::sim and include/pmilc/core/{${_study_needs}}.hpp)")
   return()
 endif()
-add_library(pmilc_study STATIC factory.cpp factory_sampled_rcilc.cpp factory_lifted.cpp feasibility.cpp runner.cpp report.cpp)
+add_library(pmilc_study STATIC sim_settings.cpp feasibility.cpp runner.cpp report.cpp)
 add_library(pmilc::study ALIAS pmilc_study)
 target_include_directories(pmilc_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pmilc_study PUBLIC pmilc::config pmilc::sim pmilc::core PRIVATE pmilc_warnings)
+target_link_libraries(pmilc_study PUBLIC pmilc::config pmilc::laws pmilc::sim pmilc::core PRIVATE pmilc_warnings)

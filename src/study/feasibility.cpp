@@ -5,7 +5,7 @@
 #include <ostream>
 
 #include "pmilc/sim/feedforward.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/study/sim_settings.hpp"
 
 namespace pmilc::study {
 
@@ -46,7 +46,7 @@ FeasibilityReport assess(const config::Scenario& s) {
     r.ref_hi_m = std::max(r.ref_hi_m, q.x1);
   }
   r.reach_ok = r.ref_lo_m >= r.reach_lo_m && r.ref_hi_m <= r.reach_hi_m;
-  r.c15 = config::check_condition_15(s.constraints, s.controller.rcilc);
+  r.c15 = config::check_condition_15(s.constraints, s.controller.barrier);
   return r;
 }
 
@@ -67,7 +67,7 @@ void print(std::ostream& os, const config::Scenario& s, const FeasibilityReport&
   os << b;
   std::snprintf(b, sizeof b,
                 "  (15): kb1 = %.4g <= ks1 - kc1 = %.4g: %s; kb2 = %.4g <= ks2 - kc2 - kappa1*kb1 = %.4g: %s\n",
-                s.controller.rcilc.kb1_m, r.c15.kb1_max, r.c15.kb1_ok ? "yes" : "NO", s.controller.rcilc.kb2_mps,
+                s.controller.barrier.kb1_m, r.c15.kb1_max, r.c15.kb1_ok ? "yes" : "NO", s.controller.barrier.kb2_mps,
                 r.c15.kb2_max, r.c15.kb2_ok ? "yes" : "NO");
   os << b;
   os << "  verdict: " << (r.feasible() ? "feasible" : "INFEASIBLE") << "\n";

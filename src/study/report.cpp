@@ -53,8 +53,8 @@ std::string to_json(const config::Scenario& s, const std::vector<TrialMetrics>& 
   j += "  \"scenario\": {\"name\": " + str(s.name) + ", \"file\": " + str(s.source_file) +
        ", \"dt_s\": " + num(s.controller.dt_s) + ", \"T_s\": " + num(s.reference.T_s) +
        ", \"ticks_per_trial\": " + std::to_string(s.ticks_per_trial()) + ", \"ks1\": " + num(s.constraints.ks1_m) +
-       ", \"ks2\": " + num(s.constraints.ks2_mps) + ", \"kb1\": " + num(s.controller.rcilc.kb1_m) +
-       ", \"kb2\": " + num(s.controller.rcilc.kb2_mps) + ", \"seed\": " + std::to_string(s.sensor.seed) +
+       ", \"ks2\": " + num(s.constraints.ks2_mps) + ", \"kb1\": " + num(s.controller.barrier.kb1_m) +
+       ", \"kb2\": " + num(s.controller.barrier.kb2_mps) + ", \"seed\": " + std::to_string(s.sensor.seed) +
        ", \"infeasible_run\": " + (infeasible_run ? "true" : "false") + "},\n";
   j += "  \"controller\": " + str(core::to_string(s.controller.kind)) + ",\n";
   j += "  \"iterations\": [";

@@ -9,9 +9,10 @@
 
 #include "pmilc/core/barrier_cos.hpp"
 #include "pmilc/core/cef.hpp"
-#include "pmilc/core/rcilc.hpp"
+#include "pmilc/core/rcilc_paper.hpp"
 #include "pmilc/sim/sim_backend.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/laws/factory.hpp"
+#include "pmilc/study/sim_settings.hpp"
 
 namespace pmilc::study {
 
@@ -22,7 +23,7 @@ struct CsvFile {
   ~CsvFile() { if (f) std::fclose(f); }
 };
 
-void write_row(std::FILE* f, const TickRecord& r) {
+void write_row(std::FILE* f, const StudyTick& r) {
   std::fprintf(f, "%.9g,%zu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", r.t_s,
                r.k, r.x1_m, r.x2_mps, r.x_r1_m, r.x_r2_mps, r.z1_m, r.z2_mps, r.u_Pa, r.u_ilc_Pa, r.u_robust_Pa,
                r.P_cmd_Pa, r.P_applied_Pa, r.theta_hat_1, r.theta_hat_2);
@@ -37,8 +38,8 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
   res.ticks_per_trial = N;
   const double dt = s.controller.dt_s;
   const core::ReferenceTrajectory ref = s.sampled_reference();
-  std::unique_ptr<core::Controller> law = make_controller(s);
-  std::unique_ptr<core::VelocityEstimator> est = make_estimator(s);
+  std::unique_ptr<core::Controller> law = laws::make_controller(s);
+  std::unique_ptr<core::VelocityEstimator> est = laws::make_estimator(s);
   if (o.prepare_law) o.prepare_law(*law);
   sim::SimBackend plant(make_sim_settings(s));
   std::string err;
@@ -47,10 +48,11 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
 
   const double P0 = s.plant.P0_Pa;
   const auto& rc = s.controller.rcilc;
-  const bool rcilc_law = s.controller.kind == core::ControllerKind::rcilc ||
+  const auto& bg = s.controller.barrier;
+  const bool rcilc_law = s.controller.kind == core::ControllerKind::rcilc_sampled ||
                          s.controller.kind == core::ControllerKind::rcilc_paper;
-  const double inv_kb1 = 1.0 / rc.kb1_m;  // [1/m] (kb1 > 0: validated config)
-  core::CefMonitor cef(rc.kb1_m, rc.kb2_mps, rc.p > 0 ? rc.p : 1.0, rc.q > 0 ? rc.q : 1.0);
+  const double inv_kb1 = 1.0 / bg.kb1_m;  // [1/m] (kb1 > 0: validated config)
+  core::CefMonitor cef(bg.kb1_m, bg.kb2_mps, rc.p > 0 ? rc.p : 1.0, rc.q > 0 ? rc.q : 1.0);
   const std::int64_t tick_ns = s.period_ns();
   std::int64_t now_ns = 0;
   hal::SensorSample sample;
@@ -64,7 +66,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
   if (!o.csv_dir.empty()) std::filesystem::create_directories(o.csv_dir);
   const auto loop0 = std::chrono::steady_clock::now();
   const int last_trial = o.first_trial + o.iterations - 1;
-  TickRecord rec;
+  StudyTick rec;
   sim::TrueState state = plant.true_state();  // read once per tick: the state after tick k starts tick k + 1
   for (int trial = o.first_trial; trial <= last_trial; ++trial) {
     TrialMetrics m;
@@ -105,7 +107,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
       // Metrics on the true state at tick k (the one the law acted on).
       const double z1 = ts.x_m - ref[k].x1;
       const double z1dot = ts.v_mps - ref[k].x2;
-      const double sigma = ref[k].x2 - rc.kappa1 * z1 * core::sigma_cos2(z1, inv_kb1);  // II.B, squared form
+      const double sigma = ref[k].x2 - bg.kappa1 * z1 * core::sigma_cos2(z1, inv_kb1);  // II.B, squared form
       const double z2 = ts.v_mps - sigma;
       if (!std::isfinite(ts.x_m) || !std::isfinite(ts.v_mps)) m.non_finite = true;
       m.max_abs_z1 = std::max(m.max_abs_z1, std::abs(z1));
@@ -115,7 +117,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
       m.max_abs_x2 = std::max(m.max_abs_x2, std::abs(ts.v_mps));
       if (std::abs(ts.x_m) >= s.constraints.ks1_m || std::abs(ts.v_mps) >= s.constraints.ks2_mps)
         ++m.constraint_violations;
-      if (std::abs(z1) >= rc.kb1_m || std::abs(z2) >= rc.kb2_mps) ++m.barrier_breaches;
+      if (std::abs(z1) >= bg.kb1_m || std::abs(z2) >= bg.kb2_mps) ++m.barrier_breaches;
       m.max_abs_u = std::max(m.max_abs_u, std::abs(out.u));
       m.max_abs_u_applied = std::max(m.max_abs_u_applied, std::abs(after.applied_pressure_Pa - P0));
       if (have_u_prev && k > 0) m.tv_u += std::abs(out.u - u_prev);

@@ -19,7 +19,7 @@
 #include "pmilc/core/lifted_reference.hpp"
 #include "pmilc/core/q_filter_rows.hpp"
 #include "pmilc/core/rcilc_sampled.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/laws/factory.hpp"
 #include "pmilc/supervisor/supervisor.hpp"
 
 namespace {
@@ -42,7 +42,7 @@ T& law_of(ControllerKind kind) {
   return pmilc::bench::cached<T>(kind, [kind] {
     const pmilc::config::Scenario s = pmilc::bench::scenario(kind, kN);
     auto l = std::make_unique<T>();
-    l->law = std::is_same_v<T, FormerLaw> ? former_law(s) : pmilc::study::make_controller(s);
+    l->law = std::is_same_v<T, FormerLaw> ? former_law(s) : pmilc::laws::make_controller(s);
     l->in = pmilc::bench::near_reference_inputs(s);
     // Two warm trials so every law is past its cold-start branch (has a previous trial).
     pmilc::core::TickOutput out;
@@ -58,14 +58,14 @@ T& law_of(ControllerKind kind) {
 // (SampledRcilc::inverse_of_error) and QFilterRows (coarse grid, cubic interpolation) on the
 // same previous-trial column and per-phase coefficients, k in order over whole trials.
 void BM_LearningRow(benchmark::State& st, bool grid) {
-  LawUnderTest& l = law_of<LawUnderTest>(ControllerKind::rcilc);
+  LawUnderTest& l = law_of<LawUnderTest>(ControllerKind::rcilc_sampled);
   const auto* law = dynamic_cast<const pmilc::core::SampledRcilc*>(l.law.get());
   if (!law) {
     st.SkipWithError("the rcilc law is not a SampledRcilc");
     return;
   }
   const pmilc::core::SampledRcilcSettings& ss = law->settings();
-  const double sigma_ticks = ss.q_sigma_s / pmilc::bench::scenario(ControllerKind::rcilc, kN).controller.dt_s;
+  const double sigma_ticks = ss.q_sigma_s / pmilc::bench::scenario(ControllerKind::rcilc_sampled, kN).controller.dt_s;
   pmilc::core::QFilterRows rows = pmilc::core::QFilterRows::from_gaussian(
       law->q_filter(), ss.model_valve_lag_s, kN, ss.lead_ticks, pmilc::core::QFilterRows::grid_step_for(sigma_ticks));
   const double* e = law->memory().previous_trial().col(pmilc::core::SampledRcilc::kChannelZ1).data();
@@ -107,7 +107,7 @@ void BM_LawStep(benchmark::State& st, ControllerKind kind) {
 // The former NOILC / inverse-ILC implementations on the same scenario and inputs.
 pmilc::core::DiscreteStateSpace<2> nominal(const pmilc::config::Scenario& s) {
   return pmilc::core::nominal_discrete_model(s.plant.params, s.plant.P0_Pa, pmilc::core::DampingBranch::inflation,
-                                             s.controller.dt_s);  // as study::make_controller
+                                             s.controller.dt_s);  // as laws::make_controller
 }
 std::unique_ptr<pmilc::core::Controller> former_law(const pmilc::config::Scenario& s) {
   const pmilc::core::LiftedModel L(nominal(s), kN);
@@ -214,8 +214,8 @@ void BM_LearningCheckGrid(benchmark::State& st, bool rig) {
         pmilc::core::learning_convergence(grid, l.pl, l.t, l.e, kv, 3.0, l.pl, l.t.valve_lag_s, l.pl.c, 0.3).gamma_max);
 }
 void BM_RcilcSetup(benchmark::State& st) {
-  const pmilc::config::Scenario s = pmilc::bench::scenario(ControllerKind::rcilc, kN);
-  for (auto _ : st) benchmark::DoNotOptimize(pmilc::study::make_controller(s));
+  const pmilc::config::Scenario s = pmilc::bench::scenario(ControllerKind::rcilc_sampled, kN);
+  for (auto _ : st) benchmark::DoNotOptimize(pmilc::laws::make_controller(s));
 }
 
 void BM_FilteredDifference(benchmark::State& st) {
@@ -229,7 +229,7 @@ void BM_FilteredDifference(benchmark::State& st) {
 }
 
 void BM_SteadyStateKalman(benchmark::State& st) {
-  const pmilc::config::Scenario s = pmilc::bench::scenario(ControllerKind::rcilc, kN);
+  const pmilc::config::Scenario s = pmilc::bench::scenario(ControllerKind::rcilc_sampled, kN);
   const auto m = pmilc::core::nominal_discrete_model(s.plant.params, s.plant.P0_Pa,
                                                       pmilc::core::DampingBranch::inflation, s.controller.dt_s);
   pmilc::core::SteadyStateKalman est(m, pmilc::core::KalmanNoise{});

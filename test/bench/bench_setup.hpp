@@ -70,7 +70,7 @@ inline void widen_supervisor(daemon::DaemonConfig& cfg) {
   cfg.supervisor.valve_follow_error_Pa = 0.0;
 }
 
-inline constexpr core::ControllerKind kAllLaws[] = {core::ControllerKind::rcilc, core::ControllerKind::rcilc_paper,
+inline constexpr core::ControllerKind kAllLaws[] = {core::ControllerKind::rcilc_sampled, core::ControllerKind::rcilc_paper,
                                                     core::ControllerKind::pd_ilc, core::ControllerKind::inverse_ilc,
                                                     core::ControllerKind::noilc};
 

@@ -9,7 +9,7 @@
 #include "bench_setup.hpp"
 #include "pmilc/sim/plant.hpp"
 #include "pmilc/sim/sim_backend.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/study/sim_settings.hpp"
 #include "tick_rig.hpp"
 
 namespace {

@@ -14,7 +14,8 @@
 #include "pmilc/core/estimator.hpp"
 #include "pmilc/runtime/tick_record.hpp"
 #include "pmilc/sim/sim_backend.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/laws/factory.hpp"
+#include "pmilc/study/sim_settings.hpp"
 #include "pmilc/supervisor/supervisor.hpp"
 
 namespace pmilc::bench {
@@ -23,8 +24,8 @@ class TickRig {
  public:
   TickRig(const config::Scenario& s, const supervisor::SupervisorConfig& sc)
       : ref_(s.sampled_reference()),
-        law_(study::make_controller(s)),
-        est_(study::make_estimator(s)),
+        law_(laws::make_controller(s)),
+        est_(laws::make_estimator(s)),
         sim_(study::make_sim_settings(s)),
         sup_(sc),
         p0_(s.plant.P0_Pa),

@@ -25,7 +25,7 @@ StateExpectation expectation() {
   e.trial_length = 16;
   e.channels = 3;
   e.dt_s = 0.001;
-  e.kind = pmilc::core::ControllerKind::rcilc;
+  e.kind = pmilc::core::ControllerKind::rcilc_sampled;
   e.settings_hash = 0x5eed5eed5eed5eedull;
   return e;
 }

@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
   // one of other settings (N 4, C 1), the payload a ramp.
   using namespace pmilc::persistence;
   LearningState st;
-  st.meta = {16, 3, 0.001, pmilc::core::ControllerKind::rcilc, 0x5eed5eed5eed5eedull};
+  st.meta = {16, 3, 0.001, pmilc::core::ControllerKind::rcilc_sampled, 0x5eed5eed5eed5eedull};
   st.trial_index = 41;
   for (int i = 0; i < 48; ++i) st.data.push_back(0.01 * i);
   Bytes v = encode_state(st);

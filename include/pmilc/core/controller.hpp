@@ -12,11 +12,13 @@
 
 namespace pmilc::core {
 
-enum class ControllerKind { rcilc, rcilc_paper, pd_ilc, inverse_ilc, noilc };
+// rcilc_sampled: the product law (rcilc_sampled.hpp), user-facing name "rcilc"; rcilc_paper: (16)–(19) as
+// printed (rcilc_paper.hpp), "rcilc-paper". The names are stable: configs, state files and logs carry them.
+enum class ControllerKind { rcilc_sampled, rcilc_paper, pd_ilc, inverse_ilc, noilc };
 
 [[nodiscard]] constexpr std::string_view to_string(ControllerKind k) noexcept {
   switch (k) {
-    case ControllerKind::rcilc: return "rcilc";
+    case ControllerKind::rcilc_sampled: return "rcilc";
     case ControllerKind::rcilc_paper: return "rcilc-paper";
     case ControllerKind::pd_ilc: return "pd-ilc";
     case ControllerKind::inverse_ilc: return "inverse-ilc";

@@ -1,6 +1,6 @@
 // The former implementations of NOILC and inverse ILC, kept as references for the tests
 // (test_noilc, test_inverse_ilc) and as the "old" side of the benchmarks (bench_laws). Not
-// used by the product (study::make_controller builds noilc.hpp / inverse_ilc.hpp).
+// used by the product (laws::make_controller builds noilc.hpp / inverse_ilc.hpp).
 //   DenseNoilc:            u_{i+1} = P u_i + M e_i, M = (GᵀG + (ρ+λ)I)⁻¹Gᵀ, P = I − ρ(GᵀG + (ρ+λ)I)⁻¹
 //                          (Cholesky, O(N³) set-up, 8·N² bytes per matrix, O(N) row per tick).
 //   ConvolutionInverseIlc: u_i[k] = u_{i−1}[k] + sΨ Σ_{r≤k} g[k−r] ε[r], g = first column of G⁻¹

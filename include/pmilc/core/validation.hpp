@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "pmilc/core/rcilc.hpp"
+#include "pmilc/core/rcilc_paper.hpp"
 
 namespace pmilc::core {
 

@@ -13,7 +13,8 @@
 #include "pmilc/daemon/control_loop.hpp"
 #include "pmilc/daemon/daemon_config.hpp"
 #include "pmilc/sim/sim_backend.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/laws/factory.hpp"
+#include "pmilc/study/sim_settings.hpp"
 
 #ifndef PMILC_TEST_CONFIG
 #error "PMILC_TEST_CONFIG must name test/integration/short-trial.toml"
@@ -48,7 +49,7 @@ struct Taken {
 
 TEST(SnapshotHandover, SnapshotsAreExactHeldOnesUntouchedAndSkipsCounted) {
   const pmilc::daemon::DaemonConfig c = pmilc::daemon::load_daemon_config(PMILC_TEST_CONFIG);
-  const auto law = pmilc::study::make_controller(c.scenario);
+  const auto law = pmilc::laws::make_controller(c.scenario);
   pmilc::sim::SimBackend sim(pmilc::study::make_sim_settings(c.scenario));
   ASSERT_TRUE(sim.configure(nullptr) && sim.activate(nullptr));
   pmilc::supervisor::Supervisor sup(c.supervisor);

@@ -2,7 +2,9 @@
 // a good file reads back to the numbers it spells.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -129,11 +131,11 @@ TEST(ConfigGood, RoundTripsToTheNumbersInTheFile) {
   // kc2 defaults to max|x_r2| = A·2πf = 0.02·2π m/s; the 1 ms grid hits the peak (t = 0.25 s)
   // exactly, so only sin/cos round-off remains: 1e-12 m/s is ~1e4 ulps of 0.126.
   EXPECT_NEAR(s.constraints.kc2_mps, 0.02 * 2 * M_PI, 1e-12);
-  EXPECT_EQ(s.controller.kind, pmilc::core::ControllerKind::rcilc);
+  EXPECT_EQ(s.controller.kind, pmilc::core::ControllerKind::rcilc_sampled);
   EXPECT_EQ(s.controller.dt_s, 0.001);
   EXPECT_EQ(s.controller.rcilc.p, 1e6);
   EXPECT_EQ(s.controller.rcilc.q, 5e4);
-  EXPECT_EQ(s.controller.rcilc.kb2_mps, 0.024);
+  EXPECT_EQ(s.controller.barrier.kb2_mps, 0.024);
   EXPECT_EQ(s.controller.pd_ilc.gamma_Pa_per_m, 6e6);
   EXPECT_EQ(s.estimator.kind, pmilc::config::EstimatorKind::finite_difference);
   ASSERT_EQ(s.faults.size(), 1u);
@@ -141,6 +143,36 @@ TEST(ConfigGood, RoundTripsToTheNumbersInTheFile) {
   EXPECT_EQ(s.faults[0].trial, 3);
   EXPECT_EQ(s.faults[0].magnitude, 0.001);
   EXPECT_EQ(s.ticks_per_trial(), 1000u);
+}
+
+// Issue 16: the barrier gains have one home, [controller.barrier]; kGood still spells them in
+// [controller.rcilc] (their old place), which reads the same values with one notice line per key.
+TEST(ConfigGood, BarrierKeysInTheOldPlaceReadWithANotice) {
+  const pmilc::config::Scenario old = pmilc::config::load_scenario(write("old.toml", kGood).string());
+  ASSERT_EQ(old.notices.size(), 3u);
+  for (const char* k : {"kb1", "kb2", "kappa1"}) {
+    const auto it = std::find_if(old.notices.begin(), old.notices.end(), [&](const std::string& n) {
+      return n.find(std::string("controller.rcilc.") + k + " has moved to controller.barrier." + k) != std::string::npos;
+    });
+    ASSERT_NE(it, old.notices.end()) << k;
+    EXPECT_EQ(it->find('\n'), std::string::npos) << *it;
+  }
+  std::string moved = kGood;
+  for (const char* line : {"kb1 = 0.01\n", "kb2 = 0.024\n", "kappa1 = 3.0\n"}) moved.erase(moved.find(line), std::strlen(line));
+  moved += "\n[controller.barrier]\nkb1 = 0.01\nkb2 = 0.024\nkappa1 = 3.0\n";
+  const pmilc::config::Scenario now = pmilc::config::load_scenario(write("new.toml", moved).string());
+  EXPECT_TRUE(now.notices.empty());
+  EXPECT_EQ(now.controller.barrier.kb1_m, old.controller.barrier.kb1_m);
+  EXPECT_EQ(now.controller.barrier.kb2_mps, old.controller.barrier.kb2_mps);
+  EXPECT_EQ(now.controller.barrier.kappa1, old.controller.barrier.kappa1);
+  // Both places at once: refused, naming the old key.
+  const std::string both = load_error(kGood + "\n[controller.barrier]\nkb1 = 0.01\n");
+  EXPECT_NE(both.find("controller.rcilc.kb1"), std::string::npos) << both;
+  EXPECT_NE(both.find("controller.barrier.kb1"), std::string::npos) << both;
+  // (15) refused in the new place names the new place.
+  std::string bad15 = moved;
+  bad15.replace(bad15.find("kb1 = 0.01\nkb2 = 0.024\nkappa1"), 10, "kb1 = 0.02");
+  EXPECT_NE(load_error(bad15).find("controller.barrier.kb1"), std::string::npos) << load_error(bad15);
 }
 
 TEST(ConfigGood, DaemonSectionsAreLeftToTheDaemon) {

@@ -12,7 +12,7 @@
 #include <numbers>
 
 #include "pmilc/core/barrier_cos.hpp"
-#include "pmilc/core/rcilc.hpp"
+#include "pmilc/core/rcilc_paper.hpp"
 
 TEST(BarrierCos, MatchesLongDoubleReferenceToFiveUlp) {
   const long double H = 0.5L * 3.14159265358979323846264338327950288L;
@@ -33,7 +33,7 @@ TEST(BarrierCos, MatchesLongDoubleReferenceToFiveUlp) {
   EXPECT_GT(pmilc::core::barrier_cos(std::nextafter(1.0, 0.0)), 0.0);  // next to the barrier: > 0, finite cos⁻²
 }
 
-// sigma_cos2 is σ's factor of sigma_factor (rcilc.hpp) without libm: the study runner's and the
+// sigma_cos2 is σ's factor of sigma_factor (rcilc_paper.hpp) without libm: the study runner's and the
 // daemon's per-tick metrics use it. Tolerance 1e-14 relative away from the barrier (|z| ≤ 0.9 kb:
 // two roundings of z/kb vs z·(1/kb), each moving cos² by ≤ 2φ·tan φ·ulp, plus std::cos's own
 // ≤ 1 ulp). Beyond 0.9 kb, 1e-15 absolute: there cos² → 0 and one ulp of r (z/kb rounded vs

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "pmilc/core/physical_model.hpp"
-#include "pmilc/core/rcilc.hpp"
+#include "pmilc/core/rcilc_paper.hpp"
 #include "pmilc/core/reduced_model.hpp"
 #include "test_support/alloc_counter.hpp"
 
@@ -208,7 +208,10 @@ TEST(RcilcController, KindChannelsMemoryAndZeroAllocations) {
   RcilcController c(paper_sim_gains(), RcilcOptions{}, N);
   EXPECT_EQ(c.kind(), ControllerKind::rcilc_paper);
   RcilcOptions bl; bl.sign = SignFunction::boundary_layer;
-  EXPECT_EQ(RcilcController(paper_sim_gains(), bl, N).kind(), ControllerKind::rcilc);
+  // Issue 16: a variant of the paper's law used to report the product law's kind ("rcilc"), whose
+  // buffers (2 channels) it cannot read; it is this file's law with options, so rcilc_paper.
+  EXPECT_EQ(RcilcController(paper_sim_gains(), bl, N).kind(), ControllerKind::rcilc_paper);
+  EXPECT_NE(RcilcController(paper_sim_gains(), bl, N).kind(), ControllerKind::rcilc_sampled);
   ASSERT_EQ(c.channel_count(), 3u);
   EXPECT_EQ(c.channel_name(0), "u_ilc");
   EXPECT_EQ(c.channel_name(1), "theta_hat_1");

@@ -22,7 +22,7 @@ StateExpectation meta() {
   m.trial_length = 1000;  // N = T/dt = 1 s / 1 ms
   m.channels = 3;         // u_ilc, θ̂1, θ̂2
   m.dt_s = 1e-3;
-  m.kind = ControllerKind::rcilc;
+  m.kind = ControllerKind::rcilc_sampled;
   m.settings_hash = 0x1234'5678'9abc'def0ull;
   return m;
 }

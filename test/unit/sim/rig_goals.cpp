@@ -17,7 +17,8 @@
 #include "pmilc/core/model_inverse.hpp"
 #include "pmilc/core/rcilc_sampled.hpp"
 #include "pmilc/sim/sim_backend.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/laws/factory.hpp"
+#include "pmilc/study/sim_settings.hpp"
 
 namespace pc = pmilc::core;
 namespace cfg = pmilc::config;
@@ -43,7 +44,7 @@ struct RigRun {
 RigRun run(cfg::Scenario s) {
   s.sensor.seed = kSeed;
   RigRun r;
-  std::unique_ptr<pc::Controller> law = pmilc::study::make_controller(s);
+  std::unique_ptr<pc::Controller> law = pmilc::laws::make_controller(s);
   auto* rc = dynamic_cast<pc::SampledRcilc*>(law.get());
   if (rc == nullptr) {
     ADD_FAILURE() << s.name << ": controller.kind is not the product's rcilc";
@@ -53,15 +54,15 @@ RigRun run(cfg::Scenario s) {
   const std::size_t N = ref.size();
   const std::vector<double> P = pc::invert_along_reference(s.plant.params, s.plant.P0_Pa, ref).P_Pa;
   for (std::size_t k = 1; k < N; ++k) r.tv_exact += std::abs(P[k] - P[k - 1]);
-  std::unique_ptr<pc::VelocityEstimator> est = pmilc::study::make_estimator(s);
+  std::unique_ptr<pc::VelocityEstimator> est = pmilc::laws::make_estimator(s);
   pmilc::sim::SimBackend plant(pmilc::study::make_sim_settings(s));
   std::string err;
   if (!plant.configure(&err) || !plant.activate(&err) || !est) {
     ADD_FAILURE() << s.name << ": " << err << (est ? "" : " (rig scenarios measure velocity, no plant-state)");
     return r;
   }
-  const double P0 = s.plant.P0_Pa, kb1 = s.controller.rcilc.kb1_m, kb2 = s.controller.rcilc.kb2_mps;
-  const double kappa1 = s.controller.rcilc.kappa1;
+  const double P0 = s.plant.P0_Pa, kb1 = s.controller.barrier.kb1_m, kb2 = s.controller.barrier.kb2_mps;
+  const double kappa1 = s.controller.barrier.kappa1;
   const auto tick_ns = static_cast<std::int64_t>(std::llround(s.controller.dt_s * 1e9));
   std::int64_t now = 0;
   pmilc::hal::SensorSample sample;
@@ -134,9 +135,9 @@ TEST(RigGoals, OneSetOfSampledSettingsOnEveryRigScenario) {
   for (const char* name : {"rig-realistic-10kg", "rig-realistic-noload", "rig-realistic-model-error"}) {
     const cfg::Scenario s = load(name);
     EXPECT_TRUE(same_sampled(s.controller.sampled, t.controller.sampled)) << name;
-    EXPECT_EQ(s.controller.rcilc.kb1_m, t.controller.rcilc.kb1_m) << name;
-    EXPECT_EQ(s.controller.rcilc.kb2_mps, t.controller.rcilc.kb2_mps) << name;
-    EXPECT_EQ(s.controller.rcilc.kappa1, t.controller.rcilc.kappa1) << name;
+    EXPECT_EQ(s.controller.barrier.kb1_m, t.controller.barrier.kb1_m) << name;
+    EXPECT_EQ(s.controller.barrier.kb2_mps, t.controller.barrier.kb2_mps) << name;
+    EXPECT_EQ(s.controller.barrier.kappa1, t.controller.barrier.kappa1) << name;
     EXPECT_EQ(s.estimator.kind, t.estimator.kind) << name;
     EXPECT_EQ(s.estimator.fd_cutoff_Hz, t.estimator.fd_cutoff_Hz) << name;
   }

@@ -71,10 +71,15 @@ struct ConstraintsSection {
   double kc2_mps = 0.0;           // default: max|x_r2|
 };
 
-struct RcilcGains {               // (15)–(19), Section V.B values by default
-  double kb1_m = 0.01;
-  double kb2_mps = 0.024;
-  double kappa1 = 3.0;            // [1/s]
+// [controller.barrier]: the errors of II.B and the barriers (14), shared by both RCILC laws (and the
+// per-trial metrics). Read from [controller.rcilc] too, with a notice (the old place, before issue 16).
+struct BarrierGains {
+  double kb1_m = 0.01;            // barrier on |z1| [m]
+  double kb2_mps = 0.024;         // barrier on |z2| [m/s]
+  double kappa1 = 3.0;            // σ gain [1/s]
+};
+
+struct RcilcGains {               // [controller.rcilc]: the paper's (16)–(19), Section V.B values by default
   double kappa2 = 10.0;           // [1/s]
   double p = 1e6;                 // (16b) learning gain [Pa/(m/s)]
   double q = 5e4;                 // (16c) adaptation gain [1/(m·s)·…], see configs
@@ -101,7 +106,7 @@ struct NoilcGains {               // norm-optimal ILC: min ‖e‖² + ρ‖u‖
   double lambda = 1e-12;          // input-change weight [m²/Pa²]
 };
 
-struct SampledRcilcGains {        // [controller.sampled]: the product's "rcilc" (core/rcilc_sampled.hpp)
+struct SampledRcilcGains {        // [controller.sampled]: the product's "rcilc" (core/rcilc_sampled.hpp) besides the barrier
   double kappa2 = 8.0;            // nominal velocity loop gain c_k·kv [1/s]
   double position_ratio = 0.0;    // extra position feedback r [1/s]
   double beta = 0.0;              // β‖z̄‖·sat(z2/w) term [1/s²]
@@ -118,8 +123,9 @@ struct SampledRcilcGains {        // [controller.sampled]: the product's "rcilc"
 };
 
 struct ControllerSection {
-  core::ControllerKind kind = core::ControllerKind::rcilc;
+  core::ControllerKind kind = core::ControllerKind::rcilc_sampled;
   double dt_s = 1e-3;             // controller tick period
+  BarrierGains barrier{};
   RcilcGains rcilc{};
   SampledRcilcGains sampled{};
   PdIlcGains pd_ilc{};
@@ -157,6 +163,9 @@ struct Scenario {
   ControllerSection controller;
   EstimatorSection estimator;
   std::vector<FaultSpec> faults;
+  // One line each, for the user (stderr): old keys read from their former place (e.g.
+  // "config notice: f.toml: controller.rcilc.kb1 has moved to controller.barrier.kb1 (read from the old place)").
+  std::vector<std::string> notices;
 
   [[nodiscard]] std::size_t ticks_per_trial() const { return core::ticks_per_trial(reference.T_s, controller.dt_s); }
   // The controller tick in whole ns: one rounding for the daemon, the study runner, pmilc-latency and
@@ -186,6 +195,6 @@ struct Condition15 {
   double kb2_max = 0.0;
   [[nodiscard]] bool holds() const noexcept { return kb1_ok && kb2_ok; }
 };
-[[nodiscard]] Condition15 check_condition_15(const ConstraintsSection& c, const RcilcGains& g) noexcept;
+[[nodiscard]] Condition15 check_condition_15(const ConstraintsSection& c, const BarrierGains& g) noexcept;
 
 }  // namespace pmilc::config

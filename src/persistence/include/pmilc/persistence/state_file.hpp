@@ -29,7 +29,7 @@ struct StateExpectation {
   std::uint64_t trial_length = 0;  // N = T/dt
   std::uint64_t channels = 0;      // C
   double dt_s = 0.0;               // tick period [s]; compared exactly (bit pattern)
-  core::ControllerKind kind = core::ControllerKind::rcilc;
+  core::ControllerKind kind = core::ControllerKind::rcilc_sampled;
   std::uint64_t settings_hash = 0;  // caller's hash of the settings that give the buffers meaning
 };
 

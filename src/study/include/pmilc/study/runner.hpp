@@ -35,8 +35,9 @@ struct TrialMetrics {
   bool non_finite = false;           // a NaN/inf reached the plant command or the state
 };
 
-// One tick of the closed loop as the runner measured it: the CSV row, and what on_tick sees.
-struct TickRecord {
+// One tick of the closed loop as the runner measured it on the TRUE plant state: the CSV row, and
+// what on_tick sees (the loop's own record is runtime::TickRecord).
+struct StudyTick {
   int trial = 0;           // iteration number (first_trial, first_trial + 1, …)
   std::size_t k = 0;
   double t_s = 0.0;        // k · dt
@@ -57,7 +58,7 @@ struct StudyOptions {
   // Called once on the new law before the first tick (e.g. to load a logged learning memory).
   std::function<void(core::Controller&)> prepare_law;
   // Called after every tick (e.g. a caller's own per-tick CSV); may throw to stop the run.
-  std::function<void(const TickRecord&)> on_tick;
+  std::function<void(const StudyTick&)> on_tick;
 };
 
 struct StudyResult {

@@ -209,9 +209,9 @@ class RcilcController final : public Controller {
   RcilcController(const RcilcGains& gains, const RcilcOptions& options, std::size_t trial_length)
       : gains_(gains), options_(options), memory_(trial_length, kChannelNames.size()) {}
 
-  [[nodiscard]] ControllerKind kind() const noexcept override {
-    return options_.is_paper_variant() ? ControllerKind::rcilc_paper : ControllerKind::rcilc;
-  }
+  // Always rcilc_paper: with options (boundary layer, caps) it is still this file's law, with this
+  // file's three memory channels, never the sampled law of rcilc_sampled.hpp (issue 16).
+  [[nodiscard]] ControllerKind kind() const noexcept override { return ControllerKind::rcilc_paper; }
 
   void step(const TickInput& in, TickOutput& out) noexcept override {
     const std::size_t k = in.k < memory_.trial_length() ? in.k : memory_.trial_length() - 1;

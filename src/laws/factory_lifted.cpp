@@ -5,7 +5,7 @@
 #include "pmilc/core/lifted_model.hpp"
 #include "pmilc/core/noilc.hpp"
 
-namespace pmilc::study::detail {
+namespace pmilc::laws::detail {
 
 std::unique_ptr<core::Controller> make_inverse_ilc(const config::Scenario& s, std::size_t N) {
   core::InverseIlcOptions o;
@@ -18,4 +18,4 @@ std::unique_ptr<core::Controller> make_noilc(const config::Scenario& s, std::siz
                                        core::NoilcWeights{s.controller.noilc.rho, s.controller.noilc.lambda});
 }
 
-}  // namespace pmilc::study::detail
+}  // namespace pmilc::laws::detail

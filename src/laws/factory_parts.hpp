@@ -1,5 +1,5 @@
 // The pieces of make_controller (factory.cpp) that live in their own translation units, so the
-// heavy template code of each law compiles in parallel. Private to pmilc_study.
+// heavy template code of each law compiles in parallel. Private to pmilc_laws.
 #pragma once
 
 #include <cstddef>
@@ -9,7 +9,7 @@
 #include "pmilc/core/controller.hpp"
 #include "pmilc/core/discretize.hpp"
 
-namespace pmilc::study::detail {
+namespace pmilc::laws::detail {
 
 // (3) at P0 on the inflation branch, ZOH at the tick: the nominal model the model-based laws invert.
 core::DiscreteStateSpace<2> nominal_model(const config::Scenario& s);
@@ -17,4 +17,4 @@ std::unique_ptr<core::Controller> make_sampled_rcilc(const config::Scenario& s);
 std::unique_ptr<core::Controller> make_inverse_ilc(const config::Scenario& s, std::size_t N);  // factory_lifted.cpp
 std::unique_ptr<core::Controller> make_noilc(const config::Scenario& s, std::size_t N);        // factory_lifted.cpp
 
-}  // namespace pmilc::study::detail
+}  // namespace pmilc::laws::detail

@@ -5,7 +5,7 @@
 #include "pmilc/core/estimator.hpp"
 #include "pmilc/core/rcilc_sampled.hpp"
 
-namespace pmilc::study::detail {
+namespace pmilc::laws::detail {
 
 // The product's "rcilc" (core/rcilc_sampled.hpp): its gain limit is computed for the loop this
 // scenario runs — tick, valve lag, sensor delay and the configured velocity estimator.
@@ -14,9 +14,9 @@ std::unique_ptr<core::Controller> make_sampled_rcilc(const config::Scenario& s) 
   const auto& g = c.sampled;
   const bool measured = s.estimator.kind != config::EstimatorKind::plant_state;
   core::SampledRcilcSettings o;
-  o.kb1 = c.rcilc.kb1_m;
-  o.kb2 = c.rcilc.kb2_mps;
-  o.kappa1 = c.rcilc.kappa1;
+  o.kb1 = c.barrier.kb1_m;
+  o.kb2 = c.barrier.kb2_mps;
+  o.kappa1 = c.barrier.kappa1;
   o.kappa2 = g.kappa2;
   o.position_ratio = g.position_ratio;
   o.beta = g.beta;
@@ -52,4 +52,4 @@ std::unique_ptr<core::Controller> make_sampled_rcilc(const config::Scenario& s) 
   return std::make_unique<core::SampledRcilc>(o, s.plant.params, s.sampled_reference(), timing, le);
 }
 
-}  // namespace pmilc::study::detail
+}  // namespace pmilc::laws::detail
