@@ -19,6 +19,7 @@
 #include "pmilc/sim/sim_backend.hpp"
 #include "pmilc/laws/factory.hpp"
 #include "pmilc/study/sim_settings.hpp"
+#include "pmilc/telemetry/convert.hpp"
 #include "pmilc/telemetry/publisher.hpp"
 #include "pmilc_lcm/pmilc_config_t.hpp"
 
@@ -99,7 +100,7 @@ void publish_config_record(telemetry::Publisher& pub, const std::string& path, c
   std::ostringstream text;
   text << f.rdbuf();
   pmilc_lcm::pmilc_config_t m;
-  m.utime = runtime::monotonic_now_ns() / 1000;
+  m.utime = telemetry::epoch_now_us();
   m.log_format_version = pmilc_lcm::pmilc_config_t::LOG_FORMAT_VERSION;
   m.state_format_version = static_cast<std::int32_t>(persistence::kStateFormatVersion);
   m.settings_hash = static_cast<std::int64_t>(settings_hash(s));
