@@ -33,7 +33,6 @@
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -47,16 +46,12 @@ namespace pmilc::core {
 
 class Noilc final : public FeedforwardIlcBase {
  public:
-  static constexpr std::size_t max_order = 8;  // model order n: fixed-size per-tick state
-
   Noilc(const LiftedModel& model, NoilcWeights w, PdFeedback feedback = {})
       : FeedforwardIlcBase(model.trial_length(), model.relative_degree(), 2, feedback, "NOILC"), weights_(w) {
     if (!std::isfinite(w.rho) || !std::isfinite(w.lambda) || w.rho < 0.0 || w.lambda < 0.0 || !(w.rho + w.lambda > 0.0))
       throw std::invalid_argument("NOILC: weights must be finite, ρ ≥ 0, λ ≥ 0 and ρ + λ > 0");
     const LiftedModel::Realisation r = model.realisation();
-    nx_ = static_cast<std::size_t>(r.A.rows());
-    if (nx_ < 1 || nx_ > max_order)
-      throw std::invalid_argument("NOILC: model order " + std::to_string(nx_) + " outside 1 … 8");
+    nx_ = static_cast<std::size_t>(r.A.rows());  // any order ≥ 1 (LiftedModel's)
     rc_ = NoilcRiccati(r, w, n_, "NOILC");
     blocks();
     acc_prev_.assign(nb_ * nx_, 0.0);
@@ -64,6 +59,9 @@ class Noilc final : public FeedforwardIlcBase {
     late_at_ = static_cast<std::ptrdiff_t>((shift_ > 0 ? block_of_[n_ - shift_] : nb_) * nx_);
     late_base_.assign(acc_prev_.size() - static_cast<std::size_t>(late_at_), 0.0);
     s_.assign((n_ + 1) * nx_, 0.0);
+    x_.assign(nx_, 0.0);
+    scratch_.assign(nx_, 0.0);
+    wv_.assign(nx_, 0.0);
   }
   [[nodiscard]] ControllerKind kind() const noexcept override { return ControllerKind::noilc; }
   [[nodiscard]] const NoilcWeights& weights() const noexcept { return weights_; }
@@ -73,8 +71,6 @@ class Noilc final : public FeedforwardIlcBase {
   [[nodiscard]] std::uint64_t work_steps() const noexcept { return work_; }
 
  private:
-  using Vec = std::array<double, max_order>;
-
   // Block starts t_b (sizes 8, 16, … L), block of each tick, steps per tick; Ψ_j and Φ_b.
   void blocks() {
     std::size_t L = 8;
@@ -120,17 +116,16 @@ class Noilc final : public FeedforwardIlcBase {
 
   // ---- per tick (allocation-free) ----
   // w_j = Ce_jᵀ ε + ρ K_jᵀ u.
-  [[nodiscard]] Vec w(std::size_t j, double eps_m, double u_Pa) const noexcept {
-    Vec v{};
+  void w(std::size_t j, double eps_m, double u_Pa, double* v) const noexcept {
     const double ru = weights_.rho * u_Pa;
     const double *Ce = rc_.Ce(j), *K = rc_.K(j);
     for (std::size_t i = 0; i < nx_; ++i) v[i] = Ce[i] * eps_m + K[i] * ru;
-    return v;
   }
   // acc[block of j] += Ψ_j w_j.
   void accumulate(std::vector<double>& acc, std::size_t j, double eps_m, double u_Pa) noexcept {
     ++work_;
-    const Vec v = w(j, eps_m, u_Pa);
+    double* v = wv_.data();
+    w(j, eps_m, u_Pa, v);
     double* a = acc.data() + block_of_[j] * nx_;
     const double* M = Psi_.data() + j * nx_ * nx_;
     for (std::size_t i = 0; i < nx_; ++i) {
@@ -169,7 +164,7 @@ class Noilc final : public FeedforwardIlcBase {
       }
     }
     for (std::size_t j = start_[1] - 1; j >= 1; --j) sweep(j);
-    x_.fill(0.0);
+    std::fill(x_.begin(), x_.end(), 0.0);
   }
 
   // Tick 0 after a held trial (tripped or paused: the daemon stepped a whole trial but did not
@@ -223,9 +218,8 @@ class Noilc final : public FeedforwardIlcBase {
   // Δ[r] and x ← x[r+1].
   double delta(std::size_t r) noexcept {
     ++work_;
-    Vec scratch{};
     return rc_.delta_step(r, lifted_previous(ch_e, r), memory_.previous(r, ch_u), s_.data() + (r + 1) * nx_,
-                          x_.data(), scratch.data());
+                          x_.data(), scratch_.data());
   }
   void trial_ended() noexcept override {
     acc_prev_.swap(acc_cur_);  // pointer swap, no copy
@@ -248,7 +242,7 @@ class Noilc final : public FeedforwardIlcBase {
   std::vector<double> s_;                    // costate s_0 … s_N of the trial learnt from
   std::vector<double> late_base_;            // acc_prev_ from late_at_ before the late samples
   std::ptrdiff_t late_at_ = 0;               // first entry of the blocks holding ε[N−d …]
-  Vec x_{};                                  // state of the Δ recursion
+  std::vector<double> x_, scratch_, wv_;     // state of the Δ recursion, its next value, w_j (n each)
   std::size_t last_k_ = 0;
   std::uint64_t work_ = 0;                   // O(n²) steps done (work_steps())
   bool fresh_trial_ = true, prev_ok_ = false, cur_ok_ = true, full_sweep_ = false, late_added_ = false;

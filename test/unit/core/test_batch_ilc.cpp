@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "pmilc/core/ilc/batch_ilc.hpp"
@@ -324,4 +325,46 @@ TEST(BatchIlc, NextInputAllocatesNothing) {
     ASSERT_TRUE(pd.next_input(std::span<const double>(u), e, u));  // in place
   }
   EXPECT_EQ(scope.allocations(), 0u);
+}
+
+// The per-tick laws take a run-time order too (no cap of 8): on the order-10 model, fed errors
+// directly (ref.x1 = e, x1 = 0), trial 2's per-tick inputs are the batch update of trial 1 in the
+// back_to_back layout (ε_1[r] = e_1[r+1], ε_1[N−1] = e_2[0]). Inverse ILC bit for bit (same
+// recursion, same order); NOILC to rounding (blocked costate), 1e-10 relative.
+TEST(BatchIlc, PerTickLawsTakeOrderTen) {
+  const std::size_t N = 200;
+  const DiscreteLti m = order_ten_model();
+  const LiftedModel L(m, N);
+  const Eigen::VectorXd e1 = smooth_signal(static_cast<Eigen::Index>(N), 0.2, 1.3);
+  const Eigen::VectorXd e2 = smooth_signal(static_cast<Eigen::Index>(N), 0.1, 0.2);
+  auto two_trials = [&](Controller& c) {
+    std::vector<double> u1(N), u2(N);
+    TickOutput out;
+    for (std::size_t k = 0; k < N; ++k) {
+      c.step(TickInput{k, {0.0, 0.0}, {e1(static_cast<Eigen::Index>(k)), 0.0, 0.0}}, out);
+      u1[k] = out.u;
+    }
+    c.end_trial();
+    for (std::size_t k = 0; k < N; ++k) {
+      c.step(TickInput{k, {0.0, 0.0}, {e2(static_cast<Eigen::Index>(k)), 0.0, 0.0}}, out);
+      u2[k] = out.u;
+    }
+    return std::pair{u1, u2};
+  };
+  std::vector<double> eps(N);
+  const std::vector<double> head{e2(0)};
+  ASSERT_TRUE(align_back_to_back(to_std(e1), head, eps));
+  {
+    InverseIlc tick(L, InverseIlcOptions{0.8});
+    const auto [u1, u2] = two_trials(tick);
+    BatchInverseIlc batch(m, N, 0.8, TrialConvention::back_to_back);
+    EXPECT_EQ(batch.next_input(u1, eps), u2);
+  }
+  {
+    const NoilcWeights w{1e-3, 1e-2};
+    Noilc tick(L, w);
+    const auto [u1, u2] = two_trials(tick);
+    BatchNoilc batch(m, N, w, TrialConvention::back_to_back);
+    EXPECT_LT(rel_err(to_eigen(batch.next_input(u1, eps)), to_eigen(u2)), 1e-10);
+  }
 }

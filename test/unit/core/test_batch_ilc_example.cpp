@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 // --- docs/ilc-library.md example begins ---
@@ -42,7 +43,7 @@ double learn(int trials) {
   plant.A(0, 0) = 0.92;  // the real plant differs from the model
   const std::size_t N = 1000;
   std::vector<double> r(N), u(N, 0.0);
-  for (std::size_t k = 0; k < N; ++k) r[k] = std::sin(2.0 * M_PI * static_cast<double>(k) / N);
+  for (std::size_t k = 0; k < N; ++k) r[k] = std::sin(2.0 * std::numbers::pi * static_cast<double>(k) / N);
 
   ilc::BatchOptions opt;
   opt.q_taps = ilc::ZeroPhaseQ::gaussian_taps(5.0);  // zero-phase Q, σ = 5 samples
