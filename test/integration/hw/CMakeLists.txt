@@ -6,7 +6,7 @@ endif()
 add_executable(hw_e2e hw_e2e.cpp)
 target_link_libraries(hw_e2e PRIVATE pmilc_hw pmilc_supervisor pmilc_test_support pmilc_warnings)
 foreach(scenario clean drop corrupt freeze heartbeat)
-  add_test(NAME hw_e2e_unix_${scenario} COMMAND hw_e2e ${PMILC_PYTHON} ${scenario})
+  add_test(NAME hw_e2e_unix_${scenario} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_rt.sh $<TARGET_FILE:hw_e2e> ${PMILC_PYTHON} ${scenario})
   set_tests_properties(hw_e2e_unix_${scenario} PROPERTIES TIMEOUT 90 RUN_SERIAL ON
     ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
 endforeach()

@@ -122,11 +122,17 @@ garbage_sent = [0]
 def spray(done: threading.Event):
     msgs, pub, i = garbage_messages(), lcm.LCM(URL), 0
     time.sleep(0.3)
+    t0 = time.monotonic()
     while not done.is_set():
-        ch, data = msgs[i % len(msgs)]
-        pub.publish(ch, data)
-        garbage_sent[0] += 1
-        i += 1
+        # One per 3 ms on an absolute schedule: a starved sprayer catches up (under stress-ng a sleep-paced
+        # one sent 185 in the run, and "sent > 300" failed on the host's pace; issue 17).
+        # At most 5 per wake: a longer burst would crowd the real SENSOR stream out of liblcm's queue.
+        due = min(int((time.monotonic() - t0) / 0.003) + 1, i + 5)
+        while i < due and not done.is_set():
+            ch, data = msgs[i % len(msgs)]
+            pub.publish(ch, data)
+            garbage_sent[0] += 1
+            i += 1
         time.sleep(0.003)
 
 

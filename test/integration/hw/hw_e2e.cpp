@@ -81,8 +81,9 @@ int main(int argc, char** argv) {
   else if (scenario != "clean") { std::fprintf(stderr, "unknown scenario %s\n", scenario.c_str()); return 2; }
 
   const std::string path = "/tmp/pmilc-hw-e2e-" + std::to_string(::getpid()) + ".sock";
+  // --realtime: SCHED_FIFO 70 where permitted (below this host loop's 80 under run_rt.sh), else one line and on.
   std::vector<std::string> args = {python, "-m", "pmilc_tools.rig_emulator", "--rate-hz", "1000", "--duration", "60",
-                                   "--quiet"};
+                                   "--quiet", "--realtime"};
   if (lcm) {
     args.insert(args.end(), {"--lcm", lcm_url});
   } else {

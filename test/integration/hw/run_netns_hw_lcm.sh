@@ -4,4 +4,4 @@
 set -u
 # Re-executed inside the namespace by scripts/netns-run.sh (lo multicast set up there; SKIP 77 where refused).
 [ "${PMILC_IN_NETNS:-}" = 1 ] || exec "$(dirname "$0")/../../../scripts/netns-run.sh" "$0" "$@"
-exec "$1" "$2" "$3" lcm
+exec "$(dirname "$0")/run_rt.sh" "$1" "$2" "$3" lcm  # SCHED_FIFO where permitted (run_rt.sh)
