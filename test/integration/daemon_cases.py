@@ -111,7 +111,15 @@ def case_sigkill():
     sd = fresh_dir("sigkill")
     for delay in (0.0, 0.13, 0.29, 0.41):
         p = start(["--config", CONFIG, "--state-dir", sd, "--quiet"])
-        time.sleep(1.2 + delay)  # past at least two trial boundaries (T = 0.5 s)
+        # Past at least two trial boundaries (T = 0.5 s): 1.2 s after the start was not, under stress-ng
+        # beside 6 builds (issue 17: start-up alone took longer, no state file yet): the host's pace. So
+        # first the file of this run's first save (bounded), then the same 0.7 s + delay.
+        f, t_end = os.path.join(sd, "learning.state"), time.monotonic() + 30.0
+        m0 = os.stat(f).st_mtime_ns if os.path.exists(f) else None
+        while time.monotonic() < t_end and p.poll() is None and \
+                (not os.path.exists(f) or os.stat(f).st_mtime_ns == m0):
+            time.sleep(0.01)
+        time.sleep(0.7 + delay)
         p.kill()
         p.communicate(timeout=10)
         r = run(["--config", CONFIG, "--state-dir", sd, "--trials", "1", "--quiet"])
