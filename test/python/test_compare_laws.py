@@ -208,7 +208,7 @@ def test_script_sets_the_seed(tmp_path):
     env = {**os.environ, "PMILC_SIM": SIM, "PMILC_PYTHON": sys.executable, "SEEDS": "2",
            "COMPARE_OUT": str(tmp_path / "rig"), "COMPARE_DOC": str(tmp_path / "rig.md")}
     r = subprocess.run([str(ROOT / "scripts" / "compare-rig.sh"), "--skip-noilc", "unused", "2"], env=env,
-                       capture_output=True, text=True, timeout=120)
+                       capture_output=True, text=True, timeout=600)  # 120 s timed out under stress-ng (issue 17)
     assert r.returncode == 0, r.stderr
     assert "[16/16]" in r.stdout and "SKIPPED" not in r.stdout
     for sc in ("rig-realistic", "rig-realistic-10kg", "rig-realistic-noload", "rig-realistic-model-error"):

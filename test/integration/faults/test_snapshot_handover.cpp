@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <thread>
 #include <vector>
 
@@ -51,7 +52,13 @@ TEST(SnapshotHandover, SnapshotsAreExactHeldOnesUntouchedAndSkipsCounted) {
   const auto law = pmilc::study::make_controller(c.scenario);
   pmilc::sim::SimBackend sim(pmilc::study::make_sim_settings(c.scenario));
   ASSERT_TRUE(sim.configure(nullptr) && sim.activate(nullptr));
-  pmilc::supervisor::Supervisor sup(c.supervisor);
+  // No timing trip: at a 200 µs period a thread that gets 1/15 of a CPU (stress-ng beside 6 builds,
+  // issue 17) overruns every tick and tripped overrun-run / sensor-stale, so "every trial learned"
+  // measured the host. The hand-over is what this test is about; the trips have their own tests.
+  pmilc::supervisor::SupervisorConfig sc = c.supervisor;
+  sc.overrun_run_limit = std::numeric_limits<std::uint32_t>::max();
+  sc.stale_after_ns = 3'600'000'000'000;  // 1 h
+  pmilc::supervisor::Supervisor sup(sc);
 
   Truth truth;
   truth.law = law.get();
