@@ -21,7 +21,11 @@ slow=$!
 i=0
 while { [ ! -e "$work/ready-fast" ] || [ ! -e "$work/ready-slow" ]; } && [ $i -lt 100 ]; do sleep 0.1; i=$((i + 1)); done
 [ -e "$work/ready-fast" ] && [ -e "$work/ready-slow" ] || { echo "subscribers did not start"; kill $fast $slow; exit 1; }
-"$pmilcd" --config "$config" --trials $TRIALS --lcm-url "$URL" --state-dir "$work/state" --quiet
+# --realtime where SCHED_FIFO is permitted: without it the daemon's timing bounds below measured the host
+# (under stress-ng beside 6 builds a SCHED_OTHER loop ended trials 1.6 s apart for T = 0.5 s; issue 17).
+rt=""
+[ "${PMILC_TEST_NO_RT:-}" != 1 ] && chrt -f 1 true 2>/dev/null && rt="--realtime"
+"$pmilcd" --config "$config" --trials $TRIALS --lcm-url "$URL" --state-dir "$work/state" --quiet $rt
 rc=$?
 wait $fast; frc=$?
 wait $slow

@@ -12,7 +12,7 @@ import sys
 pydir, lcmbin, pmilcd, replay, srcdir, pysrc, work = sys.argv[1:8]
 sys.path[:0] = [pydir, pysrc]
 import lcm  # noqa: E402
-from replay_util import URL, Cases, rewrite, states  # noqa: E402
+from replay_util import URL, Cases, realtime_flags, rewrite, states  # noqa: E402
 from replay_util import verify as verify_log  # noqa: E402
 from pmilc_lcm import pmilc_config_t, pmilc_state_t  # noqa: E402
 
@@ -38,7 +38,7 @@ drc = []
 def daemon_run():
     shutil.rmtree(os.path.join(work, "state"), ignore_errors=True)
     drc[:] = [run(pmilcd, "--config", cfg, "--trials", str(TRIALS), "--lcm-url", URL,
-                  "--state-dir", os.path.join(work, "state"), "--quiet")]
+                  "--state-dir", os.path.join(work, "state"), "--quiet", *realtime_flags())]
 
 
 record_complete(log, daemon_run, lambda p: len(states(p, pmilc_state_t)) == TRIALS * N, "pmilcd → lcm-logger")

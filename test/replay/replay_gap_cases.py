@@ -14,7 +14,7 @@ import sys
 
 pydir, lcmbin, pmilcd, replay, srcdir, pysrc, work = sys.argv[1:8]
 sys.path[:0] = [pydir, pysrc]
-from replay_util import URL, Cases, patch_state, repeated_samples, rewrite, states  # noqa: E402
+from replay_util import URL, Cases, patch_state, realtime_flags, repeated_samples, rewrite, states  # noqa: E402
 from replay_util import verify as verify_log  # noqa: E402
 from pmilc_lcm import pmilc_state_t  # noqa: E402
 
@@ -51,7 +51,7 @@ for est in ("finite-difference", "kalman"):
     def daemon_run():  # a fresh state dir each attempt (record_complete records again only on kernel-counted loss)
         shutil.rmtree(os.path.join(work, f"state-{est}"), ignore_errors=True)
         drc[:] = [run(pmilcd, "--config", cfg, "--trials", str(TRIALS), "--lcm-url", URL,
-                      "--state-dir", os.path.join(work, f"state-{est}"), "--quiet")]
+                      "--state-dir", os.path.join(work, f"state-{est}"), "--quiet", *realtime_flags())]
 
     record_complete(log, daemon_run, lambda p: len(states(p, pmilc_state_t)) == TRIALS * N, f"{est}: pmilcd → lcm-logger")
     check(drc[0][0] == 0, f"{est}: pmilcd ran {TRIALS} trials (exit {drc[0][0]}: {drc[0][2].strip()[:200]})")

@@ -25,6 +25,12 @@ def fifo_prefix(priority=50):
     return ["chrt", "-f", str(priority)] if ok and os.environ.get("PMILC_TEST_NO_RT") != "1" else []
 
 
+def realtime_flags():
+    """["--realtime"] for pmilcd where SCHED_FIFO is permitted: a SCHED_OTHER daemon stalled past its
+    stale window under stress-ng and tripped (issue 17), which is the host, not what a replay test checks."""
+    return ["--realtime"] if fifo_prefix() else []
+
+
 def lcm_sockets():
     """UDP sockets bound to LCM's port 7667 in this namespace (/proc/net/udp, port in hex)."""
     with open("/proc/net/udp") as f:
