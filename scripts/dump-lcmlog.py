@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Prints the deterministic content of a pmilcd LCM log, one line per STATE / TRIAL / BUFFERS message,
-for a byte-for-byte comparison of two runs (scripts/check-identical.sh). Wall-clock fields (utime,
-lateness, compute time, sample age, overruns, telemetry drops) are left out: they measure the host.
+for a byte-for-byte comparison of two runs (scripts/check-identical.sh). Wall-clock fields (utime and the
+monotonic stamps wake_mono_us / end_mono_us / mono_us, lateness, compute time, sample age, overruns, telemetry drops) are left out: they measure the host.
 Doubles are printed with repr (round-trip exact).
 
 usage: dump-lcmlog.py LOG [PREFIX]      (PYTHONPATH must hold the generated pmilc_lcm package)
@@ -11,7 +11,7 @@ import sys
 import lcm
 from pmilc_lcm import pmilc_buffers_t, pmilc_state_t, pmilc_trial_t
 
-TIMING = {"utime", "lateness_ns", "compute_ns", "sample_age_ns", "overruns", "telemetry_drops",
+TIMING = {"utime", "wake_mono_us", "end_mono_us", "mono_us", "lateness_ns", "compute_ns", "sample_age_ns", "overruns", "telemetry_drops",
           "lateness_p50_ns", "lateness_p99_ns", "lateness_max_ns"}
 
 
