@@ -14,7 +14,12 @@ url="${PMILC_LCM_URL:-udpm://239.255.76.67:7667?ttl=0}"
 py="${PMILC_PYTHON:-$root/.venv/bin/python}"
 spy="$("$py" -c 'import lcm, os; print(os.path.realpath(os.path.join(os.path.dirname(lcm.__file__), "..", "bin", "lcm-spy")))')"
 enter=""
-pid="$(pgrep -x pmilcd | head -n 1 || true)"
+# The pmilcd of this checkout (make run starts it from here), else the first one running.
+pid=""
+for p in $(pgrep -x pmilcd || true); do
+  [ -z "$pid" ] && pid=$p
+  if [ "$(readlink "/proc/$p/cwd" 2>/dev/null)" = "$root" ]; then pid=$p; break; fi
+done
 if [ -n "$pid" ] && [ "$(readlink "/proc/$pid/ns/net" 2>/dev/null)" != "$(readlink /proc/self/ns/net)" ]; then
   enter="nsenter --net=/proc/$pid/ns/net"
   echo "pmilc-spy: joining the network namespace of pmilcd (pid $pid)" >&2
