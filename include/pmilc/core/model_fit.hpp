@@ -71,6 +71,10 @@ struct ModelFitOptions {
   // off on noise-free data); fixing P_zero removes exactly that direction. Scaled muscles keep it.
   double force_zero_pressure_Pa = 146.8 / 0.0024;
   double x0_min_m = 0.005, x0_max_m = 0.1;  // search range of the rest position x0 under P0 [m]
+  // fit_scales only: the box of plausible factors (outside it: not identified, held at the prior),
+  // and the lag used when the data do not identify it (NaN: the unidentified estimate is used).
+  double scale_min = 0.5, scale_max = 1.5;
+  double prior_lag_s = model_fit_detail::kNaN;
 };
 
 struct FitParameter {
@@ -353,7 +357,7 @@ inline ModelFitResult fit_model(const ModelFitData& data, const ModelFitOptions&
   D::Problem pr(data, opt);
   std::size_t n_fit = 0;
   for (const D::Window& w : pr.windows) n_fit += !w.held_back;
-  const auto min_total = static_cast<std::size_t>(4 * opt.min_branch_windows);
+  const auto min_total = static_cast<std::size_t>(2 * opt.min_branch_windows);
   if (n_fit < min_total) {
     R.missing.push_back("enough usable samples: " + std::to_string(n_fit * pr.W) + " ticks in fit windows, at least " +
                         std::to_string(min_total * pr.W) + " needed");
@@ -461,14 +465,23 @@ inline ModelFitResult fit_model(const ModelFitData& data, const ModelFitOptions&
   return R;
 }
 
+inline constexpr unsigned kScaleF = 1u, kScaleK = 2u, kScaleB = 4u;  // fit_scales' free factors
+
 // θ = (F, K, B scale factors, τ̂) against `nominal` (each scales slope and offset, as
 // [plant.model_error] does), x calibrated to the rest position under P0_Pa. With x0 of the
 // scaled model, (1) in x is linear in θ:
 //   M ẍ + s_B B_n(P) ẋ + s_K K_n(P) x = s_F [F_n(P) − K_n(P) F_n(P0)/K_n(P0)] − M g [1 − K_n(P)/K_n(P0)].
-// A factor whose relative 1σ exceeds opt.max_rel_stderr·4 is not identified; it is then held at
-// `prior` (the caller's current θ̂: F, K, B) and the others are refitted with it fixed.
+// A factor whose relative 1σ exceeds 4·opt.max_rel_stderr, or that leaves [scale_min, scale_max],
+// is not identified: it is held at `prior` (the caller's current θ̂: F, K, B) and the others are
+// refitted with it fixed. An unidentified τ̂ is replaced by opt.prior_lag_s when given. A smooth
+// trial (one slow cycle, no fast content) typically identifies few factors: the flags say which.
+// One trial of a 0.5 Hz cycle pins the RATIOS of F, K, B but hardly their common scale (it shows only
+// through M g·(1 − K(P)/K(P0)) over the trial's pressure span and the tiny inertia): measured on the
+// sim, all three come out ×0.3–0.85 together. Hold one factor (free_factors without kScaleF, F from the
+// identified [model]) for a trial-domain θ̂; the full experiment's wide pressure span pins all three.
 inline ScaleFitResult fit_scales(const ModelFitData& data, const PhysicalParams& nominal, double P0_Pa,
-                                 const ModelFitOptions& opt = {}, const double prior[3] = nullptr) {
+                                 const ModelFitOptions& opt = {}, const double prior[3] = nullptr,
+                                 unsigned free_factors = kScaleF | kScaleK | kScaleB) {
   namespace D = model_fit_detail;
   ScaleFitResult R;
   if (data.command_Pa.size() != data.x_m.size() || !(data.dt_s > 0.0) || !(data.mass_kg > 0.0)) {
@@ -508,41 +521,50 @@ inline ScaleFitResult fit_scales(const ModelFitData& data, const PhysicalParams&
     }
   };
   std::vector<bool> active(3, true);
+  for (int j = 0; j < 3; ++j) active[static_cast<std::size_t>(j)] = (free_factors >> j) & 1u;
   auto solve = [&](double lag) {
     Eigen::MatrixXd A;
     Eigen::VectorXd b;
     rows(lag, fit, A, b);
     for (int j = 0; j < 3; ++j)
-      if (!active[static_cast<std::size_t>(j)]) { b -= A.col(j) * pri[j]; }
+      if (!active[static_cast<std::size_t>(j)]) b -= A.col(j) * pri[j];
     return D::solve_ls(A, b, active);
   };
   auto rss = [&](double lag) { const D::LsSolution s = solve(lag); return s.ok ? s.rss : 1e300; };
   const int lag_points = std::max(2, static_cast<int>(std::round((opt.lag_max_s - opt.lag_min_s) / opt.lag_grid_s)) + 1);
+  // τ̂ with every factor free; its profile interval decides whether the data identify it.
   double lag = D::grid_golden_min(rss, opt.lag_min_s, opt.lag_max_s, lag_points, 2e-6);
   D::LsSolution s = solve(lag);
   if (!s.ok) { R.missing.push_back("data that determine the scale factors (singular least squares)"); return R; }
-  bool refit = false;
-  for (int j = 0; j < 3; ++j) {
-    const double rel = std::sqrt(s.cov(j, j)) / std::abs(s.theta(j));
-    if (!(rel <= 4 * opt.max_rel_stderr)) { active[static_cast<std::size_t>(j)] = false; refit = true; }
-  }
-  if (refit) {
-    lag = D::grid_golden_min(rss, opt.lag_min_s, opt.lag_max_s, lag_points, 2e-6);
-    s = solve(lag);
+  double lo = 0, hi = 0;
+  D::profile_interval(rss, lag, s.rss, s.dof, opt.lag_min_s, opt.lag_max_s, 2e-5, lo, hi);
+  R.lag_s = D::profiled(lag, lo, hi, std::max(hi - lag, lag - lo) <= opt.max_lag_halfwidth_s && hi < opt.lag_max_s);
+  if (!R.lag_s.identified) R.missing.push_back("fast pressure changes to identify the valve lag");
+  const double lag_used = R.lag_s.identified || !std::isfinite(opt.prior_lag_s) ? lag : opt.prior_lag_s;
+  // Factors the data do not pin (relative 1σ above 4·max_rel_stderr) or that leave the box are held
+  // at the prior; the others are refitted with them fixed, until the set is stable.
+  for (int pass = 0; pass < 3; ++pass) {
+    s = solve(lag_used);
+    if (!s.ok) break;
+    bool changed = false;
+    for (int j = 0; j < 3; ++j) {
+      if (!active[static_cast<std::size_t>(j)]) continue;
+      const double v = s.theta(j), rel = std::sqrt(s.cov(j, j)) / std::abs(v);
+      if (!(rel <= 4 * opt.max_rel_stderr) || !(v >= opt.scale_min && v <= opt.scale_max)) {
+        active[static_cast<std::size_t>(j)] = false;
+        changed = true;
+      }
+    }
+    if (!changed) break;
   }
   FitParameter* out[3] = {&R.force, &R.spring, &R.damping};
   static const char* names[3] = {"F", "K", "B"};
   for (int j = 0; j < 3; ++j) {
     const bool id = active[static_cast<std::size_t>(j)] && s.ok;
-    *out[j] = D::parameter(s.ok ? s.theta(j) : D::kNaN, s.ok ? s.cov(j, j) : D::kNaN, id);
+    *out[j] = D::parameter(id ? s.theta(j) : D::kNaN, id ? s.cov(j, j) : D::kNaN, id);
     if (!id) R.missing.push_back(std::string("excitation that identifies the ") + names[j] + " scale factor");
   }
   if (s.ok) {
-    double lo = 0, hi = 0;
-    D::profile_interval(rss, lag, s.rss, s.dof, opt.lag_min_s, opt.lag_max_s, 2e-5, lo, hi);
-    R.lag_s.value = lag; R.lag_s.lo = lo; R.lag_s.hi = hi; R.lag_s.stderr_ = (hi - lo) / (2 * 1.96);
-    R.lag_s.identified = std::max(hi - lag, lag - lo) <= opt.max_lag_halfwidth_s && hi < opt.lag_max_s;
-    if (!R.lag_s.identified) R.missing.push_back("fast pressure changes to identify the valve lag");
     R.residual.fit_windows = s.rows;
     R.residual.fit_rms_Ns = std::sqrt(s.rss / static_cast<double>(s.rows));
     std::vector<std::size_t> held;
@@ -551,7 +573,7 @@ inline ScaleFitResult fit_scales(const ModelFitData& data, const PhysicalParams&
     if (!held.empty()) {
       Eigen::MatrixXd A;
       Eigen::VectorXd b;
-      rows(lag, held, A, b);
+      rows(lag_used, held, A, b);
       Eigen::Vector3d th;
       for (int j = 0; j < 3; ++j) th(j) = active[static_cast<std::size_t>(j)] ? s.theta(j) : pri[j];
       R.residual.heldback_windows = held.size();
@@ -562,7 +584,7 @@ inline ScaleFitResult fit_scales(const ModelFitData& data, const PhysicalParams&
       for (AffineInPressure* a : {&p.force}) { a->slope *= th(0); a->offset *= th(0); }
       for (AffineInPressure* a : {&p.spring_low, &p.spring_high}) { a->slope *= th(1); a->offset *= th(1); }
       for (AffineInPressure* a : {&p.damping_inflation, &p.damping_deflation}) { a->slope *= th(2); a->offset *= th(2); }
-      D::heldback_output_error(pr, p, p.equilibrium_contraction(P0_Pa), lag, R.residual);
+      D::heldback_output_error(pr, p, p.equilibrium_contraction(P0_Pa), lag_used, R.residual);
     }
   }
   return R;
