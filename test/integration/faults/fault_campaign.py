@@ -84,12 +84,29 @@ def rt_flags(rt=True):
     return ["--realtime"] if ok else []
 
 
+HOST_STALL = re.compile(r"supervisor trip: sensor-stale at .*stall: the loop woke ([0-9.]+) ms late")
+
+
+def host_stall_ms(stderr, cfg):
+    """The loop stall a sensor-stale trip names (trip_note), when it alone spans the stale window:
+    the trip is the host's (a SCHED_FIFO 80 loop held off ≥ 20 ms under stress-ng: issue 17). Else None."""
+    m = HOST_STALL.search(stderr)
+    stale_ms = float(re.search(r"^stale_after_s = ([0-9.e-]+)", open(cfg).read(), re.M).group(1)) * 1e3
+    return float(m.group(1)) if m and float(m.group(1)) >= stale_ms else None
+
+
 def run_daemon(cfg, state, trials, timeout=60, env=None, rt=True):
-    bus = Bus()
-    r = subprocess.run([PMILCD, "--config", cfg, "--state-dir", state, "--trials", str(trials), "--lcm-url", URL]
-                       + rt_flags(rt), capture_output=True, text=True, timeout=timeout, env=env)
-    bus.close()
-    return r, bus
+    for attempt in range(1, 4):  # again (fresh state) only when the trip line names a host stall ≥ the window
+        if attempt > 1:
+            shutil.rmtree(state, ignore_errors=True)
+        bus = Bus()
+        r = subprocess.run([PMILCD, "--config", cfg, "--state-dir", state, "--trials", str(trials), "--lcm-url", URL]
+                           + rt_flags(rt), capture_output=True, text=True, timeout=timeout, env=env)
+        bus.close()
+        stall = host_stall_ms(r.stderr, cfg)
+        if stall is None or attempt == 3:
+            return r, bus
+        print(f"info: attempt {attempt}: sensor-stale after the loop itself woke {stall} ms late (the host): again")
 
 
 def rows_of(msg):

@@ -55,18 +55,23 @@ TEST(PeriodicClock, RealSleepsFollowAbsoluteGrid) {
   PeriodicClock clk(1'000'000);
   const std::int64_t t0 = monotonic_now_ns();
   clk.start(t0);
-  std::int64_t min_late = INT64_MAX;
+  std::int64_t min_late = INT64_MAX, max_late = 0;
   pmilc::test::AllocationScope scope;
   for (int i = 0; i < 200; ++i) {
     TickTiming t = clk.wait();
     min_late = std::min(min_late, t.lateness_ns);
+    max_late = std::max(max_late, t.lateness_ns);
     clk.finish(t);
   }
   const std::uint64_t allocs = scope.allocations();
   const std::int64_t elapsed = monotonic_now_ns() - t0;
   EXPECT_GE(min_late, 0);
   EXPECT_GE(elapsed, 200'000'000);
-  EXPECT_LT(elapsed, 400'000'000);
+  // The grid: 200 periods plus those skipped after overruns, plus one wake-up's lateness at most (relative
+  // sleeps would add every tick's). A fixed "< 400 ms" measured the host: 786 ms under stress-ng beside
+  // 6 builds (issue 17), a stall the grid skipped; 200 ms of slack for the time after the last wake.
+  const std::int64_t grid_ns = (200 + static_cast<std::int64_t>(clk.missed())) * 1'000'000;
+  EXPECT_LT(elapsed, grid_ns + max_late + 200'000'000) << "missed " << clk.missed() << ", max lateness " << max_late;
   EXPECT_EQ(allocs, 0u);
 }
 
