@@ -15,8 +15,11 @@
 #include "pmilc/daemon/state_store.hpp"
 #include "pmilc/daemon/telemetry_worker.hpp"
 #include "pmilc/hw/hw_backend.hpp"
+#include "pmilc/persistence/state_dir.hpp"
 #include "pmilc/sim/sim_backend.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/laws/factory.hpp"
+#include "pmilc/study/sim_settings.hpp"
+#include "pmilc/telemetry/convert.hpp"
 #include "pmilc/telemetry/publisher.hpp"
 #include "pmilc_lcm/pmilc_config_t.hpp"
 
@@ -45,20 +48,25 @@ Built build(const RunOptions& o) {
   if (o.trials) c.daemon.trials = *o.trials;
   if (o.state_dir) c.persistence.dir = *o.state_dir;
   if (o.lcm_url) c.telemetry.url = *o.lcm_url;
+  if (o.link) {  // --link: the hw backend on this link; a config without [backend.hw] takes its defaults
+    if (const std::string p = hw::link_problem(*o.link); !p.empty()) throw StartupError("pmilcd: --link: " + p);
+    c.backend = BackendKind::hw;
+    c.hw.transport.link = *o.link;
+  }
   if (o.realtime) c.realtime.enabled = true;
   if (o.cpu) c.realtime.cpu = *o.cpu;
   if (o.priority) c.realtime.priority = *o.priority;
   // --priority below the file's io_priority: the I/O threads stay one below the loop (never above it).
   if (o.priority && c.realtime.io_priority >= c.realtime.priority) c.realtime.io_priority = std::max(0, c.realtime.priority - 1);
   if (c.backend == BackendKind::hw) {
-    if (!c.has_hw_section)
+    if (!c.has_hw_section && !o.link)
       throw StartupError("pmilcd: hw backend: " + c.source_file + " has no [backend.hw] section (link, calibration; docs/hardware.md)");
     if (const std::string p = hw_backend_problem(c); !p.empty()) throw StartupError("pmilcd: hw backend: " + p);
   }
   if (c.commands.enabled) b.token = read_token_file(c.commands.token_file);
 
-  b.law = study::make_controller(c.scenario);
-  b.estimator = study::make_estimator(c.scenario);  // nullptr: "plant-state" (sim only)
+  b.law = laws::make_controller(c.scenario);
+  b.estimator = laws::make_estimator(c.scenario);  // nullptr: "plant-state" (sim only)
   if (c.backend == BackendKind::hw) {
     b.backend = std::make_unique<hw::HwBackend>(c.hw);  // opens the link in configure()
   } else {
@@ -92,7 +100,7 @@ void publish_config_record(telemetry::Publisher& pub, const std::string& path, c
   std::ostringstream text;
   text << f.rdbuf();
   pmilc_lcm::pmilc_config_t m;
-  m.utime = runtime::monotonic_now_ns() / 1000;
+  m.utime = telemetry::epoch_now_us();
   m.log_format_version = pmilc_lcm::pmilc_config_t::LOG_FORMAT_VERSION;
   m.state_format_version = static_cast<std::int32_t>(persistence::kStateFormatVersion);
   m.settings_hash = static_cast<std::int64_t>(settings_hash(s));
@@ -128,6 +136,16 @@ int run(const RunOptions& o) {
   DaemonConfig& c = b.cfg;
   const config::Scenario& s = c.scenario;
 
+  // The state directory: usable (a probe file of the state file's size) and ours alone for the
+  // daemon's life, checked before the state file is even read (issue 19 items 3, 7, 11).
+  persistence::StateDirLock state_lock;
+  if (const std::string why = persistence::open_state_dir(b.state_dir, c.persistence.file,
+                                                          state_file_bytes(*b.law), state_lock);
+      !why.empty()) {
+    std::fprintf(o.err, "pmilcd: %s\n", why.c_str());
+    return 2;
+  }
+
   MemoryStart mem;
   try {
     mem = prepare_memory(c, b.state_dir, o.fresh, *b.law);
@@ -135,6 +153,7 @@ int run(const RunOptions& o) {
     std::fprintf(o.err, "%s\n", e.what());
     return 2;
   }
+  for (const std::string& n : s.notices) std::fprintf(o.err, "%s\n", n.c_str());
   for (const std::string& n : mem.notes) std::fprintf(o.err, "%s\n", n.c_str());
 
   // --realtime: this thread, and so every thread it starts from here on (they inherit its policy:
@@ -178,9 +197,9 @@ int run(const RunOptions& o) {
   ls.count_skipped_periods = b.sim == nullptr;  // hardware: the plant runs in real time; the sim steps per tick
   ls.ks1_m = s.constraints.ks1_m;
   ls.ks2_mps = s.constraints.ks2_mps;
-  ls.kb1_m = s.controller.rcilc.kb1_m;
-  ls.kb2_mps = s.controller.rcilc.kb2_mps;
-  ls.kappa1 = s.controller.rcilc.kappa1;
+  ls.kb1_m = s.controller.barrier.kb1_m;
+  ls.kb2_mps = s.controller.barrier.kb2_mps;
+  ls.kappa1 = s.controller.barrier.kappa1;
   ls.p = s.controller.rcilc.p > 0 ? s.controller.rcilc.p : 1.0;
   ls.q = s.controller.rcilc.q > 0 ? s.controller.rcilc.q : 1.0;
   ls.realtime_requested = c.realtime.enabled;
@@ -253,6 +272,7 @@ int run(const RunOptions& o) {
   (void)b.backend->deactivate(nullptr);
   tele.stop_and_flush();
   if (code == 0) persist.stop_and_flush();  // a refused start (exit 3) ran no trial: it writes no state file
+  else state_lock.release_and_remove_if_created_empty();  // … and leaves no directory it made
   std::string stopped = "pmilcd stopped";
   if (const auto* hwb = dynamic_cast<const hw::HwBackend*>(b.backend.get())) {  // link counters (issue 7)
     stopped += "; " + hw::summary(hwb->counters());
@@ -274,8 +294,11 @@ int run(const RunOptions& o) {
                static_cast<unsigned long long>(loop->trip_count()), static_cast<unsigned long long>(b.pub->drops()),
                persist.file().c_str(), static_cast<long long>(persist.last_saved_trial()));
   std::fflush(o.out);
-  if (persist.save_failures() > 0) {
-    std::fprintf(o.err, "pmilcd: %llu state saves failed\n", static_cast<unsigned long long>(persist.save_failures()));
+  int status = 0;
+  if (persist.save_failures() > 0) {  // exit 4: the run learned, but the disk did not keep all of it
+    std::fprintf(o.err, "pmilcd: %llu state saves failed (exit 4)\n",
+                 static_cast<unsigned long long>(persist.save_failures()));
+    status = 4;
   }
   if (loop->skipped_snapshots() > 0) {  // never silent: these trials were learned but not written
     std::fprintf(o.err,
@@ -284,7 +307,7 @@ int run(const RunOptions& o) {
                  static_cast<unsigned long long>(loop->skipped_snapshots()),
                  static_cast<long long>(persist.last_saved_trial()));
   }
-  return 0;
+  return status;
 }
 
 }  // namespace pmilc::daemon

@@ -1,0 +1,315 @@
+"""What a hostile or careless user found (issue 19; issue 17 item 5), through the real pmilcd.
+
+usage: hostile_cases.py CASE PMILCD PYDIR SRCDIR WORK
+SRCDIR is test/integration. Every case re-executes itself in private network + mount namespaces
+(`unshare -n -m`: LCM on the namespace's loopback only, mounts for read-only / full file systems)
+and exits 77 (skip) where they are refused. One ctest test per CASE, each a few seconds:
+  state_dir_lock      a second daemon on a running daemon's state dir: exit 2, one line with its PID;
+                      the first one's file index never goes back; the lock dies with its holder
+  state_dir_unusable  missing parent, empty --state-dir, read-only fs, full fs, FIFO / directory /
+                      symlink as the state file, group-writable or foreign-owned ancestors: each exit 2
+                      within seconds, one line naming the cause, nothing created; sticky /tmp-like
+                      ancestors and the plain case still run (controls)
+  signals             HUP, USR1, USR2, ALRM, QUIT, VTALRM, PROF, XCPU, PWR, IO, RTMIN, INT, TERM: each an
+                      orderly stop (exit 0, summary, file = last trial, stopped event); stdout closed by
+                      `| head -n 2` loses nothing; RLIMIT_FSIZE gives EFBIG, not a death by SIGXFSZ
+"""
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+CASE, PMILCD, PYDIR, SRC, WORK = [sys.argv[1]] + [os.path.abspath(a) for a in sys.argv[2:6]]
+URL = "udpm://239.255.76.67:7667?ttl=0"
+SHORT = os.path.join(SRC, "short-trial.toml")  # T = 0.5 s, PD-ILC: C = 3, state file 12 080 B
+NOBODY = 65534
+
+if os.environ.get("PMILC_HOSTILE_NS") != "1":
+    if subprocess.run(["unshare", "-n", "-m", "true"], capture_output=True).returncode != 0:
+        print("SKIP: cannot create network/mount namespaces (unshare -n -m needs CAP_SYS_ADMIN)")
+        sys.exit(77)
+    os.execvpe("unshare", ["unshare", "-n", "-m", sys.executable] + sys.argv, dict(os.environ, PMILC_HOSTILE_NS="1"))
+for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 224.0.0.0/4 dev lo"):
+    subprocess.run(cmd.split(), check=True)
+sys.path.insert(0, PYDIR)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "faults"))
+from driver_util import check, fail, fresh_dir, skip  # noqa: E402,F401
+import state_reader  # noqa: E402
+
+
+def write_config(d, edits=(), base=SHORT):
+    text = open(base).read()
+    for old, new in edits:
+        if old not in text:
+            fail(f"config fragment not found: {old!r}")
+        text = text.replace(old, new, 1)
+    path = os.path.join(d, "config.toml")
+    with open(path, "w") as f:
+        f.write(text)
+    return path
+
+
+def start(cfg, state, extra=(), **kw):
+    args = [PMILCD, "--config", cfg] + ([] if state is None else ["--state-dir", state]) + list(extra)
+    return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def run(cfg, state, extra=(), timeout=20):
+    p = start(cfg, state, extra)
+    try:
+        out, err = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+        return None, out, err
+    return p.returncode, out, err
+
+
+def listing(root):
+    return sorted(os.path.relpath(os.path.join(dp, n), root) for dp, ds, fs in os.walk(root) for n in ds + fs)
+
+
+# ------------------------------------------------------------------ item 3: one daemon per state dir
+def case_state_dir_lock():
+    d = fresh_dir(WORK, "state_dir_lock")
+    cfg = write_config(d)
+    state = os.path.join(d, "state")
+    f = os.path.join(state, "learning.state")
+    a = start(cfg, state, ["--trials", "8", "--quiet"])  # 4 s
+    deadline = time.monotonic() + 10
+    while not os.path.exists(f) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    check(os.path.exists(f), "the first daemon saved trial 1")
+    t0 = time.monotonic()
+    rc, out, err = run(cfg, state, ["--trials", "2", "--quiet"])
+    lines = err.strip().splitlines()
+    check(rc == 2 and time.monotonic() - t0 < 3, f"second daemon on the same state dir: exit 2 at once ({rc})")
+    check(len(lines) == 1 and f"PID {a.pid}" in lines[0] and "in use" in lines[0],
+          f"one line naming the holder's PID {a.pid}: {lines}")
+    check(out.strip() == "", "it ran no trial (nothing on stdout)")
+    trials = []
+    while a.poll() is None:  # the first one's file never goes back while it runs alone
+        try:
+            trials.append(state_reader.load(f)["trial"])
+        except (OSError, state_reader.StateError):
+            pass
+        time.sleep(0.01)
+    out_a, err_a = a.communicate()
+    check(a.returncode == 0 and "rename failed" not in err_a and "not saved" not in err_a,
+          f"the first daemon ran its 8 trials, every save succeeded ({a.returncode}: {err_a.strip()[-200:]})")
+    check(trials == sorted(trials) and state_reader.load(f)["trial"] == 8,
+          f"its file's trial index never went back ({sorted(set(trials))}, final {state_reader.load(f)['trial']})")
+    # The lock dies with its holder, also a SIGKILLed one: the next daemon resumes.
+    k = start(cfg, state, ["--trials", "4", "--quiet"])
+    time.sleep(0.6)
+    k.send_signal(signal.SIGKILL)
+    k.communicate()
+    rc, out, err = run(cfg, state, ["--trials", "1", "--quiet"])
+    check(rc == 0 and "resumed from" in err, f"after the holder was SIGKILLed the next daemon starts ({rc}: {err.strip()})")
+    print(f"RESULT state_dir_lock: second daemon refused naming PID {a.pid}; first saved 8 trials in order")
+
+
+# ------------------------------------------------------------------ items 7, 11; #17 item 5
+def refused(name, cfg, state, fragment, extra=(), guard=None):
+    guard = guard or os.path.dirname(os.path.abspath(state or "."))
+    before = listing(guard)
+    t0 = time.monotonic()
+    rc, out, err = run(cfg, state, ["--trials", "2", "--quiet"] + list(extra), timeout=10)
+    dt = time.monotonic() - t0
+    lines = err.strip().splitlines()
+    check(rc == 2 and dt < 5, f"{name}: exit 2 within {dt:.2f} s (rc {rc}; was it refused before the first tick?)")
+    check(len(lines) == 1 and fragment in lines[0], f"{name}: one line naming '{fragment}': {lines}")
+    check(out.strip() == "", f"{name}: no trial ran ({out.strip()[-120:]})")
+    check(listing(guard) == before, f"{name}: nothing created or removed ({sorted(set(listing(guard)) ^ set(before))})")
+    return lines[0]
+
+
+def case_state_dir_unusable():
+    d = fresh_dir(WORK, "state_dir_unusable")
+    os.chmod(d, 0o755)
+    cfg = write_config(d)
+    refused("missing parent", cfg, os.path.join(d, "no", "such", "state"), "does not exist")
+    refused("empty --state-dir", cfg, "", "empty path", guard=d)
+    # Read-only file system (as root, permissions alone would not stop the write: a ro bind mount).
+    ro = os.path.join(d, "ro")
+    os.makedirs(os.path.join(ro, "state"), mode=0o700)
+    subprocess.run(["mount", "--bind", ro, ro], check=True)
+    subprocess.run(["mount", "-o", "remount,bind,ro", ro, ro], check=True)
+    refused("read-only fs", cfg, os.path.join(ro, "state"), "Read-only file system", guard=ro)
+    refused("read-only fs, dir to create", cfg, os.path.join(ro, "new"), "Read-only file system", guard=ro)
+    subprocess.run(["umount", ro], check=False)
+    # Full: an 8 KiB tmpfs holds no 12 080 B state file.
+    full = os.path.join(d, "full")
+    os.makedirs(full)
+    subprocess.run(["mount", "-t", "tmpfs", "-o", "size=8k,mode=0700", "tmpfs", full], check=True)
+    refused("full fs", cfg, full, "No space left on device", guard=full)
+    subprocess.run(["umount", full], check=False)
+    # Not a regular file under the state file's name.
+    fifo = os.path.join(d, "fifo")
+    os.makedirs(fifo, mode=0o700)
+    os.mkfifo(os.path.join(fifo, "learning.state"))
+    refused("FIFO as the state file", cfg, fifo, "is a FIFO")
+    sub = os.path.join(d, "subdir")
+    os.makedirs(os.path.join(sub, "learning.state"), mode=0o700)
+    refused("directory as the state file, --fresh", cfg, sub, "is a directory", ["--fresh"])
+    link = os.path.join(d, "link")
+    os.makedirs(link, mode=0o700)
+    os.symlink(os.path.join(d, "elsewhere.state"), os.path.join(link, "learning.state"))
+    refused("symlink as the state file", cfg, link, "is a symlink")
+    # Ancestors (#17 item 5, OpenSSH StrictModes): group/other-writable without sticky, or foreign-owned.
+    ww = os.path.join(d, "ww")
+    os.makedirs(os.path.join(ww, "x"))
+    os.chmod(ww, 0o777)
+    refused("world-writable ancestor", cfg, os.path.join(ww, "x", "state"), f"ancestor directory {ww} is writable")
+    os.chmod(ww, 0o775)
+    refused("group-writable parent", cfg, os.path.join(ww, "state"), f"ancestor directory {ww} is writable")
+    os.chmod(ww, 0o1777)  # sticky, and x below it ours: its other writers cannot rename x
+    rc, out, err = run(cfg, os.path.join(ww, "x", "state"), ["--trials", "1", "--quiet"])
+    check(rc == 0, f"control: sticky world-writable ancestor (as /tmp) with our dir below runs ({rc}: {err.strip()})")
+    if os.geteuid() == 0:
+        foreign = os.path.join(d, "foreign")
+        os.makedirs(foreign)
+        os.chown(foreign, NOBODY, NOBODY)
+        os.chmod(foreign, 0o755)
+        refused("ancestor owned by another user", cfg, os.path.join(foreign, "state"), f"owned by uid {NOBODY}")
+        sticky_foreign = os.path.join(ww, "theirs")
+        os.makedirs(sticky_foreign)
+        os.chown(sticky_foreign, NOBODY, NOBODY)
+        refused("sticky ancestor, the dir below it another user's", cfg, os.path.join(sticky_foreign, "state"),
+                f"owned by uid {NOBODY}")
+    else:
+        print("skip foreign-owned ancestors: needs root to chown")
+    rc, out, err = run(cfg, os.path.join(d, "plain"), ["--trials", "1", "--quiet"])
+    check(rc == 0 and os.listdir(os.path.join(d, "plain")) == ["learning.state"],
+          f"control: a plain new state dir runs and holds only the state file ({rc}: {err.strip()})")
+    print("RESULT state_dir_unusable: every unusable state dir refused at start with one line; controls run")
+
+
+# ------------------------------------------------------------------ item 6: signals
+STOP_SIGNALS = ["SIGHUP", "SIGUSR1", "SIGUSR2", "SIGALRM", "SIGQUIT", "SIGVTALRM", "SIGPROF", "SIGXCPU", "SIGPWR",
+                "SIGIO", "SIGRTMIN", "SIGINT", "SIGTERM"]
+
+
+def wait_trial(f, trial, timeout=10):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            if state_reader.load(f)["trial"] >= trial:
+                return
+        except (OSError, state_reader.StateError):
+            pass
+        time.sleep(0.01)
+    fail(f"state file never reached trial {trial}")
+
+
+def case_signals():
+    from driver_util import TelemetryBus
+    from pmilc_lcm import pmilc_event_t
+    d = fresh_dir(WORK, "signals")
+    cfg = write_config(d)
+    for name in STOP_SIGNALS:
+        sig = getattr(signal, name)
+        state = os.path.join(d, name)
+        f = os.path.join(state, "learning.state")
+        bus = TelemetryBus(URL, ("PMILC_EVENT",))
+        p = start(cfg, state, ["--quiet", "--lcm-url", URL])
+        wait_trial(f, 1)
+        p.send_signal(sig)
+        t0 = time.monotonic()
+        try:
+            out, err = p.communicate(timeout=5)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            fail(f"{name}: still running 5 s after the signal")
+        dt = time.monotonic() - t0
+        bus.close()
+        m = re.search(r"stopped after (\d+) trials \(last (\d+)\).*state \S+ \(trial (\d+)\)", out)
+        stopped = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_STOPPED]
+        check(p.returncode == 0 and dt < 2, f"{name}: orderly stop, exit 0 in {dt * 1000:.0f} ms (rc {p.returncode})")
+        check(m is not None and int(m.group(3)) == int(m.group(2)) == state_reader.load(f)["trial"] >= 1,
+              f"{name}: summary line, file = last complete trial ({m.group(0) if m else out.strip()[-200:]})")
+        check(len(stopped) == 1, f"{name}: one 'stopped' event on the bus ({len(stopped)})")
+        check(re.search(rf"stopped by SIG\S+ \({int(sig)}\)", err) is not None,  # SIGIO prints as SIGPOLL (same number)
+              f"{name}: stderr names the signal ({err.strip().splitlines()[-1:]})")
+    # SIGPIPE: `pmilcd … | head -n 2` — stdout's reader goes away after two lines; the daemon runs its
+    # trials on and saves every one (it died by SIGPIPE and lost the trial just finished).
+    state = os.path.join(d, "pipe")
+    r, w = os.pipe()
+    p = subprocess.Popen([PMILCD, "--config", cfg, "--state-dir", state, "--trials", "4"], stdout=w,
+                         stderr=subprocess.PIPE, text=True)
+    os.close(w)
+    with os.fdopen(r) as rd:
+        head = [rd.readline(), rd.readline()]  # header + trial 1
+    err = p.communicate(timeout=20)[1]
+    check(len(head) == 2 and "trial" in head[0], f"head read the table header and trial 1 ({head})")
+    check(p.returncode == 0 and state_reader.load(os.path.join(state, "learning.state"))["trial"] == 4,
+          f"stdout closed after 2 lines: all 4 trials ran and were saved, exit 0 ({p.returncode}: {err.strip()[-200:]})")
+    # SIGXFSZ: a file-size limit below the state file's size makes the start-up probe fail with
+    # EFBIG (one line, exit 2), instead of a death by signal inside the write.
+    import resource
+    p = subprocess.Popen([PMILCD, "--config", cfg, "--state-dir", os.path.join(d, "fsize"), "--trials", "1"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096)))
+    out, err = p.communicate(timeout=10)
+    check(p.returncode == 2 and "File too large" in err, f"RLIMIT_FSIZE 4 KiB: exit 2 naming EFBIG ({p.returncode}: {err.strip()})")
+    print(f"RESULT signals: {len(STOP_SIGNALS)} signals each an orderly stop; SIGPIPE and SIGXFSZ harmless")
+
+
+# ------------------------------------------------------------------ item 14: decimal-only integers
+def case_cli_decimal():
+    d = fresh_dir(WORK, "cli_decimal")
+    cfg = write_config(d)
+    for flag, v in (("--trials", "0x10"), ("--trials", "016"), ("--trials", "0b1"), ("--trials", "0o7"), ("--trials", "1e1"),
+                    ("--trials", " 3"), ("--trials", "+3"), ("--cpu", "0x1"), ("--priority", "010")):
+        state = os.path.join(d, "s")
+        rc, out, err = run(cfg, state, [flag, v, "--quiet"])
+        lines = err.strip().splitlines()
+        check(rc == 2 and len(lines) == 1 and "not a decimal integer" in lines[0] and not os.path.exists(state),
+              f"{flag} {v!r}: exit 2, one line, nothing created ({rc}: {lines})")
+    rc, out, err = run(cfg, os.path.join(d, "ok"), ["--trials", "2", "--quiet"])
+    check(rc == 0 and "stopped after 2 trials" in out, f"control: --trials 2 runs 2 trials ({rc})")
+    print("RESULT cli_decimal: hex/octal/binary/exponent/padded integers refused")
+
+
+# ------------------------------------------------------------------ item 12: rejection events rate-limited
+def case_command_flood():
+    import lcm
+    from driver_util import TelemetryBus
+    from pmilc_lcm import pmilc_event_t
+    d = fresh_dir(WORK, "command_flood")
+    tok = os.path.join(d, "command.token")
+    fd = os.open(tok, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    os.write(fd, b"flood-test-token-0123456789")
+    os.close(fd)
+    cfg = write_config(d, [('# token_file = "/etc/pmilc/command.token"', f'token_file = "{tok}"'),
+                           ("enabled = false             # off by default", "enabled = true  # on")])
+    bus = TelemetryBus(URL, ("PMILC_EVENT",))
+    p = start(cfg, os.path.join(d, "state"), ["--trials", "6", "--quiet", "--lcm-url", URL])
+    time.sleep(0.4)
+    tx = lcm.LCM(URL)
+    sent, t0 = 0, time.monotonic()
+    while time.monotonic() - t0 < 1.5:  # garbage as fast as one Python sender goes
+        for _ in range(50):
+            tx.publish("PMILC_COMMAND", b"\x00" * 24)
+        sent += 50
+        time.sleep(0.001)
+    burst = time.monotonic() - t0
+    out, err = p.communicate(timeout=30)
+    bus.close()
+    rej = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_COMMAND_REJECTED]
+    total = int(re.search(r"rejected so far: (\d+)", rej[-1].text).group(1)) if rej else 0
+    check(p.returncode == 0 and "stopped after 6 trials" in out, f"6 trials ran, exit 0 ({p.returncode}: {err.strip()[-200:]})")
+    check(total >= 0.5 * sent, f"{total} of {sent} garbage messages counted (≥ 50 %: a flooded loopback socket drops)")
+    check(len(rej) <= burst + 3, f"{len(rej)} rejection events for {total} rejections in {burst:.1f} s (≤ 1 per second + first + final)")
+    print(f"RESULT command_flood: {sent} sent, {total} rejected, {len(rej)} events")
+
+
+CASES = dict(command_flood=case_command_flood, cli_decimal=case_cli_decimal, state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable, signals=case_signals)
+if __name__ == "__main__":
+    if CASE not in CASES:
+        fail(f"unknown case {CASE}; known: {sorted(CASES)}")
+    CASES[CASE]()
