@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "pmilc/core/estimator.hpp"
+#include "pmilc/core/rcilc_paper.hpp"  // sigma_factor (the CEF check)
 #include "pmilc/core/rcilc_sampled.hpp"
 #include "pmilc/sim/sim_backend.hpp"
 
