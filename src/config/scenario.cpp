@@ -48,6 +48,7 @@ ValveSection read_valve(const TableReader& t) {
   v.lag_s = t.number("lag_s", v.lag_s, Range::closed(0.0, 10.0), "s");
   v.rate_limit_Pa_per_s = t.number("rate_limit_Pa_per_s", v.rate_limit_Pa_per_s, Range::non_negative(), "Pa/s");
   v.dead_time_ticks = static_cast<int>(t.integer("dead_time_ticks", 0, 0, 10000));
+  v.rate_headroom = t.number("rate_headroom", v.rate_headroom, Range::open_closed(0.0, 1.0), "");
   return v;
 }
 

@@ -1,6 +1,8 @@
 #include "pmilc/study/feasibility.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <vector>
 #include <cstdio>
 #include <ostream>
 
@@ -46,6 +48,26 @@ FeasibilityReport assess(const config::Scenario& s) {
     r.ref_hi_m = std::max(r.ref_hi_m, q.x1);
   }
   r.reach_ok = r.ref_lo_m >= r.reach_lo_m && r.ref_hi_m <= r.reach_hi_m;
+  // Slew rate of the exact input over 50 ms (periodic wrap): the model's exact input jumps by up to
+  // ≈ 1e4 Pa in one tick where the damping branch switches (1.1e7 Pa/s at 1 ms on rig-realistic), a
+  // step a rate-limited valve takes a few ms to follow at a small transient error; what a rate
+  // limit cannot follow is the sustained slope.
+  const std::vector<double>& P = tr.pressure_Pa;
+  const std::size_t n = P.size() > 1 ? P.size() - 1 : 0;  // the last sample repeats the first
+  const auto w = static_cast<std::size_t>(std::max(1.0, std::round(0.05 / ref.dt_s())));
+  for (std::size_t k = 0; n > w && k < n; ++k) {
+    const double rate = std::abs(P[(k + w) % n] - P[k]) / (static_cast<double>(w) * ref.dt_s());
+    if (rate > r.rate_needed_Pa_per_s) {
+      r.rate_needed_Pa_per_s = rate;
+      r.t_at_rate_s = static_cast<double>(k) * ref.dt_s();
+    }
+  }
+  if (s.valve.rate_limit_Pa_per_s > 0.0) {
+    r.rate_allowed_Pa_per_s = s.valve.rate_headroom * s.valve.rate_limit_Pa_per_s;
+    r.rate_ok = r.rate_needed_Pa_per_s <= r.rate_allowed_Pa_per_s;
+    r.amplitude_at_rate_m =
+        0.5 * (r.ref_hi_m - r.ref_lo_m) * std::min(1.0, r.rate_allowed_Pa_per_s / r.rate_needed_Pa_per_s);
+  }
   r.c15 = config::check_condition_15(s.constraints, s.controller.rcilc);
   return r;
 }
@@ -65,6 +87,26 @@ void print(std::ostream& os, const config::Scenario& s, const FeasibilityReport&
   std::snprintf(b, sizeof b, "  static reach of x: [%.5f, %.5f] m; reference x_r1 in [%.5f, %.5f] m: %s\n",
                 r.reach_lo_m, r.reach_hi_m, r.ref_lo_m, r.ref_hi_m, r.reach_ok ? "ok" : "NOT REACHABLE");
   os << b;
+  if (r.rate_allowed_Pa_per_s > 0.0) {  // only with a rate limit (configs without one print as before)
+    std::snprintf(b, sizeof b,
+                  "  exact tracking needs |dP/dt| up to %.4g Pa/s (t = %.3f s); valve rate limit %.4g Pa/s x headroom %.2g "
+                  "= %.4g Pa/s: %s\n",
+                  r.rate_needed_Pa_per_s, r.t_at_rate_s, s.valve.rate_limit_Pa_per_s, s.valve.rate_headroom,
+                  r.rate_allowed_Pa_per_s, r.rate_ok ? "ok" : "TOO FAST");
+    os << b;
+  }
+  if (!r.reach_ok || !r.pressure_ok || !r.rate_ok) {
+    // The one line a user needs: what this muscle reaches, against what the reference asks.
+    const double f = s.reference.kind == config::ReferenceKind::sine ? s.reference.sine.frequency_Hz : 1.0 / s.reference.T_s;
+    const double amp = r.rate_ok ? 0.5 * (r.ref_hi_m - r.ref_lo_m) : r.amplitude_at_rate_m;
+    std::snprintf(b, sizeof b,
+                  "  this muscle reaches %.1f to %.1f mm (static, within %.3g to %.3g bar)%s; at %.3g Hz within the valve's "
+                  "rate it follows about %.1f mm peak to peak; the reference asks %.1f to %.1f mm\n",
+                  1e3 * r.reach_lo_m, 1e3 * r.reach_hi_m, 1e-5 * r.valve_min_Pa, 1e-5 * r.valve_max_Pa,
+                  r.pressure_ok ? "" : " (its exact input leaves the valve range)", f, 2e3 * amp, 1e3 * r.ref_lo_m,
+                  1e3 * r.ref_hi_m);
+    os << b;
+  }
   std::snprintf(b, sizeof b,
                 "  (15): kb1 = %.4g <= ks1 - kc1 = %.4g: %s; kb2 = %.4g <= ks2 - kc2 - kappa1*kb1 = %.4g: %s\n",
                 s.controller.rcilc.kb1_m, r.c15.kb1_max, r.c15.kb1_ok ? "yes" : "NO", s.controller.rcilc.kb2_mps,

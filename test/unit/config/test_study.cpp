@@ -91,3 +91,22 @@ TEST(Study, FeasibilityOfPaperSimMatchesTheModel) {
   EXPECT_TRUE(r.c15.holds());   // the paper's kb satisfy (15)
   EXPECT_FALSE(r.feasible());
 }
+
+// Issue 15 item 4: the valve's rate limit is part of the verdict. rig-realistic's exact input
+// climbs at up to ≈ 7.8e5 Pa/s (over 50 ms): with a 2e5 Pa/s valve it cannot be followed (the
+// issue measured 20 mm of tracking error there); without a limit the verdict is unchanged.
+TEST(Study, FeasibilityCountsTheValveRateLimit) {
+  pmilc::config::Scenario s = pmilc::config::load_scenario(std::string(PMILC_CONFIGS_DIR) + "/rig-realistic.toml");
+  const auto free = pmilc::study::assess(s);
+  EXPECT_TRUE(free.rate_ok);
+  EXPECT_TRUE(free.feasible());
+  EXPECT_GT(free.rate_needed_Pa_per_s, 5e5);  // sustained slope of the 0–30 mm, 0.5 Hz input
+  EXPECT_LT(free.rate_needed_Pa_per_s, 1e6);
+  s.valve.rate_limit_Pa_per_s = 2e5;
+  const auto slow = pmilc::study::assess(s);
+  EXPECT_FALSE(slow.rate_ok);
+  EXPECT_FALSE(slow.feasible());
+  EXPECT_LT(slow.amplitude_at_rate_m, 0.015);  // far less than the reference's 15 mm amplitude
+  s.valve.rate_limit_Pa_per_s = 4e6;           // headroom 0.5: 2e6 Pa/s for the exact input
+  EXPECT_TRUE(pmilc::study::assess(s).feasible());
+}

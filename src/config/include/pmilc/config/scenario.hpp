@@ -43,6 +43,7 @@ struct ValveSection {
   double lag_s = 0.0;             // first-order lag time constant; 0 = none
   double rate_limit_Pa_per_s = 0.0;  // 0 = none
   int dead_time_ticks = 0;
+  double rate_headroom = 0.5;     // feasibility: the share of the rate limit the exact input may use
 };
 
 struct SensorSection {

@@ -2,6 +2,9 @@
 //  - the pressure exact tracking needs along x_r (inverse of (1) with (44), friction
 //    included), against the valve range;
 //  - the static reach of x: equilibrium (2) at the valve's min and max pressure, minus x0;
+//  - the slew rate of that pressure trace against valve.rate_limit_Pa_per_s (the applied
+//    pressure must follow it; only valve.rate_headroom of the limit is granted to the exact
+//    input, the rest is the feedback's), when a limit is set;
 //  - condition (15) on kb.
 // Branch choice of the inverse: K's branch is the one consistent with the solved P (sim's
 // exact_tracking_pressure); B's inflation/deflation branch follows the sign of P_k − P_{k−1}
@@ -23,10 +26,15 @@ struct FeasibilityReport {
   double valve_min_Pa = 0.0, valve_max_Pa = 0.0;
   double reach_lo_m = 0.0, reach_hi_m = 0.0;  // static reach of x = x_s − x0
   double ref_lo_m = 0.0, ref_hi_m = 0.0;      // range of x_r1
+  double rate_needed_Pa_per_s = 0.0;  // max |ΔP|/50 ms of the exact-tracking pressure
+  double t_at_rate_s = 0.0;
+  double rate_allowed_Pa_per_s = 0.0;  // rate_headroom · rate limit; 0 = no limit
+  double amplitude_at_rate_m = 0.0;    // about the reference amplitude the allowed rate follows (scaled linearly)
   config::Condition15 c15{};
   bool pressure_ok = false;
   bool reach_ok = false;
-  [[nodiscard]] bool feasible() const noexcept { return pressure_ok && reach_ok && c15.holds(); }
+  bool rate_ok = true;
+  [[nodiscard]] bool feasible() const noexcept { return pressure_ok && reach_ok && rate_ok && c15.holds(); }
 };
 
 [[nodiscard]] FeasibilityReport assess(const config::Scenario& s);
