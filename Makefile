@@ -1,6 +1,6 @@
 # pmilc — the two commands a newcomer needs are `make run` and `make test`.
 # Everything else here is for developers.
-.PHONY: setup configure build run test bench asan sanitize fuzz clean help results
+.PHONY: setup configure build run spy test bench asan sanitize fuzz clean help results soak
 
 BUILD      ?= build
 BUILD_TYPE ?= Release
@@ -16,12 +16,14 @@ SAFETY     ?= 1
 
 help:
 	@echo "make run    - set up if needed, build, run the main job (simulated plant)"
+	@echo "make spy    - lcm-spy with every pmilc LCM type (the jar), on pmilcd's URL (joins make run's namespace)"
 	@echo "make test   - set up if needed, build, run every test through ctest"
 	@echo "make bench  - build and run the benchmarks (JSON in $(BUILD)/bench/)"
 	@echo "make asan   - Debug + AddressSanitizer/UBSan build and tests in build-asan/"
 	@echo "make sanitize - ASan+UBSan of every C++ test and TSan of the threaded parts, in build-san/"
 	@echo "make fuzz   - libFuzzer targets (clang), 12 s each (5 targets) from test/fuzz/corpus, in build-fuzz/"
 	@echo "make results - build pmilc-sim, regenerate docs/results/ and the tables of docs/results.md"
+	@echo "make soak   - 60 min of pmilcd --realtime (sim) with a subscriber and lcm-logger; RSS/fds flat, replay bit-exact (SOAK_S=…)"
 
 setup:
 	@scripts/setup.sh
@@ -35,10 +37,21 @@ configure: setup $(BUILD)/build.ninja
 build: configure
 	cmake --build $(BUILD) -j $(JOBS)
 
-run: build
+# run builds only its own targets (pmilc_run: the daemon and what it links), not every test.
+run: configure
+	cmake --build $(BUILD) -j $(JOBS) --target pmilc_run
 	scripts/run-main.sh $(BUILD)
 
-test: build
+spy: configure
+	cmake --build $(BUILD) --target pmilc_lcm_jar
+	PMILC_BUILD_DIR=$(CURDIR)/$(BUILD) scripts/pmilc-spy.sh
+
+# PMILC_SETUP_TEST: setup also installs the JDK and Xvfb of the Java/lcm-spy tests; cmake re-run so
+# that a JDK installed just now (after make run configured without one) builds the jar.
+test: export PMILC_SETUP_TEST := 1
+test: configure
+	cmake $(BUILD) >/dev/null
+	cmake --build $(BUILD) -j $(JOBS)
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600
 ifeq ($(SAFETY),1)
 	JOBS=$(JOBS) scripts/sanitize.sh ci
@@ -60,6 +73,12 @@ asan:
 results: configure
 	cmake --build $(BUILD) -j $(JOBS) --target pmilc-sim
 	scripts/study-all.sh $(BUILD)
+
+# Not in CI (issue 17): SOAK_S seconds (default 3600), figures in $(BUILD)/soak/soak.json (docs/performance.md).
+SOAK_S ?= 3600
+soak: configure
+	cmake --build $(BUILD) -j $(JOBS) --target pmilcd pmilc-replay
+	scripts/stress-soak.sh $(BUILD) $(SOAK_S)
 
 clean:
 	rm -rf $(BUILD) build-asan build-san build-fuzz

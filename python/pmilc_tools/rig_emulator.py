@@ -43,9 +43,12 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+from .lcm_types import import_types
+from .link_spec import LinkSpecError, parse_link
 from .io_codec import (NODE_HEARTBEAT, SENSOR, VALVE_SETPOINT, FrameError, IoCodec, SequenceTracker,
                        crc8_sae_j1850)
 from .pm_plant import PmParams, PmPlant
+from .rt_timing import GapStats, GcPaused, enter_realtime
 
 FAULT_KINDS = ("drop", "corrupt", "freeze", "delay", "reorder", "duplicate", "heartbeat-stop", "adc-fault",
                "valve-fault", "reject-setpoints")
@@ -258,17 +261,22 @@ class IoNode:
 
 # --- links -------------------------------------------------------------------------------------
 class CanLink:
-    """python-can, any interface: "pmilc_unix:/path" (listens), "socketcan:vcan0", "virtual:x"."""
+    """python-can: "unix:/path" (the AF_UNIX seqpacket test link; listens), "socketcan:vcan0",
+    or any python-can "INTERFACE:CHANNEL" (e.g. "virtual:x"); link_spec.py."""
 
     def __init__(self, spec: str):
         import can
 
-        interface, _, channel = spec.partition(":")
-        if not interface or not channel:
-            raise ValueError(f"--can {spec!r}: expected INTERFACE:CHANNEL, e.g. pmilc_unix:/tmp/rig.sock or socketcan:vcan0")
+        ls = parse_link(spec, allow_python_can=True)
+        if ls.kind == "lcm":
+            raise LinkSpecError(f"link {spec!r}: lcm is not a CAN link (use --link lcm)")
+        interface = {"unix": "pmilc_unix", "socketcan": "socketcan"}.get(ls.kind, ls.interface)
         kwargs = {"listen": True} if interface == "pmilc_unix" else {}
         self.can = can
-        self.bus = can.Bus(interface=interface, channel=channel, **kwargs)
+        try:
+            self.bus = can.Bus(interface=interface, channel=ls.channel, **kwargs)
+        except (can.CanError, OSError, ImportError, ValueError) as e:  # unknown interface, no such device, …
+            raise LinkSpecError(f"link {spec!r}: {e}") from None
         self.ever_connected = False
 
     @property
@@ -299,9 +307,8 @@ class LcmLink:
 
     def __init__(self, url: str, setpoint: str, sensor: str, heartbeat: str, codec: IoCodec):
         import lcm
-        from pmilc_io import pmilc_io_heartbeat_t, pmilc_io_sensor_t, pmilc_io_setpoint_t
-
-        self.types = (pmilc_io_setpoint_t, pmilc_io_sensor_t, pmilc_io_heartbeat_t)
+        io = import_types("pmilc_io", "pmilc-rig")
+        self.types = (io.pmilc_io_setpoint_t, io.pmilc_io_sensor_t, io.pmilc_io_heartbeat_t)
         self.lc = lcm.LCM(url)
         self.codec = codec
         self.ch_sensor, self.ch_hb = sensor, heartbeat
@@ -372,14 +379,17 @@ def build_parser() -> argparse.ArgumentParser:
         description="Play the pmilc rig's I/O node (docs/pmilc_io.dbc) with a simulated pneumatic muscle.",
         epilog="Faults" + __doc__.split("Faults", 1)[1] + """
 examples:
-  pmilc-rig --can pmilc_unix:/tmp/pmilc-rig.sock                     # the daemon: link = "unix:/tmp/pmilc-rig.sock"
-  pmilc-rig --can socketcan:vcan0 --noise-counts 2 --valve-tau-ms 5
-  pmilc-rig --lcm udpm://239.255.76.67:7667?ttl=0 --fault heartbeat-stop@3
-  pmilc-rig --can pmilc_unix:/tmp/r.sock --fault drop@1.0+0.2 --fault corrupt@2.0+0.01 --duration 5
+  pmilc-rig --link unix:/tmp/pmilc-rig.sock       # then: pmilcd --config configs/rig-hw.toml --link unix:/tmp/pmilc-rig.sock
+  pmilc-rig --link socketcan:vcan0 --noise-counts 2 --valve-tau-ms 5
+  pmilc-rig --link lcm --lcm-url 'udpm://239.255.76.67:7667?ttl=0' --fault heartbeat-stop@3
+  pmilc-rig --link unix:/tmp/r.sock --fault drop@1.0+0.2 --fault corrupt@2.0+0.01 --duration 5
 """)
     link = p.add_mutually_exclusive_group(required=True)
-    link.add_argument("--can", metavar="INTERFACE:CHANNEL", help="python-can link (pmilc_unix listens on the path)")
-    link.add_argument("--lcm", metavar="URL", help="LCM link (needs the generated pmilc_io package on PYTHONPATH)")
+    link.add_argument("--link", metavar="SPEC", help="unix:/path (listens), socketcan:IF or lcm (pmilcd's syntax)")
+    link.add_argument("--can", metavar="INTERFACE:CHANNEL",
+                      help="python-can link: unix:/path (or the old pmilc_unix:/path), socketcan:IF, virtual:x, …")
+    link.add_argument("--lcm", metavar="URL", help="LCM link on URL (= --link lcm --lcm-url URL; types from the build)")
+    p.add_argument("--lcm-url", default="udpm://239.255.76.67:7667?ttl=0", help="URL of --link lcm")
     p.add_argument("--lcm-setpoint-channel", default="PMILC_IO_SETPOINT")
     p.add_argument("--lcm-sensor-channel", default="PMILC_IO_SENSOR")
     p.add_argument("--lcm-heartbeat-channel", default="PMILC_IO_HEARTBEAT")
@@ -404,7 +414,18 @@ examples:
     p.add_argument("--stdin-commands", action="store_true", help="read 'KIND [DURATION] [ARG]' lines on stdin")
     p.add_argument("--duration", type=float, default=math.inf, help="exit after this many seconds")
     p.add_argument("--exit-when-host-leaves", action="store_true", help="unix link: exit when the host disconnects")
+    p.add_argument("--can-log", metavar="FILE", help="write every frame sent and received (python-can logger: "
+                   ".log candump, .asc, .blf, …), any link")
     p.add_argument("--quiet", action="store_true")
+    t = p.add_argument_group("timing (the host trips sensor-stale on a SENSOR gap > its stale_after_s)")
+    t.add_argument("--realtime", action="store_true",
+                   help="SCHED_FIFO --rt-priority and locked memory (one line says so when not permitted)")
+    t.add_argument("--rt-priority", type=int, default=70, metavar="1-99",
+                   help="SCHED_FIFO priority for --realtime (default 70: above pmilcd's I/O threads, below its loop's 80)")
+    t.add_argument("--gap-stats", nargs="?", const="-", metavar="FILE",
+                   help="at exit, print the SENSOR gap distribution (p50/p99/p99.9/max); as JSON to FILE if given")
+    t.add_argument("--gap-limit-ms", type=float, default=1.25,
+                   help="gaps above this are counted (default 1.25 = a quarter of rig-hw.toml's 5 ms stale window)")
     return p
 
 
@@ -418,6 +439,61 @@ def make_node(a: argparse.Namespace) -> IoNode:
                      node_safe_Pa=a.node_safe_pressure, position_noise_counts=a.noise_counts,
                      pressure_noise_counts=a.pressure_noise_counts, seed=a.seed, calibration=cal)
     return IoNode(plant, s, [parse_fault(f) for f in a.fault])
+
+
+class CaptureLink:
+    """--can-log FILE: every frame the node sends and receives, written by python-can's can.Logger
+    (format by extension: .log candump, .asc Vector, .blf, .csv, …), whatever the link."""
+
+    def __init__(self, link, path: str, channel: str):
+        import can
+
+        self.link, self.can, self.channel = link, can, channel
+        try:
+            self.logger = can.Logger(path)
+        except (ValueError, OSError) as e:
+            link.close()
+            raise LinkSpecError(f"--can-log {path!r}: {e}") from None
+
+    def __getattr__(self, name):  # peer_present, ever_connected: the link's
+        return getattr(self.link, name)
+
+    def _log(self, frame_id: int, data: bytes, rx: bool) -> None:
+        self.logger(self.can.Message(timestamp=time.time(), arbitration_id=frame_id, data=data, is_extended_id=False,
+                                     is_rx=rx, channel=self.channel))
+
+    def recv(self, timeout: float):
+        got = self.link.recv(timeout)
+        if got is not None:
+            self._log(got[0], got[1], True)
+        return got
+
+    def send(self, frame_id: int, data: bytes) -> bool:
+        ok = self.link.send(frame_id, data)
+        if ok:
+            self._log(frame_id, data, False)
+        return ok
+
+    def close(self) -> None:
+        self.link.close()
+        self.logger.stop()
+
+
+def open_link(a: argparse.Namespace, codec: IoCodec):
+    """--link SPEC / --can SPEC / --lcm URL (+ --can-log FILE) → the link; LinkSpecError (one line) if unusable."""
+    if a.link is not None and parse_link(a.link).kind != "lcm":
+        link = CanLink(a.link)
+    elif a.can is not None:
+        link = CanLink(a.can)
+    else:
+        url = a.lcm if a.lcm is not None else a.lcm_url
+        link = LcmLink(url, a.lcm_setpoint_channel, a.lcm_sensor_channel, a.lcm_heartbeat_channel, codec)
+    if not a.can_log:
+        return link
+    spec = a.link or a.can or "lcm"
+    ls = parse_link(spec, allow_python_can=True)
+    channel = ls.channel if ls.kind == "socketcan" else {"unix": "unix0", "lcm": "lcm0"}.get(ls.kind, "can0")
+    return CaptureLink(link, a.can_log, channel)
 
 
 def _stdin_commands(node: IoNode) -> None:
@@ -441,35 +517,21 @@ def run(a: argparse.Namespace) -> int:
     stop = threading.Event()  # SIGTERM: leave the loop at the next tick and shut the link down cleanly
     signal.signal(signal.SIGTERM, lambda _signum, _frame: stop.set())
     node = make_node(a)
-    link = CanLink(a.can) if a.can else LcmLink(a.lcm, a.lcm_setpoint_channel, a.lcm_sensor_channel,
-                                                 a.lcm_heartbeat_channel, node.codec)
+    link = open_link(a, node.codec)
     if a.stdin_commands:
         threading.Thread(target=_stdin_commands, args=(node,), daemon=True).start()
     if not a.quiet:
-        print(f"pmilc-rig: node on {a.can or a.lcm} at {a.rate_hz:g} Hz", file=sys.stderr, flush=True)
+        print(f"pmilc-rig: node on {a.link or a.can or a.lcm} at {a.rate_hz:g} Hz", file=sys.stderr, flush=True)
+    if a.realtime:
+        enter_realtime(a.rt_priority)
+    gaps = GapStats(a.gap_limit_ms * 1e-3)
+    sensor_id = node.codec.frame_id(SENSOR)
     period = 1.0 / a.rate_hz
     t_start = time.monotonic()
-    next_t = t_start
+    next_t = t_start  # absolute deadlines: next_t advances by exactly one period per tick
     try:
-        while time.monotonic() - t_start < a.duration and not stop.is_set():
-            # Take in setpoints until the next node tick is due.
-            while True:
-                remaining = next_t - time.monotonic()
-                got = link.recv(max(0.0, remaining))
-                if got is not None:
-                    node.on_frame(got[0], got[1], time.monotonic())
-                elif remaining <= 0:
-                    break
-            now = time.monotonic()
-            present = link.peer_present
-            if a.exit_when_host_leaves and link.ever_connected and not present:
-                break
-            for frame_id, data in node.tick(now):
-                if present:
-                    node.stats["sent" if link.send(frame_id, data) else "send_failed"] += 1
-            next_t += period
-            if now - next_t > 50 * period:  # we were descheduled: restart the schedule, do not burst
-                next_t = now + period
+        with GcPaused() as gc_paused:
+            _node_loop(a, node, link, stop, gaps, sensor_id, period, t_start, next_t)
     except KeyboardInterrupt:
         pass
     finally:
@@ -479,17 +541,50 @@ def run(a: argparse.Namespace) -> int:
         for f in node.faults:
             if f.onset_mono_s is not None:
                 print(f"pmilc-rig: fault {f.kind} began at monotonic {f.onset_mono_s:.6f} s", file=sys.stderr)
+    if a.gap_stats:
+        gaps.report(a.gap_stats)
+        if gc_paused.cycles_found:
+            print(f"pmilc-rig: the collector found {gc_paused.cycles_found} objects in cycles after the run",
+                  file=sys.stderr)
     return 0
+
+
+def _node_loop(a, node, link, stop, gaps, sensor_id, period, t_start, next_t) -> None:
+    """The node's periodic loop: setpoints taken in until the next deadline, then one node tick."""
+    while time.monotonic() - t_start < a.duration and not stop.is_set():
+        # Take in setpoints until the next node tick is due.
+        while True:
+            remaining = next_t - time.monotonic()
+            got = link.recv(max(0.0, remaining))
+            if got is not None:
+                node.on_frame(got[0], got[1], time.monotonic())
+            elif remaining <= 0:
+                break
+        now = time.monotonic()
+        present = link.peer_present
+        if a.exit_when_host_leaves and link.ever_connected and not present:
+            break
+        for frame_id, data in node.tick(now):
+            if present:
+                sent = link.send(frame_id, data)
+                node.stats["sent" if sent else "send_failed"] += 1
+                if sent and frame_id == sensor_id:
+                    gaps.event(time.monotonic())
+        next_t += period
+        if now - next_t > 50 * period:  # we were descheduled: restart the schedule, do not burst
+            next_t = now + period
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     a = parser.parse_args(argv)
+    if not 1 <= a.rt_priority <= 99:
+        parser.error(f"--rt-priority {a.rt_priority}: SCHED_FIFO priorities are 1-99")
     try:
         return run(a)
-    except ValueError as e:
-        parser.error(str(e))
-    return 2
+    except ValueError as e:  # a bad link spec or --fault: one line, exit 2 (argparse's own errors too)
+        print(f"pmilc-rig: error: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@
 #include <ostream>
 
 #include "pmilc/sim/feedforward.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/study/sim_settings.hpp"
 
 namespace pmilc::study {
 
@@ -68,7 +68,7 @@ FeasibilityReport assess(const config::Scenario& s) {
     r.amplitude_at_rate_m =
         0.5 * (r.ref_hi_m - r.ref_lo_m) * std::min(1.0, r.rate_allowed_Pa_per_s / r.rate_needed_Pa_per_s);
   }
-  r.c15 = config::check_condition_15(s.constraints, s.controller.rcilc);
+  r.c15 = config::check_condition_15(s.constraints, s.controller.barrier);
   return r;
 }
 
@@ -109,7 +109,7 @@ void print(std::ostream& os, const config::Scenario& s, const FeasibilityReport&
   }
   std::snprintf(b, sizeof b,
                 "  (15): kb1 = %.4g <= ks1 - kc1 = %.4g: %s; kb2 = %.4g <= ks2 - kc2 - kappa1*kb1 = %.4g: %s\n",
-                s.controller.rcilc.kb1_m, r.c15.kb1_max, r.c15.kb1_ok ? "yes" : "NO", s.controller.rcilc.kb2_mps,
+                s.controller.barrier.kb1_m, r.c15.kb1_max, r.c15.kb1_ok ? "yes" : "NO", s.controller.barrier.kb2_mps,
                 r.c15.kb2_max, r.c15.kb2_ok ? "yes" : "NO");
   os << b;
   os << "  verdict: " << (r.feasible() ? "feasible" : "INFEASIBLE") << "\n";

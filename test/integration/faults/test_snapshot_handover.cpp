@@ -7,13 +7,15 @@
 
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <thread>
 #include <vector>
 
 #include "pmilc/daemon/control_loop.hpp"
 #include "pmilc/daemon/daemon_config.hpp"
 #include "pmilc/sim/sim_backend.hpp"
-#include "pmilc/study/factory.hpp"
+#include "pmilc/laws/factory.hpp"
+#include "pmilc/study/sim_settings.hpp"
 
 #ifndef PMILC_TEST_CONFIG
 #error "PMILC_TEST_CONFIG must name test/integration/short-trial.toml"
@@ -48,10 +50,16 @@ struct Taken {
 
 TEST(SnapshotHandover, SnapshotsAreExactHeldOnesUntouchedAndSkipsCounted) {
   const pmilc::daemon::DaemonConfig c = pmilc::daemon::load_daemon_config(PMILC_TEST_CONFIG);
-  const auto law = pmilc::study::make_controller(c.scenario);
+  const auto law = pmilc::laws::make_controller(c.scenario);
   pmilc::sim::SimBackend sim(pmilc::study::make_sim_settings(c.scenario));
   ASSERT_TRUE(sim.configure(nullptr) && sim.activate(nullptr));
-  pmilc::supervisor::Supervisor sup(c.supervisor);
+  // No timing trip: at a 200 µs period a thread that gets 1/15 of a CPU (stress-ng beside 6 builds,
+  // issue 17) overruns every tick and tripped overrun-run / sensor-stale, so "every trial learned"
+  // measured the host. The hand-over is what this test is about; the trips have their own tests.
+  pmilc::supervisor::SupervisorConfig sc = c.supervisor;
+  sc.overrun_run_limit = std::numeric_limits<std::uint32_t>::max();
+  sc.stale_after_ns = 3'600'000'000'000;  // 1 h
+  pmilc::supervisor::Supervisor sup(sc);
 
   Truth truth;
   truth.law = law.get();
