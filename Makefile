@@ -1,6 +1,6 @@
 # pmilc — the two commands a newcomer needs are `make run` and `make test`.
 # Everything else here is for developers.
-.PHONY: setup configure build run test bench asan sanitize fuzz clean help results
+.PHONY: setup configure build run test bench asan sanitize fuzz clean help results robust-box
 
 BUILD      ?= build
 BUILD_TYPE ?= Release
@@ -22,6 +22,7 @@ help:
 	@echo "make sanitize - ASan+UBSan of every C++ test and TSan of the threaded parts, in build-san/"
 	@echo "make fuzz   - libFuzzer targets (clang), 12 s each (5 targets) from test/fuzz/corpus, in build-fuzz/"
 	@echo "make results - build pmilc-sim, regenerate docs/results/ and the tables of docs/results.md"
+	@echo "make robust-box - issue 14's robustness box (pmilc-sweep, 3 loads x 62 plants x 3 seeds) + 500-trial drift check"
 
 setup:
 	@scripts/setup.sh
@@ -60,6 +61,10 @@ asan:
 results: configure
 	cmake --build $(BUILD) -j $(JOBS) --target pmilc-sim
 	scripts/study-all.sh $(BUILD)
+
+robust-box: configure
+	cmake --build $(BUILD) -j $(JOBS) --target pmilc-sweep
+	BUILD=$(BUILD) scripts/robust-box.sh
 
 clean:
 	rm -rf $(BUILD) build-asan build-san build-fuzz

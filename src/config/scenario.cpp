@@ -159,6 +159,7 @@ ControllerSection read_controller(const TableReader& t) {
   g.learning_gain_window_s =
       sm.number("learning_gain_window_s", g.learning_gain_window_s, Range::closed(-1.0, 1e4), "s");
   g.switch_guard_s = sm.number("switch_guard_s", g.switch_guard_s, Range::closed(0.0, 1e4), "s");
+  g.switch_side_margin_Pa = sm.number("switch_side_margin_Pa", g.switch_side_margin_Pa, Range::closed(-1.0, 1e5), "Pa");
   g.q_grid_ticks = static_cast<int>(sm.integer("q_grid_ticks", g.q_grid_ticks, 0, 1000));
   const TableReader pd = t.table("pd_ilc");
   c.pd_ilc.gamma_Pa_per_m = pd.number("gamma", c.pd_ilc.gamma_Pa_per_m, Range::non_negative(), "Pa/m");

@@ -35,6 +35,7 @@
 
 #include "pmilc/core/barrier.hpp"
 #include "pmilc/core/barrier_cos.hpp"
+#include "pmilc/core/branch_side.hpp"
 #include "pmilc/core/controller.hpp"
 #include "pmilc/core/gain_limit.hpp"
 #include "pmilc/core/learning_limit.hpp"
@@ -73,6 +74,10 @@ struct SampledRcilcSettings {
   // the switch (44) is discontinuous and lowering P raises the contraction (the local gain's sign flips).
   double learning_gain_window_s = 0.0;  // [s]
   double switch_guard_s = 0.05;          // [s]
+  // ≥ 0: learn next to the switches too, keeping the learned feed-forward P0 + u_ilc on the side of
+  // P_th the warm start is on at each phase, by this margin [Pa] (branch_side.hpp); the guard above
+  // then sits on the warm start's crossings. < 0: off (the guard on the exact input's switches).
+  double switch_side_margin_Pa = -1.0;
   // The learning row is evaluated exactly on a grid every M ticks (its cost spread over the ticks
   // before it is needed) and cubic-interpolated between (q_filter_rows.hpp): Q⋆e is band-limited.
   // 0 = auto, M = ⌊σ/(10·dt)⌋ (5 at σ = 50 ms: ≤ 1.8e-6 m position-equivalent worst case, 3.5×
@@ -177,6 +182,13 @@ class SampledRcilc final : public Controller {
       if (dense[k] && k % S != 0)
         kv_limit_[k] = std::min(kv_limit_[k],
                                 velocity_gain_limit(tr.local[k], timing, estimator, s.kappa1 + s.position_ratio).kv_max);
+    // The warm-start feed-forward P_k + τ̂·dP/dt (central difference, periodic) [Pa].
+    std::vector<double> P_ff(N);
+    for (std::size_t k = 0; k < N; ++k) {
+      const double dP = (tr.P_Pa[(k + 1) % N] - tr.P_Pa[(k + N - 1) % N]) / (2.0 * timing.dt_s);
+      P_ff[k] = tr.P_Pa[k] + s.model_valve_lag_s * dP;
+    }
+    if (s.switch_side_margin_Pa >= 0.0) side_.emplace(P_ff, model.spring_threshold_Pa, s.switch_side_margin_Pa);
     schedule_learning(model, tr, timing.dt_s);
     bound_learning_gain(tr, timing, estimator);
     inv_c_learn_.resize(N);
@@ -190,16 +202,13 @@ class SampledRcilc final : public Controller {
     inv_kb1_ = 1.0 / s.kb1;
     inv_kb2_ = 1.0 / s.kb2;
     inv_w_ = 1.0 / s.boundary_layer_mps;
-    // Warm start: u_ilc,0 = P_k + τ̂·dP/dt − P0 (central difference, periodic), in the valve range.
+    // Warm start: u_ilc,0 = P_k + τ̂·dP/dt − P0, in the valve range.
     u_lo_ = s.valve_min_Pa - s.P0_Pa;
     u_hi_ = s.valve_max_Pa - s.P0_Pa;
     if (s.warm_start) {
       Eigen::MatrixXd& prev = memory_.previous_trial_mutable();
-      for (std::size_t k = 0; k < N; ++k) {
-        const double dP = (tr.P_Pa[(k + 1) % N] - tr.P_Pa[(k + N - 1) % N]) / (2.0 * timing.dt_s);
-        prev(static_cast<Eigen::Index>(k), kChannelUilc) =
-            std::clamp(tr.P_Pa[k] + s.model_valve_lag_s * dP - s.P0_Pa, u_lo_, u_hi_);
-      }
+      for (std::size_t k = 0; k < N; ++k)
+        prev(static_cast<Eigen::Index>(k), kChannelUilc) = std::clamp(P_ff[k] - s.P0_Pa, u_lo_, u_hi_);
     }
   }
 
@@ -213,6 +222,10 @@ class SampledRcilc final : public Controller {
     const double u_prev = memory_.previous(k, kChannelUilc);
     // Learned part: row k of u_ilc,i = proj(u_ilc,i−1 − γ·Q·Ĝ⁻¹ e_{i−1}), evaluated at k + lead.
     o.u_ilc = std::clamp(u_prev - gamma_[k] * learning_row(k), u_lo_, u_hi_);
+    if (side_) {  // keep P0 + u_ilc on the warm start's side of P_th (no rounding when it already is)
+      const double P = s_.P0_Pa + o.u_ilc, Pc = side_->clamp(k, P);
+      if (Pc != P) o.u_ilc = Pc - s_.P0_Pa;
+    }
     o.kv_limit = kv_limit_[k];
     const RefSample& r = ref_[kd];
     if (!std::isfinite(in.x.x1) || !std::isfinite(in.x.x2) || !std::isfinite(u_prev)) {
@@ -408,10 +421,13 @@ class SampledRcilc final : public Controller {
         }
       }
     }
-    // Distance (ticks, periodic) to the nearest spring-branch switch of the exact input.
+    // Distance (ticks, periodic) to the nearest spring-branch switch of the exact input, or of the
+    // warm start's feed-forward when the learning keeps its sides (branch_side.hpp).
     std::vector<std::size_t> switches;
-    for (std::size_t k = 0; k < N; ++k)
-      if (model.spring_branch(tr.P_Pa[k]) != model.spring_branch(tr.P_Pa[(k + N - 1) % N])) switches.push_back(k);
+    if (side_) switches = side_->switches();
+    else
+      for (std::size_t k = 0; k < N; ++k)
+        if (model.spring_branch(tr.P_Pa[k]) != model.spring_branch(tr.P_Pa[(k + N - 1) % N])) switches.push_back(k);
     const double G = s_.switch_guard_s / dt_s;  // [ticks]
     gamma_.assign(N, s_.learning_gain);
     if (!(G > 0.0)) return;
@@ -463,6 +479,7 @@ class SampledRcilc final : public Controller {
     if (s.q_grid_ticks < 0) bad("q_grid_ticks must be >= 0 (0 = auto, 1 = every row exact)");
     if (!(s.model_valve_lag_s >= 0.0)) bad("model valve lag must be >= 0 s");
     if (!(s.switch_guard_s >= 0.0) || std::isnan(s.learning_gain_window_s)) bad("switch_guard must be >= 0 s");
+    if (std::isnan(s.switch_side_margin_Pa)) bad("switch_side_margin must be a number (< 0: off)");
     if (!(s.valve_max_Pa > s.valve_min_Pa) || !(s.P0_Pa >= s.valve_min_Pa && s.P0_Pa <= s.valve_max_Pa))
       bad("need valve_min < valve_max and P0 inside the valve range");
     if (!(t.dt_s > 0.0)) bad("dt must be > 0");
@@ -478,6 +495,7 @@ class SampledRcilc final : public Controller {
   std::vector<double> learning_limit_;   // γ*_k of the frozen-phase check (bound_learning_gain)
   std::vector<double> qa_, qb_, qg_;  // combined, reversed Q-filter kernels (see inverse_of_error)
   std::optional<QFilterRows> rows_;   // the grid evaluator (absent when M = 1)
+  std::optional<BranchSideClamp> side_;  // switch_side_margin_Pa ≥ 0: the sides the learned input keeps
   std::vector<double> inv_c_learn_;   // 1/c̃_k (the grid path multiplies)
   std::vector<double> kv_nominal_;    // κ2/c_k [Pa/(m/s)]: the barrier gain's nominal part at phase k
   std::vector<double> inv_kv_limit_;  // 1/kv*_k (the step multiplies)

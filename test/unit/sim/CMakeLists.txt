@@ -10,3 +10,9 @@ if(TARGET pmilc::study)
   pmilc_add_gtest(sim_rig_goals SOURCES rig_goals.cpp LIBS pmilc::study pmilc::sim)
   target_compile_definitions(sim_rig_goals PRIVATE PMILC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
 endif()
+
+# Issue 14's robustness box at 30 trials (corners and edges, apps/pmilc-sweep's run_sweep).
+if(TARGET pmilc::study AND TARGET pmilc_sweep)
+  pmilc_add_gtest(sim_box_sweep SOURCES box_sweep.cpp LIBS pmilc_sweep pmilc::study pmilc::sim)
+  target_compile_definitions(sim_box_sweep PRIVATE PMILC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
+endif()

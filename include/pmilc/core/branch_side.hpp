@@ -1,0 +1,48 @@
+// Learning next to a spring-branch switch of (44) without moving the switch (docs/control.md,
+// "Learning across the switches"). K(P) of (44) jumps by ≈ 2649 N/m at the threshold P_th: where
+// the learned feed-forward crosses P_th earlier or later, the spring force steps by ≈ 100 N — the
+// plant's response to a pressure change that moves the crossing has the opposite sign of its
+// input gain, and an ILC update there diverges. The product law kept learning off for ±50 ms
+// around each switch, so under model error the input there stayed the model's and the error it
+// caused was never learned. Instead the learned feed-forward P_ff = P0 + u_ilc may change
+// everywhere but stays on the side of P_th the warm start (the model inverse + τ̂·dP/dt) is on at
+// that phase, by a margin: the crossings stay where the model puts them and the wrong-sign mode is
+// never excited, while the pressure level on each side is learned.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace pmilc::core {
+
+class BranchSideClamp {
+ public:
+  BranchSideClamp() = default;
+  // P_ff: the warm-start feed-forward pressure per tick [Pa]; threshold: P_th of (44) [Pa];
+  // margin ≥ 0: how far from P_th the learned feed-forward stays on its side [Pa].
+  BranchSideClamp(const std::vector<double>& P_ff_Pa, double threshold_Pa, double margin_Pa)
+      : high_(P_ff_Pa.size()), lo_(threshold_Pa - margin_Pa), hi_(threshold_Pa + margin_Pa) {
+    for (std::size_t k = 0; k < P_ff_Pa.size(); ++k) high_[k] = P_ff_Pa[k] > threshold_Pa ? 1 : 0;
+  }
+  // The feed-forward pressure of phase k kept on its side [Pa] (the same value if it already is).
+  [[nodiscard]] double clamp(std::size_t k, double P_ff_Pa) const noexcept {
+    return high_[k] ? std::max(P_ff_Pa, hi_) : std::min(P_ff_Pa, lo_);
+  }
+  // Ticks k where the side differs from that of tick k − 1 (periodic): the crossings it keeps.
+  [[nodiscard]] std::vector<std::size_t> switches() const {
+    std::vector<std::size_t> out;
+    const std::size_t N = high_.size();
+    for (std::size_t k = 0; k < N; ++k)
+      if (high_[k] != high_[(k + N - 1) % N]) out.push_back(k);
+    return out;
+  }
+  [[nodiscard]] bool high_side(std::size_t k) const noexcept { return high_[k] != 0; }
+
+ private:
+  std::vector<std::uint8_t> high_;
+  double lo_ = 0.0, hi_ = 0.0;  // P_th − margin, P_th + margin [Pa]
+};
+
+}  // namespace pmilc::core
