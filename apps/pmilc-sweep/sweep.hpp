@@ -67,7 +67,7 @@ struct SweepRow {
 struct SweepOptions {
   int trials = 100;
   int threads = 2;
-  core::ControllerKind kind = core::ControllerKind::rcilc;
+  core::ControllerKind kind = core::ControllerKind::rcilc_sampled;
 };
 
 // Runs every (scenario × point × seed); rows in the order of `runs` whatever the thread count.

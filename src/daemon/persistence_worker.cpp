@@ -1,5 +1,7 @@
 #include "pmilc/daemon/persistence_worker.hpp"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <chrono>
 
@@ -25,7 +27,10 @@ PersistenceWorker::~PersistenceWorker() {
 void PersistenceWorker::start() {
   (void)pass(true);  // before the loop starts: the buffers the first trial reads (nothing races yet)
   running_.store(true);
-  thread_ = std::thread([this] { run(); });
+  thread_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "pmilc-persist");  // ps -L / /proc/PID/task/*/comm: which thread is which
+    run();
+  });
 }
 
 void PersistenceWorker::stop_and_flush() {
@@ -96,7 +101,8 @@ void PersistenceWorker::save(std::int64_t trial) {
 void PersistenceWorker::publish(std::int64_t next_trial) {
   if (!pub_) return;
   pmilc_lcm::pmilc_buffers_t m;
-  m.utime = runtime::monotonic_now_ns() / 1000;
+  m.mono_us = runtime::monotonic_now_ns() / 1000;
+  m.utime = telemetry::epoch_us_of_mono_us(m.mono_us);
   m.trial = next_trial;
   m.format_version = static_cast<std::int32_t>(persistence::kStateFormatVersion);
   m.settings_hash = static_cast<std::int64_t>(copy_.meta.settings_hash);
