@@ -4,7 +4,7 @@
 // through apps/pmilc-sweep's run_sweep (the same code as the tool), measured on the TRUE plant
 // state. The shipped law does not yet meet the goals on the whole box (docs/control.md,
 // "Robustness box"); these properties are what it holds today, with the margins stated, so a
-// change that makes the law less robust fails here. ≈ 2–4 s on 2 cores.
+// change that makes the law less robust fails here. 84 plant runs: 8.8 s at load 20, ≈ 2 s CPU.
 #include <gtest/gtest.h>
 
 #include <algorithm>
