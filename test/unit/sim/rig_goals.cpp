@@ -15,6 +15,7 @@
 
 #include "pmilc/config/scenario.hpp"
 #include "pmilc/core/model_inverse.hpp"
+#include "pmilc/core/rcilc_paper.hpp"  // sigma_factor (the runner's σ of II.B)
 #include "pmilc/core/rcilc_sampled.hpp"
 #include "pmilc/sim/sim_backend.hpp"
 #include "pmilc/laws/factory.hpp"
