@@ -1,6 +1,6 @@
 # pmilc — the two commands a newcomer needs are `make run` and `make test`.
 # Everything else here is for developers.
-.PHONY: setup configure build run spy test bench asan sanitize fuzz clean help results soak
+.PHONY: setup configure build run spy test bench asan sanitize fuzz clean help results soak robust-box
 
 BUILD      ?= build
 BUILD_TYPE ?= Release
@@ -24,6 +24,7 @@ help:
 	@echo "make fuzz   - libFuzzer targets (clang), 12 s each (5 targets) from test/fuzz/corpus, in build-fuzz/"
 	@echo "make results - build pmilc-sim, regenerate docs/results/ and the tables of docs/results.md"
 	@echo "make soak   - 60 min of pmilcd --realtime (sim) with a subscriber and lcm-logger; RSS/fds flat, replay bit-exact (SOAK_S=…)"
+	@echo "make robust-box - issue 14's robustness box (pmilc-sweep, 3 loads x 62 plants x 3 seeds) + 500-trial drift check"
 
 setup:
 	@scripts/setup.sh
@@ -79,6 +80,10 @@ SOAK_S ?= 3600
 soak: configure
 	cmake --build $(BUILD) -j $(JOBS) --target pmilcd pmilc-replay
 	scripts/stress-soak.sh $(BUILD) $(SOAK_S)
+
+robust-box: configure
+	cmake --build $(BUILD) -j $(JOBS) --target pmilc-sweep
+	BUILD=$(BUILD) scripts/robust-box.sh
 
 clean:
 	rm -rf $(BUILD) build-asan build-san build-fuzz

@@ -90,6 +90,10 @@ class SampledRcilc final : public Controller {
     const double u_prev = memory_.previous(k, kChannelUilc);
     // Learned part: row k of u_ilc,i = proj(u_ilc,i−1 − γ·Q·Ĝ⁻¹ e_{i−1}), evaluated at k + lead.
     o.u_ilc = std::clamp(u_prev - sc_.gamma[k] * learning_row(k), u_lo_, u_hi_);
+    if (sc_.side) {  // keep P0 + u_ilc on the warm start's side of P_th (no rounding when it already is)
+      const double P = s_.P0_Pa + o.u_ilc, Pc = sc_.side->clamp(k, P);
+      if (Pc != P) o.u_ilc = Pc - s_.P0_Pa;
+    }
     o.kv_limit = sc_.kv_limit[k];
     const RefSample& r = ref_[kd];
     if (!std::isfinite(in.x.x1) || !std::isfinite(in.x.x2) || !std::isfinite(u_prev)) {
@@ -223,11 +227,9 @@ class SampledRcilc final : public Controller {
   void warm_start(const InverseTrace& tr, double dt_s) {
     const std::size_t N = ref_.size();
     Eigen::MatrixXd& prev = memory_.previous_trial_mutable();
-    for (std::size_t k = 0; k < N; ++k) {
-      const double dP = (tr.P_Pa[(k + 1) % N] - tr.P_Pa[(k + N - 1) % N]) / (2.0 * dt_s);
-      prev(static_cast<Eigen::Index>(k), kChannelUilc) =
-          std::clamp(tr.P_Pa[k] + s_.model_valve_lag_s * dP - s_.P0_Pa, u_lo_, u_hi_);
-    }
+    const std::vector<double> P_ff = warm_start_pressure(tr, s_.model_valve_lag_s, dt_s);
+    for (std::size_t k = 0; k < N; ++k)
+      prev(static_cast<Eigen::Index>(k), kChannelUilc) = std::clamp(P_ff[k] - s_.P0_Pa, u_lo_, u_hi_);
   }
 
   SampledRcilcSettings s_;

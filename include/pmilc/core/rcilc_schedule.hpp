@@ -10,10 +10,12 @@
 #include <cmath>
 #include <cstddef>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "pmilc/core/branch_side.hpp"
 #include "pmilc/core/gain_limit.hpp"
 #include "pmilc/core/learning_limit.hpp"
 #include "pmilc/core/model_inverse.hpp"
@@ -49,6 +51,10 @@ struct SampledRcilcSettings {
   // the switch (44) is discontinuous and lowering P raises the contraction (the local gain's sign flips).
   double learning_gain_window_s = 0.0;  // [s]
   double switch_guard_s = 0.05;          // [s]
+  // ≥ 0: learn next to the switches too, keeping the learned feed-forward P0 + u_ilc on the side of
+  // P_th the warm start is on at each phase, by this margin [Pa] (branch_side.hpp); the guard above
+  // then sits on the warm start's crossings. < 0: off (the guard on the exact input's switches).
+  double switch_side_margin_Pa = -1.0;
   // The learning row is evaluated exactly on a grid every M ticks (its cost spread over the ticks
   // before it is needed) and cubic-interpolated between (q_filter_rows.hpp): Q⋆e is band-limited.
   // 0 = auto, M = ⌊σ/(10·dt)⌋ (5 at σ = 50 ms: ≤ 1.8e-6 m position-equivalent worst case, 3.5×
@@ -70,6 +76,7 @@ inline const SampledRcilcSettings& checked_settings(const SampledRcilcSettings& 
   if (s.q_grid_ticks < 0) bad("q_grid_ticks must be >= 0 (0 = auto, 1 = every row exact)");
   if (!(s.model_valve_lag_s >= 0.0)) bad("model valve lag must be >= 0 s");
   if (!(s.switch_guard_s >= 0.0) || std::isnan(s.learning_gain_window_s)) bad("switch_guard must be >= 0 s");
+  if (std::isnan(s.switch_side_margin_Pa)) bad("switch_side_margin must be a number (< 0: off)");
   if (!(s.valve_max_Pa > s.valve_min_Pa) || !(s.P0_Pa >= s.valve_min_Pa && s.P0_Pa <= s.valve_max_Pa))
     bad("need valve_min < valve_max and P0 inside the valve range");
   if (!(t.dt_s > 0.0)) bad("dt must be > 0");
@@ -86,6 +93,7 @@ struct SampledRcilcSchedule {
   std::vector<double> kv_nominal;     // κ2/c_k [Pa/(m/s)]: the barrier gain's nominal part at phase k
   std::vector<double> inv_kv_limit;   // 1/kv*_k
   double c_max = 0.0;                 // largest local input gain along the reference [(m/s²)/Pa]
+  std::optional<BranchSideClamp> side; // switch_side_margin_Pa ≥ 0: the side of P_th the learned input keeps
 };
 
 namespace detail {
@@ -151,10 +159,13 @@ inline void schedule_learning(SampledRcilcSchedule& sc, const SampledRcilcSettin
       }
     }
   }
-  // Distance (ticks, periodic) to the nearest spring-branch switch of the exact input.
+  // Distance (ticks, periodic) to the nearest spring-branch switch of the exact input, or of the
+  // warm start's feed-forward when the learning keeps its sides (branch_side.hpp).
   std::vector<std::size_t> switches;
-  for (std::size_t k = 0; k < N; ++k)
-    if (model.spring_branch(tr.P_Pa[k]) != model.spring_branch(tr.P_Pa[(k + N - 1) % N])) switches.push_back(k);
+  if (sc.side) switches = sc.side->switches();
+  else
+    for (std::size_t k = 0; k < N; ++k)
+      if (model.spring_branch(tr.P_Pa[k]) != model.spring_branch(tr.P_Pa[(k + N - 1) % N])) switches.push_back(k);
   const double G = s.switch_guard_s / dt_s;  // [ticks]
   sc.gamma.assign(N, s.learning_gain);
   if (!(G > 0.0)) return;
@@ -196,6 +207,17 @@ inline void bound_learning_gain(SampledRcilcSchedule& sc, const SampledRcilcSett
 
 }  // namespace detail
 
+// The warm-start feed-forward pressure P_k + τ̂·dP/dt (central difference, periodic) [Pa].
+[[nodiscard]] inline std::vector<double> warm_start_pressure(const InverseTrace& tr, double lag_s, double dt_s) {
+  const std::size_t N = tr.P_Pa.size();
+  std::vector<double> P(N);
+  for (std::size_t k = 0; k < N; ++k) {
+    const double dP = (tr.P_Pa[(k + 1) % N] - tr.P_Pa[(k + N - 1) % N]) / (2.0 * dt_s);
+    P[k] = tr.P_Pa[k] + lag_s * dP;
+  }
+  return P;
+}
+
 // The whole schedule from the model's inverse along the reference (tr = invert_along_reference).
 [[nodiscard]] inline SampledRcilcSchedule make_schedule(const SampledRcilcSettings& s, const PhysicalParams& model,
                                                         const InverseTrace& tr, const LoopTiming& timing,
@@ -211,6 +233,8 @@ inline void bound_learning_gain(SampledRcilcSchedule& sc, const SampledRcilcSett
     if (!(sc.c[k] > 0.0)) throw std::invalid_argument("rcilc: the model's input gain along the reference is not > 0 (Property 1)");
   }
   detail::schedule_gain_limit(sc, s, model, tr, timing, estimator);
+  if (s.switch_side_margin_Pa >= 0.0)
+    sc.side.emplace(warm_start_pressure(tr, s.model_valve_lag_s, timing.dt_s), model.spring_threshold_Pa, s.switch_side_margin_Pa);
   detail::schedule_learning(sc, s, model, tr, timing.dt_s);
   detail::bound_learning_gain(sc, s, tr, timing, estimator);
   sc.inv_c_learn.resize(N);
