@@ -48,6 +48,9 @@ int main(int argc, char** argv) {
       app.add_option("--state-dir", state_dir, "directory of the state file (overrides persistence.dir)");
   app.add_option("--lcm-url", url, "LCM URL (overrides telemetry.url), e.g. udpm://239.255.76.67:7667?ttl=0");
   app.add_flag("--fresh", o.fresh, "ignore any state file and learn from zero (a corrupted one is kept as *.corrupt-<time>)");
+  app.add_flag("--carry-buffers", o.carry_buffers,
+               "resume from a state file learned under other settings (same N, dt, controller kind): a deliberate "
+               "change of gains, valve, sensor, estimator, constraints or backend keeps the learned buffers");
   app.add_flag("--realtime", o.realtime, "mlockall + SCHED_FIFO (+ --cpu): enforced unless realtime.policy = \"ignore\"");
   app.add_option("--cpu", cpu, "pin the RT thread to this CPU (with --realtime)")->check(kDecimal)->check(CLI::Range(-1, 1023));
   app.add_option("--priority", priority, "SCHED_FIFO priority 1..90 (with --realtime)")->check(kDecimal)->check(CLI::Range(1, 90));

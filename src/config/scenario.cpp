@@ -152,7 +152,9 @@ ControllerSection read_controller(const TableReader& t) {
   g.boundary_layer_mps = sm.number("boundary_layer_mps", g.boundary_layer_mps, Range::positive(), "m/s");
   g.gain_margin = sm.number("gain_margin", g.gain_margin, Range::open_closed(0.0, 0.99), "");
   g.learning_gain = sm.number("learning_gain", g.learning_gain, Range::closed(0.0, 1.99), "");
-  g.q_sigma_s = sm.number("q_sigma_s", g.q_sigma_s, Range::open_closed(0.0, 1.0), "s");
+  // σ < dt/10 is the identity filter to within e^-50, and its 1/σ² overflows below ~1e-154 s,
+  // which made u NaN at k = 0 (issue 19 item 13): refuse what cannot run.
+  g.q_sigma_s = sm.number("q_sigma_s", g.q_sigma_s, Range::closed(0.1 * c.dt_s, 1.0), "s");
   g.lead_ticks = static_cast<int>(sm.integer("lead_ticks", g.lead_ticks, -1000, 1000));
   g.warm_start = sm.boolean("warm_start", g.warm_start);
   g.model_valve_lag_s = sm.number("model_valve_lag_s", g.model_valve_lag_s, Range::closed(-1.0, 10.0), "s");
@@ -287,8 +289,9 @@ Scenario read_scenario(const Document& doc) {
 
   // [constraints]: kc defaults from the reference; kc < ks ((9) needs room for the error).
   const TableReader con = root.table("constraints");
-  s.constraints.ks1_m = con.number("ks1", s.constraints.ks1_m, Range::positive(), "m");
-  s.constraints.ks2_mps = con.number("ks2", s.constraints.ks2_mps, Range::positive(), "m/s");
+  // Upper ends: a muscle's stroke is centimetres; 1e300 passed and made every margin meaningless.
+  s.constraints.ks1_m = con.number("ks1", s.constraints.ks1_m, Range::open_closed(0.0, 1.0), "m");
+  s.constraints.ks2_mps = con.number("ks2", s.constraints.ks2_mps, Range::open_closed(0.0, 10.0), "m/s");
   const double need1 = ref.max_abs_x1(), need2 = ref.max_abs_x2();
   s.constraints.kc1_m = con.number("kc1", need1, Range::positive(), "m");
   s.constraints.kc2_mps = con.number("kc2", need2, Range::positive(), "m/s");

@@ -6,6 +6,7 @@ if(NOT TARGET pmilc_telemetry OR NOT TARGET pmilc::study)
 endif()
 add_library(pmilc_daemon STATIC
   daemon_config.cpp
+  settings_hash.cpp
   control_loop.cpp
   state_store.cpp
   command_auth.cpp

@@ -138,7 +138,7 @@ int run(const RunOptions& o) {
 
   MemoryStart mem;
   try {
-    mem = prepare_memory(c, b.state_dir, o.fresh, *b.law);
+    mem = prepare_memory(c, b.state_dir, o.fresh, *b.law, o.carry_buffers);
   } catch (const StartupError& e) {
     std::fprintf(o.err, "%s\n", e.what());
     return 2;
@@ -191,7 +191,7 @@ int run(const RunOptions& o) {
   }
 
   std::FILE* errf = o.err;
-  PersistenceWorker persist(*loop, *b.law, expectation(s, *b.law), b.state_dir, c.persistence.file, b.pub.get(),
+  PersistenceWorker persist(*loop, *b.law, expectation(s, *b.law, c.backend == BackendKind::hw), b.state_dir, c.persistence.file, b.pub.get(),
                             [errf](const std::string& m) {
                               std::fprintf(errf, "pmilcd: warning: state not saved (learning continues in memory): %s\n",
                                            m.c_str());

@@ -1,6 +1,7 @@
 #include "pmilc/daemon/daemon_config.hpp"
 
-#include <bit>
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "pmilc/persistence/state_file.hpp"
@@ -45,6 +46,27 @@ supervisor::SupervisorConfig read_supervisor(const TableReader& t, const config:
       static_cast<std::int64_t>(t.number("valve_follow_window_s", 0.05, Range::open_closed(0.0, 10.0), "s") * 1e9);
   c.safe_pressure_Pa = t.number("safe_pressure_Pa", s.plant.P0_Pa, Range::closed(s.valve.min_Pa, s.valve.max_Pa), "Pa");
   c.history_capacity = static_cast<std::size_t>(t.integer("history_ticks", 512, 1, 100000));
+  // A supervisor that trips at the first tick cannot run (issue 19 item 13): the plausible range
+  // must hold the start and the whole reference, and the reference must start within the
+  // tracking bound of where the muscle starts.
+  const core::ReferenceTrajectory ref = s.sampled_reference();
+  double lo = s.plant.initial_x1_m, hi = s.plant.initial_x1_m;
+  for (const core::RefSample& r : ref.samples()) {
+    lo = std::min(lo, r.x1);
+    hi = std::max(hi, r.x1);
+  }
+  if (!(c.position_min_m < lo))
+    t.fail("position_min_m", "a position below the start and the reference's minimum, " + config::format_number(lo) + " m");
+  if (!(c.position_max_m > hi))
+    t.fail("position_max_m", "a position above the start and the reference's maximum, " + config::format_number(hi) + " m");
+  if (!ref.samples().empty()) {
+    const double start_error = std::abs(ref.samples().front().x1 - s.plant.initial_x1_m);
+    if (start_error > c.tracking_error_max_m)
+      t.fail("tracking_error_max_m",
+             "a bound ≥ |x_r1(0) − plant.initial_x1_m| = " + config::format_number(start_error) +
+                 " m: the reference starts away from the muscle, so every trial would trip tracking-error at once "
+                 "(or start the reference at the initial position)");
+  }
   return c;
 }
 
@@ -146,28 +168,5 @@ DaemonConfig read_daemon_config(const config::Document& doc) {
 }
 
 DaemonConfig load_daemon_config(const std::string& path) { return read_daemon_config(config::Document::load_file(path)); }
-
-std::uint64_t settings_hash(const config::Scenario& s) {
-  // Hashes what the buffers are indexed by and learned against; not the gains, so an
-  // operator may retune p, q, κ and keep the learned memory.
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  auto mix = [&h](const void* p, std::size_t n) {
-    h = persistence::fnv1a64(static_cast<const unsigned char*>(p), n, h);
-  };
-  auto mix_d = [&mix](double v) { const auto b = std::bit_cast<std::uint64_t>(v); mix(&b, sizeof b); };
-  const std::uint64_t n = s.ticks_per_trial();
-  mix(&n, sizeof n);
-  const std::uint32_t kind = persistence::kind_code(s.controller.kind);
-  mix(&kind, sizeof kind);
-  mix_d(s.controller.dt_s);
-  mix_d(s.plant.P0_Pa);
-  mix_d(s.plant.params.mass_kg);
-  const core::ReferenceTrajectory ref = s.sampled_reference();
-  for (const core::RefSample& r : ref.samples()) {
-    mix_d(r.x1);
-    mix_d(r.x2);
-  }
-  return h;
-}
 
 }  // namespace pmilc::daemon

@@ -12,13 +12,14 @@ namespace pmilc::daemon {
 
 namespace fs = std::filesystem;
 
-persistence::StateExpectation expectation(const config::Scenario& s, const core::Controller& law) {
+persistence::StateExpectation expectation(const config::Scenario& s, const core::Controller& law, bool hw_backend) {
   persistence::StateExpectation e;
   e.trial_length = law.memory().trial_length();
   e.channels = law.memory().channels();
   e.dt_s = s.controller.dt_s;
   e.kind = law.kind();
   e.settings_hash = settings_hash(s);
+  e.section_fingerprint = section_fingerprint(s, hw_backend);
   e.bounds = channel_bounds(s, law);
   return e;
 }
@@ -55,6 +56,15 @@ std::vector<persistence::ChannelBound> channel_bounds(const config::Scenario& s,
     b.push_back(std::move(cb));
   }
   return b;
+}
+
+// One clause naming what changed between the file's settings and these (issue 19 item 8).
+std::string what_changed(std::uint32_t file, std::uint32_t now) {
+  if (file == 0)
+    return "written by an older pmilcd whose settings hash covered only N, dt, kind, P0, the load and the reference: "
+           "what else changed cannot be told";
+  const std::string c = changed_sections(file, now);
+  return c.empty() ? "changed: a setting whose 4-bit section digest did not catch it" : "changed: " + c;
 }
 
 std::uint64_t state_file_bytes(const core::Controller& law) {
@@ -101,10 +111,12 @@ void warm_start_model_inverse(const config::Scenario& s, core::Controller& law) 
   }
 }
 
-MemoryStart prepare_memory(const DaemonConfig& cfg, const fs::path& state_dir, bool fresh, core::Controller& law) {
+MemoryStart prepare_memory(const DaemonConfig& cfg, const fs::path& state_dir, bool fresh, core::Controller& law,
+                           bool carry_buffers) {
   MemoryStart m;
   const fs::path file = state_dir / cfg.persistence.file;
-  const persistence::StateExpectation exp = expectation(cfg.scenario, law);
+  persistence::StateExpectation exp = expectation(cfg.scenario, law, cfg.backend == BackendKind::hw);
+  exp.accept_settings_change = carry_buffers;
   persistence::LoadResult r = persistence::load_state(file, exp);
   auto start_fresh = [&](const std::string& why) {
     if (cfg.persistence.warm_start == WarmStart::model_inverse) {
@@ -132,7 +144,10 @@ MemoryStart prepare_memory(const DaemonConfig& cfg, const fs::path& state_dir, b
     m.loaded = true;
     m.learned_trial = static_cast<std::int64_t>(r.state.trial_index);
     m.notes.push_back("pmilcd: resumed from " + file.string() + " (buffers of trial " + std::to_string(m.learned_trial) +
-                      "), next trial " + std::to_string(m.learned_trial + 1));
+                      "), next trial " + std::to_string(m.learned_trial + 1) +
+                      (r.settings_changed ? "; --carry-buffers: carried across a settings change (" +
+                                                what_changed(r.file_section_fingerprint, exp.section_fingerprint) + ")"
+                                          : std::string()));
     return m;
   }
   if (r.error == persistence::LoadError::missing) {
@@ -140,9 +155,13 @@ MemoryStart prepare_memory(const DaemonConfig& cfg, const fs::path& state_dir, b
     return m;
   }
   if (persistence::is_mismatch(r.error)) {
+    const std::string changed = r.error == persistence::LoadError::mismatch_settings_hash
+                                    ? "; " + what_changed(r.file_section_fingerprint, exp.section_fingerprint)
+                                    : std::string();
     if (cfg.persistence.on_mismatch == MismatchPolicy::refuse)
-      throw StartupError("pmilcd: state file refused (written for other settings): " + r.message +
-                         "; start with --fresh or set persistence.on_mismatch = \"ignore\"");
+      throw StartupError("pmilcd: state file refused (written for other settings): " + r.message + changed +
+                         "; start with --fresh, or with --carry-buffers to keep these buffers across a deliberate "
+                         "change, or set persistence.on_mismatch = \"ignore\"");
     const std::string kept = set_aside(file, "mismatch");
     start_fresh("warning: state file ignored (other settings, kept as " + kept + "): " + r.message);
     return m;

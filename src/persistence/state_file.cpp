@@ -21,7 +21,7 @@ static_assert(sizeof(double) == 8);
 
 // Header field offsets [bytes] (see state_file_format.md).
 constexpr std::size_t kOffVersion = 8, kOffHeaderBytes = 12, kOffN = 16, kOffC = 24, kOffDt = 32, kOffKind = 40,
-                      kOffHash = 48, kOffTrial = 56, kOffPayload = 64, kOffChecksum = 72;
+                      kOffSections = 44, kOffHash = 48, kOffTrial = 56, kOffPayload = 64, kOffChecksum = 72;
 
 template <typename T>
 void put(unsigned char* b, std::size_t off, T v) noexcept { std::memcpy(b + off, &v, sizeof v); }
@@ -125,6 +125,7 @@ std::vector<unsigned char> encode_state(const LearningState& s) {
   put<std::uint64_t>(b.data(), kOffC, s.meta.channels);
   put<double>(b.data(), kOffDt, s.meta.dt_s);
   put<std::uint32_t>(b.data(), kOffKind, kind_code(s.meta.kind));
+  put<std::uint32_t>(b.data(), kOffSections, s.meta.section_fingerprint);
   put<std::uint64_t>(b.data(), kOffHash, s.meta.settings_hash);
   put<std::uint64_t>(b.data(), kOffTrial, s.trial_index);
   put<std::uint64_t>(b.data(), kOffPayload, payload);
@@ -208,8 +209,13 @@ LoadResult load_state(const std::filesystem::path& file, const StateExpectation&
     return fail(LoadError::mismatch_kind, file, "written by controller kind code " + std::to_string(kind) + ", configured " +
                                                     std::string(core::to_string(expect.kind)) + " (code " +
                                                     std::to_string(kind_code(expect.kind)) + ")");
-  if (hash != expect.settings_hash)
-    return fail(LoadError::mismatch_settings_hash, file, "settings hash differs (file was learned under other gains/reference/constraints)");
+  const auto sections = get<std::uint32_t>(h, kOffSections);
+  const bool changed = hash != expect.settings_hash || sections != expect.section_fingerprint;
+  if (changed && !expect.accept_settings_change) {
+    LoadResult r = fail(LoadError::mismatch_settings_hash, file, "settings hash differs (learned under other settings)");
+    r.file_section_fingerprint = sections;
+    return r;
+  }
 
   if (const auto trial = get<std::uint64_t>(h, kOffTrial); trial > kMaxTrialIndex)
     return fail(LoadError::bad_trial_index, file, "trial index " + std::to_string(trial) + " exceeds the limit " +
@@ -219,6 +225,8 @@ LoadResult load_state(const std::filesystem::path& file, const StateExpectation&
   LoadResult r;
   r.state.meta = expect;
   r.state.trial_index = get<std::uint64_t>(h, kOffTrial);
+  r.file_section_fingerprint = sections;
+  r.settings_changed = changed;
   r.state.data.resize(static_cast<std::size_t>(n * c));
   if (::lseek(f.fd, static_cast<off_t>(kStateHeaderBytes), SEEK_SET) < 0 ||
       !read_exact(f.fd, reinterpret_cast<unsigned char*>(r.state.data.data()), static_cast<std::size_t>(payload)))

@@ -308,7 +308,70 @@ def case_command_flood():
     print(f"RESULT command_flood: {sent} sent, {total} rejected, {len(rej)} events")
 
 
-CASES = dict(command_flood=case_command_flood, cli_decimal=case_cli_decimal, state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable, signals=case_signals)
+# ------------------------------------------------------------------ item 8: resume under other settings
+def case_resume_settings():
+    d = fresh_dir(WORK, "resume_settings")
+    base = write_config(d)
+    state = os.path.join(d, "state")
+    f = os.path.join(state, "learning.state")
+    rc, out, err = run(base, state, ["--trials", "2", "--quiet"])
+    check(rc == 0 and state_reader.load(f)["trial"] == 2, f"learned 2 trials ({rc}: {err.strip()})")
+    before = open(f, "rb").read()
+    changes = {
+        "valve": ("lag_s = 0.0                 #", "lag_s = 0.01                #"),
+        "sensor": ("noise_std_m = 0.0           #", "noise_std_m = 1e-5          #"),
+        "estimator": ('kind = "plant-state"        #', 'kind = "finite-difference"  #'),
+        "controller": ("gamma = 6e6                 #", "gamma = 5e6                 #"),
+        "constraints": ("ks2 = 0.18                  #", "ks2 = 0.2                   #"),
+        "plant": ("load_weight_N = 49.0        #", "load_weight_N = 60.0        #"),
+    }
+    for section, edit in changes.items():
+        sub = fresh_dir(d, "cfg_" + section)
+        cfg = write_config(sub, [edit])
+        rc, out, err = run(cfg, state, ["--trials", "1", "--quiet"])
+        lines = err.strip().splitlines()
+        check(rc == 2 and len(lines) == 1 and f"changed: {section}" in lines[0] and "--carry-buffers" in lines[0],
+              f"{section} changed: refused, exit 2, one line naming it and the flag ({rc}: {lines})")
+        check(open(f, "rb").read() == before, f"{section}: the file is untouched")
+    # Not what the buffers depend on: the supervisor's margins, the noise seed → resumes.
+    cfg = write_config(fresh_dir(d, "cfg_supervisor"), [("margin1_m = 0.002", "margin1_m = 0.003"),
+                                                         ("seed = 1                    #", "seed = 7                    #")])
+    rc, out, err = run(cfg, state, ["--trials", "1", "--quiet"])
+    check(rc == 0 and "resumed from" in err and "carried" not in err, f"supervisor margin / seed changed: resumes ({rc}: {err.strip()})")
+    # The deliberate change: --carry-buffers keeps the buffers, says what changed; the new file then matches.
+    cfg = os.path.join(d, "cfg_valve", "config.toml")
+    rc, out, err = run(cfg, state, ["--trials", "1", "--quiet", "--carry-buffers"])
+    check(rc == 0 and "carried across a settings change (changed: valve)" in err and "next trial 4" in err,
+          f"--carry-buffers: resumed at trial 4, naming the valve ({rc}: {err.strip()})")
+    rc, out, err = run(cfg, state, ["--trials", "1", "--quiet"])
+    check(rc == 0 and "resumed from" in err and "next trial 5" in err, f"then it resumes without the flag ({rc}: {err.strip()})")
+    print("RESULT resume_settings: valve/sensor/estimator/gains/constraints/plant changes refused by name; carry works")
+
+
+# ------------------------------------------------------------------ item 13: configs that cannot run
+def case_config_cannot_run():
+    d = fresh_dir(WORK, "config_cannot_run")
+    default = os.path.join(SRC, "..", "..", "configs", "default.toml")  # the product rcilc ([controller.sampled])
+    cases = [
+        ("q_sigma_s 1e-150", default, [("q_sigma_s = 0.05 ", "q_sigma_s = 1e-150 ")], "q_sigma_s"),
+        ("position_min_m > 0", SHORT, [("position_min_m = -0.1", "position_min_m = 0.001")], "position_min_m"),
+        ("position_max_m below the reference", SHORT, [("position_max_m = 0.1", "position_max_m = 0.005")], "position_max_m"),
+        ("reference away from the start", SHORT, [("initial_x1_m = 0.0 ", "initial_x1_m = 0.03 ")], "tracking_error_max_m"),
+        ("ks1 = 1e300", SHORT, [("ks1 = 0.05 ", "ks1 = 1e300 ")], "ks1"),
+        ("ks2 = 1e300", SHORT, [("ks2 = 0.18 ", "ks2 = 1e300 ")], "ks2"),
+    ]
+    for name, base, edits, key in cases:
+        sub = fresh_dir(d, re.sub(r"\W+", "_", name))
+        cfg = write_config(sub, edits, base=base)
+        state = os.path.join(sub, "state")
+        rc, out, err = run(cfg, state, ["--trials", "1", "--quiet"])
+        lines = err.strip().splitlines()
+        check(rc == 2 and len(lines) == 1 and key in lines[0] and not os.path.exists(state),
+              f"{name}: exit 2, one line naming {key}, nothing created ({rc}: {lines})")
+    print(f"RESULT config_cannot_run: {len(cases)} configs that would trip or go NaN at once refused by validation")
+
+
+CASES = dict(config_cannot_run=case_config_cannot_run, resume_settings=case_resume_settings, command_flood=case_command_flood, cli_decimal=case_cli_decimal, state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable, signals=case_signals)
 if __name__ == "__main__":
     if CASE not in CASES:
         fail(f"unknown case {CASE}; known: {sorted(CASES)}")

@@ -25,6 +25,7 @@ struct RunOptions {
   std::optional<std::string> state_dir;
   std::optional<std::string> lcm_url;
   bool fresh = false;
+  bool carry_buffers = false;           // resume from buffers learned under other settings (same N, dt, kind)
   bool realtime = false;
   std::optional<int> cpu;
   std::optional<int> priority;

@@ -11,6 +11,7 @@
 #include "pmilc/hw/hw_settings.hpp"
 #include "pmilc/runtime/realtime.hpp"
 #include "pmilc/supervisor/supervisor.hpp"
+#include "pmilc/daemon/settings_hash.hpp"
 
 namespace pmilc::daemon {
 
@@ -73,9 +74,5 @@ struct DaemonConfig {
 // Empty if this config can drive the hardware backend, else one line saying why not:
 // an estimator (the rig has no true state), stale_after_s ≥ max_sample_age_s.
 [[nodiscard]] std::string hw_backend_problem(const DaemonConfig& c);
-
-// FNV-1a hash of the settings that give learned buffers their meaning (N, dt, kind,
-// reference samples, gains, P0): a state file with another hash is a mismatch.
-[[nodiscard]] std::uint64_t settings_hash(const config::Scenario& s);
 
 }  // namespace pmilc::daemon

@@ -30,7 +30,8 @@ struct MemoryStart {
   bool warm_started = false;
 };
 
-[[nodiscard]] persistence::StateExpectation expectation(const config::Scenario& s, const core::Controller& law);
+[[nodiscard]] persistence::StateExpectation expectation(const config::Scenario& s, const core::Controller& law,
+                                                       bool hw_backend);
 // Per channel of the law, the largest |value| a learned trial can store under this config.
 [[nodiscard]] std::vector<persistence::ChannelBound> channel_bounds(const config::Scenario& s,
                                                                     const core::Controller& law);
@@ -39,8 +40,10 @@ struct MemoryStart {
 [[nodiscard]] std::uint64_t state_file_bytes(const core::Controller& law);
 
 // Prepares law.memory() before the loop starts. Throws StartupError on refusal.
+// carry_buffers (--carry-buffers): a file written under other settings of the same N, C, dt
+// and kind is loaded anyway (the operator's deliberate change), with a note naming what changed.
 [[nodiscard]] MemoryStart prepare_memory(const DaemonConfig& cfg, const std::filesystem::path& state_dir, bool fresh,
-                                         core::Controller& law);
+                                         core::Controller& law, bool carry_buffers = false);
 
 // u_ilc of the nominal model's exact inverse along the reference: P_k − P0 of (1)/(44)
 // with the configured load, friction ignored, clamped to ±ū_ilc (18). Into the

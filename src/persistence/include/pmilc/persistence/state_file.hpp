@@ -44,6 +44,12 @@ struct StateExpectation {
   core::ControllerKind kind = core::ControllerKind::rcilc;
   std::uint64_t settings_hash = 0;  // caller's hash of the settings that give the buffers meaning
   std::vector<ChannelBound> bounds;  // per channel, checked at load; empty: finiteness only
+  // Per-section digests of the settings (header offset 44; 0 in files written before them): a
+  // difference is a mismatch too, and names the sections that changed (daemon/settings_hash.hpp).
+  std::uint32_t section_fingerprint = 0;
+  // Load buffers written under other settings (same N, C, dt, kind) anyway: the operator's
+  // deliberate change (pmilcd --carry-buffers). Bounds are still checked.
+  bool accept_settings_change = false;
 };
 
 struct LearningState {
@@ -87,6 +93,8 @@ struct LoadResult {
   LoadError error = LoadError::none;
   std::string message;  // one line naming the file and what is wrong; empty when ok
   LearningState state;  // valid only when error == none
+  std::uint32_t file_section_fingerprint = 0;  // the file's, once its checksum passed
+  bool settings_changed = false;  // loaded with accept_settings_change although the settings differ
   [[nodiscard]] bool ok() const noexcept { return error == LoadError::none; }
 };
 
