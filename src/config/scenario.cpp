@@ -280,6 +280,13 @@ Scenario read_scenario(const Document& doc) {
     ctl_t.fail("dt_s", "a tick period that divides reference.T_s = " + format_number(s.reference.T_s) +
                            " s exactly (N·dt = T)");
   }
+  // Issue 19 item 9: every buffer, the state file, the learning schedule and replay scale with N;
+  // T = 3600 s at dt = 1e-4 s meant an 864 MB state file and minutes of set-up. Bound it up front.
+  if (const std::size_t n = s.ticks_per_trial(); n > kMaxTicksPerTrial)
+    ctl_t.fail("dt_s", "N = T/dt = " + std::to_string(n) + " ticks per trial is above the limit of " +
+                           std::to_string(kMaxTicksPerTrial) + " (≈ " +
+                           std::to_string(kMaxTicksPerTrial * 3 * 8 / 1000000) +
+                           " MB per state file at 3 channels): shorten reference.T_s or raise dt_s");
   core::ReferenceTrajectory ref;
   try {
     ref = s.sampled_reference();

@@ -359,12 +359,16 @@ def case_config_cannot_run():
         ("reference away from the start", SHORT, [("initial_x1_m = 0.0 ", "initial_x1_m = 0.03 ")], "tracking_error_max_m"),
         ("ks1 = 1e300", SHORT, [("ks1 = 0.05 ", "ks1 = 1e300 ")], "ks1"),
         ("ks2 = 1e300", SHORT, [("ks2 = 0.18 ", "ks2 = 1e300 ")], "ks2"),
+        # item 9: N = 3600 s / 1e-4 s = 3.6e7 ticks (an 864 MB state file): refused up front
+        ("N = 3.6e7", SHORT, [("T_s = 0.5 ", "T_s = 3600.0 "), ("dt_s = 0.001 ", "dt_s = 0.0001 ")], "ticks per trial"),
     ]
     for name, base, edits, key in cases:
         sub = fresh_dir(d, re.sub(r"\W+", "_", name))
         cfg = write_config(sub, edits, base=base)
         state = os.path.join(sub, "state")
-        rc, out, err = run(cfg, state, ["--trials", "1", "--quiet"])
+        t0 = time.monotonic()
+        rc, out, err = run(cfg, state, ["--trials", "1", "--quiet"], timeout=10)
+        check(time.monotonic() - t0 < 5, f"{name}: answered within 5 s")
         lines = err.strip().splitlines()
         check(rc == 2 and len(lines) == 1 and key in lines[0] and not os.path.exists(state),
               f"{name}: exit 2, one line naming {key}, nothing created ({rc}: {lines})")

@@ -16,6 +16,10 @@
 
 namespace pmilc::config {
 
+// Upper bound on N = T/dt (issue 19 item 9): 10 minutes of 1 kHz trial, 14.4 MB of buffers at
+// 3 channels; the rcilc set-up (kv*, γ*, Q rows) is linear in N.
+inline constexpr std::size_t kMaxTicksPerTrial = 600'000;
+
 enum class PlantModel { physical, reduced };
 
 struct PlantSection {
