@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
                "trial after trial; publishes LCM telemetry; persists the learned buffers. Stops on SIGINT/SIGTERM\n"
                "(safe pressure, buffers saved, summary line, exit 0) or after --trials N."};
   pmilc::daemon::RunOptions o;
-  std::string backend, state_dir, url;
+  std::string backend, state_dir, url, link;
   long long trials = -1;
   int cpu = -2, priority = -1;
   app.add_option("--config", o.config_path, "daemon TOML file (configs/default.toml)")->required();
@@ -47,6 +47,9 @@ int main(int argc, char** argv) {
   CLI::Option* state_dir_opt =
       app.add_option("--state-dir", state_dir, "directory of the state file (overrides persistence.dir)");
   app.add_option("--lcm-url", url, "LCM URL (overrides telemetry.url), e.g. udpm://239.255.76.67:7667?ttl=0");
+  app.add_option("--link", link,
+                 "hw backend on this link (overrides backend.hw.link, implies --backend hw): "
+                 "unix:/path (pmilc-rig), socketcan:IF or lcm");
   app.add_flag("--fresh", o.fresh, "ignore any state file and learn from zero (a corrupted one is kept as *.corrupt-<time>)");
   app.add_flag("--carry-buffers", o.carry_buffers,
                "resume from a state file learned under other settings (same N, dt, controller kind): a deliberate "
@@ -61,6 +64,7 @@ int main(int argc, char** argv) {
   if (trials >= 0) o.trials = trials;
   if (state_dir_opt->count() > 0) o.state_dir = state_dir;  // "" is refused, never "the config's dir"
   if (!url.empty()) o.lcm_url = url;
+  if (app.count("--link") > 0) o.link = link;  // an empty spec is refused by the daemon (exit 2)
   if (cpu != -2) o.cpu = cpu;
   if (priority != -1) o.priority = priority;
 

@@ -49,20 +49,22 @@ std::array<std::uint64_t, kSections.size()> section_hashes(const config::Scenari
   ctl.i(persistence::kind_code(c.kind));
   ctl.d(c.dt_s);
   ctl.i(static_cast<std::int64_t>(s.ticks_per_trial()));
+  const config::BarrierGains& bg = c.barrier;  // both RCILC laws read the barrier (15)
   const config::RcilcGains& g = c.rcilc;
   switch (c.kind) {
-    case core::ControllerKind::rcilc: {
+    case core::ControllerKind::rcilc_sampled: {
       const config::SampledRcilcGains& q = c.sampled;
       for (double v : {q.kappa2, q.position_ratio, q.beta, q.boundary_layer_mps, q.gain_margin, q.learning_gain,
-                       q.q_sigma_s, q.model_valve_lag_s, q.learning_gain_window_s, q.switch_guard_s})
+                       q.q_sigma_s, q.model_valve_lag_s, q.learning_gain_window_s, q.switch_guard_s, bg.kb1_m,
+                       bg.kb2_mps, bg.kappa1})
         ctl.d(v);
       ctl.i(q.lead_ticks);
       ctl.i(q.warm_start ? 1 : 0);
       ctl.i(q.q_grid_ticks);
-      [[fallthrough]];  // the product law also reads kb1/kb2 (barrier margins) from [controller.rcilc]
+      break;
     }
     case core::ControllerKind::rcilc_paper:
-      for (double v : {g.kb1_m, g.kb2_mps, g.kappa1, g.kappa2, g.p, g.q, g.alpha, g.beta, g.g_min, g.u_ilc_bar_Pa,
+      for (double v : {bg.kb1_m, bg.kb2_mps, bg.kappa1, g.kappa2, g.p, g.q, g.alpha, g.beta, g.g_min, g.u_ilc_bar_Pa,
                        g.theta_bar1, g.theta_bar2})
         ctl.d(v);
       break;
