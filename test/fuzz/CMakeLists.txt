@@ -69,7 +69,8 @@ endforeach()
 
 foreach(exe fuzz_daemon_config fuzz_replay_daemon_config)
   if(TARGET ${exe})
-    target_sources(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon/daemon_config.cpp)
+    target_sources(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon/daemon_config.cpp
+                                  ${PROJECT_SOURCE_DIR}/src/daemon/settings_hash.cpp)
     target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon/include)
   endif()
 endforeach()
