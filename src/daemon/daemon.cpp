@@ -170,7 +170,10 @@ int run(const RunOptions& o) {
     for (const std::string& f : r.refusals)
       std::fprintf(o.err, "pmilcd: realtime refused: I/O threads (realtime.io_priority): %s%s\n", f.c_str(),
                    r.ok ? "; they run SCHED_OTHER" : " (realtime.policy = \"enforce\", stopping, nothing was driven)");
-    if (!r.ok) return 3;
+    if (!r.ok) {
+      state_lock.release_and_remove_if_created_empty();  // a refused start leaves no directory it made
+      return 3;
+    }
   }
 
   std::string err;
