@@ -122,17 +122,11 @@ garbage_sent = [0]
 def spray(done: threading.Event):
     msgs, pub, i = garbage_messages(), lcm.LCM(URL), 0
     time.sleep(0.3)
-    t0 = time.monotonic()
     while not done.is_set():
-        # One per 3 ms on an absolute schedule: a starved sprayer catches up (under stress-ng a sleep-paced
-        # one sent 185 in the run, and "sent > 300" failed on the host's pace; issue 17).
-        # At most 5 per wake: a longer burst would crowd the real SENSOR stream out of liblcm's queue.
-        due = min(int((time.monotonic() - t0) / 0.003) + 1, i + 5)
-        while i < due and not done.is_set():
-            ch, data = msgs[i % len(msgs)]
-            pub.publish(ch, data)
-            garbage_sent[0] += 1
-            i += 1
+        ch, data = msgs[i % len(msgs)]
+        pub.publish(ch, data)
+        garbage_sent[0] += 1
+        i += 1
         time.sleep(0.003)
 
 
@@ -287,7 +281,12 @@ else:
 if CASE == "lcm_garbage":
     sent, le = garbage_sent[0], counters.get("link_errors", -1)
     # Every garbage message is one link error; UDP on the namespace's loopback may lose a few (≤ 5 %).
-    check(sent > 300 and 0.95 * sent <= le <= sent, f"link_errors {le} for {sent} garbage messages")
+    # How many the sprayer (one per 3 ms, SCHED_OTHER) got out is the host's pace: > 300 idle, 185 under
+    # stress-ng (issue 17; a catch-up schedule instead overflowed liblcm's 30-message queue in the daemon).
+    # The claim needs every garbage message sent at least once.
+    kinds = len(garbage_messages())
+    check(sent >= kinds and 0.95 * sent <= le <= sent,
+          f"link_errors {le} for {sent} garbage messages (each of the {kinds} at least once)")
     check(counters.get("sequence_gap", -1) <= 5, f"the real stream kept its sequence ({counters.get('sequence_gap')} gaps)")
     from pmilc_io import pmilc_io_setpoint_t
     late = [pmilc_io_setpoint_t.decode(x) for x in raw["PMILC_IO_SETPOINT"][-50:]]
