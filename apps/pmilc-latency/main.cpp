@@ -15,6 +15,7 @@
 #include <fstream>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -22,6 +23,7 @@
 #include "cli_parse.hpp"
 #include "pmilc/daemon/control_loop.hpp"
 #include "pmilc/daemon/daemon_config.hpp"
+#include "pmilc/daemon/loop_setup.hpp"
 #include "pmilc/sim/sim_backend.hpp"
 #include "pmilc/laws/factory.hpp"
 #include "pmilc/study/sim_settings.hpp"
@@ -92,35 +94,171 @@ void json_stats(std::FILE* f, const char* name, const Stats& s) {
                static_cast<long long>(s.p999), static_cast<long long>(s.max));
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"pmilc-latency: the daemon's RT loop on the sim backend for a given time; prints wake-up lateness,\n"
-               "compute time, overruns, CPU use and resident size."};
+struct Options {
   std::string config_path = "configs/default.toml", controller, lcm_url, json_path, dump_path;
   double duration_s = 10.0;
   int priority = 0, cpu = -1;
   bool mlock = false, no_telemetry = false, subscriber = false, quiet_hist = false, dma_zero = false;
-  app.add_option("--config", config_path, "daemon config (TOML), default configs/default.toml");
-  app.add_option("--controller", controller, "override controller.kind")
-      ->check(CLI::IsMember({"rcilc", "rcilc-paper", "pd-ilc", "inverse-ilc", "noilc"}));
-  app.add_option("--duration", duration_s, "seconds to run (default 10)")->check(CLI::Range(0.1, 86400.0));
-  app.add_option("--priority", priority, "SCHED_FIFO priority 1..90 for the loop thread (0: normal scheduling)")
-      ->check(CLI::Range(0, 90));
-  app.add_option("--cpu", cpu, "pin the loop thread to this CPU (-1: no pinning)");
-  app.add_flag("--mlock", mlock, "mlockall(MCL_CURRENT|MCL_FUTURE)");
-  app.add_flag("--cpu-dma-latency-zero", dma_zero,
-               "hold /dev/cpu_dma_latency at 0 while running (no deep C-states; what cyclictest does by default)");
-  app.add_option("--lcm-url", lcm_url, "telemetry LCM URL (default: [telemetry] url of the config)");
-  app.add_flag("--no-telemetry", no_telemetry, "do not publish per-tick telemetry");
-  app.add_flag("--subscriber", subscriber, "attach a PMILC_STATE subscriber (own LCM instance, own thread)");
-  app.add_option("--json", json_path, "write the figures as JSON to FILE");
-  app.add_option("--dump", dump_path, "write every kept tick's lateness_ns,compute_ns to FILE (CSV)");
-  app.add_flag("--no-histogram", quiet_hist, "print the figures only");
-  if (const auto rc = pmilc::apps::parse_cli(app, argc, argv, "pmilc-latency")) return *rc;
+};
 
+// Parses the command line; a return value is the exit code (help, or a bad flag).
+std::optional<int> parse_options(int argc, char** argv, Options& o) {
+  CLI::App app{"pmilc-latency: the daemon's RT loop on the sim backend for a given time; prints wake-up lateness,\n"
+               "compute time, overruns, CPU use and resident size."};
+  app.add_option("--config", o.config_path, "daemon config (TOML), default configs/default.toml");
+  app.add_option("--controller", o.controller, "override controller.kind")
+      ->check(CLI::IsMember({"rcilc", "rcilc-paper", "pd-ilc", "inverse-ilc", "noilc"}));
+  app.add_option("--duration", o.duration_s, "seconds to run (default 10)")->check(CLI::Range(0.1, 86400.0));
+  app.add_option("--priority", o.priority, "SCHED_FIFO priority 1..90 for the loop thread (0: normal scheduling)")
+      ->check(CLI::Range(0, 90));
+  app.add_option("--cpu", o.cpu, "pin the loop thread to this CPU (-1: no pinning)");
+  app.add_flag("--mlock", o.mlock, "mlockall(MCL_CURRENT|MCL_FUTURE)");
+  app.add_flag("--cpu-dma-latency-zero", o.dma_zero,
+               "hold /dev/cpu_dma_latency at 0 while running (no deep C-states; what cyclictest does by default)");
+  app.add_option("--lcm-url", o.lcm_url, "telemetry LCM URL (default: [telemetry] url of the config)");
+  app.add_flag("--no-telemetry", o.no_telemetry, "do not publish per-tick telemetry");
+  app.add_flag("--subscriber", o.subscriber, "attach a PMILC_STATE subscriber (own LCM instance, own thread)");
+  app.add_option("--json", o.json_path, "write the figures as JSON to FILE");
+  app.add_option("--dump", o.dump_path, "write every kept tick's lateness_ns,compute_ns to FILE (CSV)");
+  app.add_flag("--no-histogram", o.quiet_hist, "print the figures only");
+  return pmilc::apps::parse_cli(app, argc, argv, "pmilc-latency");
+}
+
+// The PMILC_STATE subscriber: its own LCM instance (own socket), handling in its own thread.
+struct Subscriber {
+  std::atomic<bool> run{true};
+  std::atomic<std::uint64_t> received{0};
+  std::unique_ptr<lcm::LCM> lcm;
+  std::thread thread;
+  bool start(const std::string& url, const std::string& channel) {
+    lcm = std::make_unique<lcm::LCM>(url);
+    if (!lcm->good()) return false;
+    lcm->subscribeFunction(channel,
+                           +[](const lcm::ReceiveBuffer*, const std::string&, std::atomic<std::uint64_t>* n) {
+                             n->fetch_add(1, std::memory_order_relaxed);
+                           },
+                           &received);
+    thread = std::thread([this] {
+      while (run.load(std::memory_order_relaxed)) (void)lcm->handleTimeout(50);
+    });
+    return true;
+  }
+  void stop() {
+    run.store(false);
+    if (thread.joinable()) thread.join();
+  }
+};
+
+struct RssPoint {
+  double t_s;
+  long kB;
+};
+
+// Main thread while the loop runs: drain trial summaries (as the daemon's worker would), print trip
+// events, sample the resident size at the checkpoints; returns the RSS points.
+std::vector<RssPoint> watch(pmilc::daemon::ControlLoop& loop, double duration_s,
+                            std::chrono::steady_clock::time_point wall0) {
+  std::vector<RssPoint> rss;
+  const double checkpoints[] = {10, 60, 120, 300, 600, 1200, 1800, 3600};
+  std::size_t next_cp = 0;
+  pmilc::daemon::TrialStats ts;
+  pmilc::daemon::EventSlot* ev = nullptr;
+  while (true) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    while (loop.pop_trial(ts)) {
+    }
+    // Trip events (the daemon's worker logs them): one line each, so a trip in a long run says why.
+    while (loop.pop_event(ev)) {
+      std::printf("trip: trial %lld, k %d, reason %s, %.1f s into the run\n", static_cast<long long>(ev->trial), ev->k,
+                  std::string(pmilc::supervisor::to_string(static_cast<pmilc::supervisor::TripReason>(ev->reason))).c_str(),
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+      loop.release_event(ev);
+    }
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    while (next_cp < std::size(checkpoints) && t >= checkpoints[next_cp] && checkpoints[next_cp] < duration_s) {
+      rss.push_back({checkpoints[next_cp], rss_kB()});
+      ++next_cp;
+    }
+    if (t >= duration_s || loop.finished()) break;
+  }
+  rss.push_back({std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(), rss_kB()});
+  return rss;
+}
+
+// What the run measured, for the report and the JSON.
+struct Figures {
+  std::vector<std::int64_t> lat, comp;
+  Stats L, C;
+  double wall = 0.0, cpu_used = 0.0, rt_cpu = 0.0, rt_span = 0.0;
+  std::vector<RssPoint> rss;
+  std::uint64_t published = 0, dropped = 0, received = 0;
+};
+
+void print_report(const Options& o, const pmilc::daemon::ControlLoop& loop, const Figures& f, bool telemetry) {
+  std::printf("ticks %llu (%zu kept), trials %lld, overruns %llu, trips %llu, wall %.2f s\n",
+              static_cast<unsigned long long>(loop.ticks()), f.lat.size(), static_cast<long long>(loop.trials_done()),
+              static_cast<unsigned long long>(loop.overruns()), static_cast<unsigned long long>(loop.trip_count()), f.wall);
+  print_stats("wake-up lateness", f.L);
+  const auto& rl = loop.run_lateness();
+  std::printf("%-22s p50 %8.2f  p99 %8.2f  p99.9 %8.2f  max %8.2f  [us] (loop's own histogram, 1 us bins)\n", "  cross-check",
+              1e-3 * double(rl.p50()), 1e-3 * double(rl.p99()), 1e-3 * double(rl.p999()), 1e-3 * double(rl.max()));
+  print_stats("compute (wake->end)", f.C);
+  std::printf("CPU (user+sys): process %.4f s per s of loop (all threads); RT thread %.4f s per s\n", f.cpu_used / f.wall,
+              f.rt_span > 0 ? f.rt_cpu / f.rt_span : 0.0);
+  if (telemetry)
+    std::printf("telemetry: %llu states published, %llu dropped; subscriber received %llu\n",
+                static_cast<unsigned long long>(f.published), static_cast<unsigned long long>(f.dropped),
+                static_cast<unsigned long long>(f.received));
+  std::printf("resident size:");
+  for (const auto& p : f.rss) std::printf("  %.0f s: %ld kB", p.t_s, p.kB);
+  std::printf("\n");
+  if (!o.quiet_hist) {
+    print_histogram("wake-up lateness", f.lat, 5000, 200000);
+    print_histogram("compute", f.comp, 500, 50000);
+  }
+}
+
+bool write_dump(const std::string& path, const Figures& f) {
+  std::FILE* out = std::fopen(path.c_str(), "w");
+  if (!out) return false;
+  std::fputs("lateness_ns,compute_ns\n", out);
+  for (std::size_t i = 0; i < f.lat.size(); ++i)
+    std::fprintf(out, "%lld,%lld\n", static_cast<long long>(f.lat[i]), static_cast<long long>(f.comp[i]));
+  std::fclose(out);
+  return true;
+}
+
+bool write_json(const std::string& path, const Options& o, const std::string& law, std::int64_t period_ns,
+                const pmilc::daemon::ControlLoop& loop, const Figures& f, bool telemetry, bool subscriber) {
+  std::FILE* out = std::fopen(path.c_str(), "w");
+  if (!out) return false;
+  std::fprintf(out, "{\"benchmark\": \"pmilc-latency\", \"law\": \"%s\", \"period_ns\": %lld, \"duration_s\": %.3f, \"priority\": %d, "
+                    "\"mlock\": %s, \"cpu_dma_latency_zero\": %s, \"telemetry\": %s, \"subscriber\": %s, \"ticks\": %llu, "
+                    "\"kept\": %zu, \"trials\": %lld, \"overruns\": %llu, \"trips\": %llu, ",
+               law.c_str(), static_cast<long long>(period_ns), f.wall, o.priority, o.mlock ? "true" : "false",
+               o.dma_zero ? "true" : "false", telemetry ? "true" : "false", subscriber ? "true" : "false",
+               static_cast<unsigned long long>(loop.ticks()), f.lat.size(), static_cast<long long>(loop.trials_done()),
+               static_cast<unsigned long long>(loop.overruns()), static_cast<unsigned long long>(loop.trip_count()));
+  json_stats(out, "lateness", f.L);
+  std::fputs(", ", out);
+  json_stats(out, "compute", f.C);
+  std::fprintf(out, ", \"cpu_per_s\": %.6f, \"rt_thread_cpu_per_s\": %.6f, \"published\": %llu, \"dropped\": %llu, "
+                    "\"received\": %llu, \"rss_kB\": [",
+               f.cpu_used / f.wall, f.rt_span > 0 ? f.rt_cpu / f.rt_span : 0.0, static_cast<unsigned long long>(f.published),
+               static_cast<unsigned long long>(f.dropped), static_cast<unsigned long long>(f.received));
+  for (std::size_t i = 0; i < f.rss.size(); ++i) std::fprintf(out, "%s[%.1f, %ld]", i ? ", " : "", f.rss[i].t_s, f.rss[i].kB);
+  std::fputs("]}\n", out);
+  std::fclose(out);
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  if (const auto rc = parse_options(argc, argv, o)) return *rc;
   // PM QoS request: stays in force while the fd is open (closed at exit).
-  if (dma_zero) {
+  if (o.dma_zero) {
     const int fd = open("/dev/cpu_dma_latency", O_WRONLY);
     const std::int32_t zero = 0;
     if (fd < 0 || write(fd, &zero, sizeof zero) != static_cast<ssize_t>(sizeof zero)) {
@@ -130,19 +268,24 @@ int main(int argc, char** argv) {
   }
   pmilc::daemon::DaemonConfig cfg;
   std::unique_ptr<pmilc::core::Controller> law;
-  std::unique_ptr<pmilc::core::VelocityEstimator> est;
   try {
-    cfg = pmilc::daemon::load_daemon_config(config_path);
+    cfg = pmilc::daemon::load_daemon_config(o.config_path);
     for (const std::string& n : cfg.scenario.notices) std::fprintf(stderr, "%s\n", n.c_str());
-    if (!controller.empty()) cfg.scenario.controller.kind = pmilc::config::parse_controller_kind(controller);
+    if (!o.controller.empty()) cfg.scenario.controller.kind = pmilc::config::parse_controller_kind(o.controller);
     law = pmilc::laws::make_controller(cfg.scenario);
-    est = pmilc::laws::make_estimator(cfg.scenario);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "pmilc-latency: %s\n", e.what());
     return 2;
   }
   const pmilc::config::Scenario& s = cfg.scenario;
   pmilc::sim::SimBackend sim(pmilc::study::make_sim_settings(s));
+  std::unique_ptr<pmilc::core::VelocityEstimator> est;
+  try {
+    est = pmilc::laws::make_estimator(s, &sim);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "pmilc-latency: %s\n", e.what());
+    return 2;
+  }
   pmilc::latency::TimedBackend backend(sim);
   std::string err;
   if (!backend.configure(&err) || !backend.activate(&err)) {
@@ -152,8 +295,8 @@ int main(int argc, char** argv) {
   pmilc::supervisor::Supervisor sup(cfg.supervisor);
 
   std::unique_ptr<pmilc::telemetry::Publisher> pub;
-  const std::string url = lcm_url.empty() ? cfg.telemetry.url : lcm_url;
-  if (!no_telemetry) {
+  const std::string url = o.lcm_url.empty() ? cfg.telemetry.url : o.lcm_url;
+  if (!o.no_telemetry) {
     try {
       pmilc::telemetry::PublisherConfig pc;
       pc.url = url;
@@ -167,58 +310,34 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  // Subscriber: its own LCM instance (own socket), handling in its own thread.
-  std::atomic<bool> sub_run{true};
-  std::atomic<std::uint64_t> received{0};
-  std::thread sub_thread;
-  std::unique_ptr<lcm::LCM> sub_lcm;
-  if (subscriber && pub) {
-    sub_lcm = std::make_unique<lcm::LCM>(url);
-    if (!sub_lcm->good()) {
-      std::fprintf(stderr, "pmilc-latency: subscriber: cannot open %s\n", url.c_str());
-      return 2;
-    }
-    sub_lcm->subscribeFunction(cfg.telemetry.channel_prefix + "STATE",
-                               +[](const lcm::ReceiveBuffer*, const std::string&, std::atomic<std::uint64_t>* n) {
-                                 n->fetch_add(1, std::memory_order_relaxed);
-                               },
-                               &received);
-    sub_thread = std::thread([&] {
-      while (sub_run.load(std::memory_order_relaxed)) (void)sub_lcm->handleTimeout(50);
-    });
+  Subscriber sub;
+  const bool subscribed = o.subscriber && pub;
+  if (subscribed && !sub.start(url, cfg.telemetry.channel_prefix + "STATE")) {
+    std::fprintf(stderr, "pmilc-latency: subscriber: cannot open %s\n", url.c_str());
+    return 2;
   }
 
   const std::int64_t period_ns = s.period_ns();
-  const auto capacity = static_cast<std::size_t>(duration_s * 1e9 / static_cast<double>(period_ns)) + 1000;
+  const auto capacity = static_cast<std::size_t>(o.duration_s * 1e9 / static_cast<double>(period_ns)) + 1000;
   pmilc::latency::TickSamples samples(capacity, period_ns, &backend);
-
-  pmilc::daemon::LoopSetup ls;
-  ls.backend = &backend;
-  ls.law = law.get();
-  ls.estimator = est.get();
-  ls.truth = &sim;
-  ls.supervisor = &sup;
-  ls.publisher = pub.get();
-  ls.reference = s.sampled_reference();
-  ls.p0_Pa = s.plant.P0_Pa;
-  ls.period_ns = period_ns;
-  ls.ks1_m = s.constraints.ks1_m;
-  ls.ks2_mps = s.constraints.ks2_mps;
-  ls.kb1_m = s.controller.barrier.kb1_m;
-  ls.kb2_mps = s.controller.barrier.kb2_mps;
-  ls.kappa1 = s.controller.barrier.kappa1;
-  ls.realtime_requested = priority > 0 || cpu >= 0 || mlock;
-  ls.realtime.lock_memory = mlock;
-  ls.realtime.priority = priority;
-  ls.realtime.cpu = cpu;
+  // The daemon's own set-up of the loop (sim backend: one estimator period per tick), then this tool's
+  // realtime flags and its timing probe; no trial limit (it runs for --duration).
+  pmilc::daemon::LoopSetup ls =
+      pmilc::daemon::make_loop_setup(cfg, pmilc::daemon::LoopParts{&backend, law.get(), est.get(), &sup, pub.get(), true});
+  ls.max_trials = 0;
+  ls.realtime_requested = o.priority > 0 || o.cpu >= 0 || o.mlock;
+  ls.realtime.lock_memory = o.mlock;
+  ls.realtime.priority = o.priority;
+  ls.realtime.cpu = o.cpu;
   ls.realtime.policy = pmilc::runtime::RealtimePolicy::enforce;
+  ls.realtime.cpu_dma_latency_zero = false;  // --cpu-dma-latency-zero holds it here, for the whole process
   ls.probe = &pmilc::latency::probe;
   ls.probe_ctx = &samples;
 
+  const std::string law_name(pmilc::core::to_string(s.controller.kind));
   std::printf("pmilc-latency: %s, law %s, period %.0f us, %.1f s, priority %d, cpu %d, mlock %s, cpu_dma_latency %s, telemetry %s%s\n",
-              config_path.c_str(), std::string(pmilc::core::to_string(s.controller.kind)).c_str(), 1e-3 * double(period_ns),
-              duration_s, priority, cpu, mlock ? "on" : "off", dma_zero ? "0" : "default", pub ? url.c_str() : "off",
-              sub_lcm ? " + subscriber" : "");
+              o.config_path.c_str(), law_name.c_str(), 1e-3 * double(period_ns), o.duration_s, o.priority, o.cpu,
+              o.mlock ? "on" : "off", o.dma_zero ? "0" : "default", pub ? url.c_str() : "off", subscribed ? " + subscriber" : "");
   std::unique_ptr<pmilc::daemon::ControlLoop> loop;
   try {
     loop = std::make_unique<pmilc::daemon::ControlLoop>(std::move(ls));
@@ -226,109 +345,39 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "pmilc-latency: %s\n", e.what());
     return 2;
   }
+  Figures f;
   const double cpu0 = process_cpu_s();
   const auto wall0 = std::chrono::steady_clock::now();
   const pmilc::runtime::RealtimeReport rep = loop->start();
   for (const auto& g : rep.granted) std::printf("realtime: %s\n", g.c_str());
   for (const auto& r : rep.refusals) std::fprintf(stderr, "realtime: %s\n", r.c_str());
   if (!rep.ok) return 3;
-
-  // Main thread: drain trial summaries (as the daemon's worker would) and sample RSS.
-  struct RssPoint { double t_s; long kB; };
-  std::vector<RssPoint> rss;
-  const double checkpoints[] = {10, 60, 120, 300, 600, 1200, 1800, 3600};
-  std::size_t next_cp = 0;
-  pmilc::daemon::TrialStats ts;
-  pmilc::daemon::EventSlot* ev = nullptr;
-  while (true) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    while (loop->pop_trial(ts)) {
-    }
-    // Trip events (the daemon's worker logs them): one line each, so a trip in a long run says why.
-    while (loop->pop_event(ev)) {
-      std::printf("trip: trial %lld, k %d, reason %s, %.1f s into the run\n", static_cast<long long>(ev->trial), ev->k,
-                  std::string(pmilc::supervisor::to_string(static_cast<pmilc::supervisor::TripReason>(ev->reason))).c_str(),
-                  std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
-      loop->release_event(ev);
-    }
-    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    while (next_cp < std::size(checkpoints) && t >= checkpoints[next_cp] && checkpoints[next_cp] < duration_s) {
-      rss.push_back({checkpoints[next_cp], rss_kB()});
-      ++next_cp;
-    }
-    if (t >= duration_s || loop->finished()) break;
-  }
-  rss.push_back({std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count(), rss_kB()});
+  f.rss = watch(*loop, o.duration_s, wall0);
   loop->request_stop();
   loop->join();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  const double cpu_used = process_cpu_s() - cpu0;
+  f.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  f.cpu_used = process_cpu_s() - cpu0;
   if (pub) pub->stop();
-  sub_run.store(false);
-  if (sub_thread.joinable()) sub_thread.join();
+  sub.stop();
 
   const std::size_t n = samples.n;
-  std::vector<std::int64_t> lat(samples.lateness_ns.begin(), samples.lateness_ns.begin() + static_cast<long>(n));
-  std::vector<std::int64_t> comp(samples.compute_ns.begin(), samples.compute_ns.begin() + static_cast<long>(n));
-  const Stats L = stats_of(lat), C = stats_of(comp);
-  const auto& rl = loop->run_lateness();
-  const double rt_cpu = samples.rt_thread_cpu_s.load();
-  const double rt_span = 1e-9 * double(samples.rt_cpu_stamp_ns.load());
-
-  std::printf("ticks %llu (%zu kept), trials %lld, overruns %llu, trips %llu, wall %.2f s\n",
-              static_cast<unsigned long long>(loop->ticks()), n, static_cast<long long>(loop->trials_done()),
-              static_cast<unsigned long long>(loop->overruns()), static_cast<unsigned long long>(loop->trip_count()), wall);
-  print_stats("wake-up lateness", L);
-  std::printf("%-22s p50 %8.2f  p99 %8.2f  p99.9 %8.2f  max %8.2f  [us] (loop's own histogram, 1 us bins)\n", "  cross-check",
-              1e-3 * double(rl.p50()), 1e-3 * double(rl.p99()), 1e-3 * double(rl.p999()), 1e-3 * double(rl.max()));
-  print_stats("compute (wake->end)", C);
-  std::printf("CPU (user+sys): process %.4f s per s of loop (all threads); RT thread %.4f s per s\n", cpu_used / wall,
-              rt_span > 0 ? rt_cpu / rt_span : 0.0);
-  if (pub)
-    std::printf("telemetry: %llu states published, %llu dropped; subscriber received %llu\n",
-                static_cast<unsigned long long>(pub->published_states()), static_cast<unsigned long long>(pub->drops()),
-                static_cast<unsigned long long>(received.load()));
-  std::printf("resident size:");
-  for (const auto& p : rss) std::printf("  %.0f s: %ld kB", p.t_s, p.kB);
-  std::printf("\n");
-  if (!quiet_hist) {
-    print_histogram("wake-up lateness", lat, 5000, 200000);
-    print_histogram("compute", comp, 500, 50000);
+  f.lat.assign(samples.lateness_ns.begin(), samples.lateness_ns.begin() + static_cast<long>(n));
+  f.comp.assign(samples.compute_ns.begin(), samples.compute_ns.begin() + static_cast<long>(n));
+  f.L = stats_of(f.lat);
+  f.C = stats_of(f.comp);
+  f.rt_cpu = samples.rt_thread_cpu_s.load();
+  f.rt_span = 1e-9 * double(samples.rt_cpu_stamp_ns.load());
+  f.published = pub ? pub->published_states() : 0;
+  f.dropped = pub ? pub->drops() : 0;
+  f.received = sub.received.load();
+  print_report(o, *loop, f, pub != nullptr);
+  if (!o.dump_path.empty() && !write_dump(o.dump_path, f)) {
+    std::fprintf(stderr, "pmilc-latency: cannot write %s\n", o.dump_path.c_str());
+    return 1;
   }
-  if (!dump_path.empty()) {
-    std::FILE* f = std::fopen(dump_path.c_str(), "w");
-    if (!f) {
-      std::fprintf(stderr, "pmilc-latency: cannot write %s\n", dump_path.c_str());
-      return 1;
-    }
-    std::fputs("lateness_ns,compute_ns\n", f);
-    for (std::size_t i = 0; i < n; ++i) std::fprintf(f, "%lld,%lld\n", static_cast<long long>(lat[i]), static_cast<long long>(comp[i]));
-    std::fclose(f);
-  }
-  if (!json_path.empty()) {
-    std::FILE* f = std::fopen(json_path.c_str(), "w");
-    if (!f) {
-      std::fprintf(stderr, "pmilc-latency: cannot write %s\n", json_path.c_str());
-      return 1;
-    }
-    std::fprintf(f, "{\"benchmark\": \"pmilc-latency\", \"law\": \"%s\", \"period_ns\": %lld, \"duration_s\": %.3f, \"priority\": %d, "
-                    "\"mlock\": %s, \"cpu_dma_latency_zero\": %s, \"telemetry\": %s, \"subscriber\": %s, \"ticks\": %llu, "
-                    "\"kept\": %zu, \"trials\": %lld, \"overruns\": %llu, \"trips\": %llu, ",
-                 std::string(pmilc::core::to_string(s.controller.kind)).c_str(), static_cast<long long>(period_ns), wall, priority,
-                 mlock ? "true" : "false", dma_zero ? "true" : "false", pub ? "true" : "false", sub_lcm ? "true" : "false",
-                 static_cast<unsigned long long>(loop->ticks()), n, static_cast<long long>(loop->trials_done()),
-                 static_cast<unsigned long long>(loop->overruns()), static_cast<unsigned long long>(loop->trip_count()));
-    json_stats(f, "lateness", L);
-    std::fputs(", ", f);
-    json_stats(f, "compute", C);
-    std::fprintf(f, ", \"cpu_per_s\": %.6f, \"rt_thread_cpu_per_s\": %.6f, \"published\": %llu, \"dropped\": %llu, "
-                    "\"received\": %llu, \"rss_kB\": [",
-                 cpu_used / wall, rt_span > 0 ? rt_cpu / rt_span : 0.0,
-                 static_cast<unsigned long long>(pub ? pub->published_states() : 0), static_cast<unsigned long long>(pub ? pub->drops() : 0),
-                 static_cast<unsigned long long>(received.load()));
-    for (std::size_t i = 0; i < rss.size(); ++i) std::fprintf(f, "%s[%.1f, %ld]", i ? ", " : "", rss[i].t_s, rss[i].kB);
-    std::fputs("]}\n", f);
-    std::fclose(f);
+  if (!o.json_path.empty() && !write_json(o.json_path, o, law_name, period_ns, *loop, f, pub != nullptr, subscribed)) {
+    std::fprintf(stderr, "pmilc-latency: cannot write %s\n", o.json_path.c_str());
+    return 1;
   }
   return 0;
 }

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <stdexcept>
 
-#include "pmilc/sim/sim_backend.hpp"
 #include "pmilc/telemetry/publisher.hpp"
 
 namespace pmilc::daemon {
@@ -20,16 +19,14 @@ std::size_t pow2_at_least(std::size_t n) {
 }
 }  // namespace
 
-std::uint32_t estimator_max_gap_ticks(std::int64_t stale_after_ns, std::int64_t period_ns) noexcept {
-  const std::int64_t gap_ticks = stale_after_ns / period_ns + 1;
-  return static_cast<std::uint32_t>(std::min<std::int64_t>(gap_ticks, 1 << 30));
-}
-
 ControlLoop::ControlLoop(LoopSetup setup)
     : s_(std::move(setup)),
       N_(s_.reference.size()),
       clock_(s_.period_ns),
-      acc_(s_.ks1_m, s_.ks2_mps, s_.kb1_m, s_.kb2_mps, s_.kappa1, s_.p, s_.q),
+      pipe_(pipeline::PipelineParts{s_.law, s_.estimator, s_.supervisor, s_.reference, s_.p0_Pa, s_.first_trial,
+                                    pipeline::estimator_max_gap_ticks(
+                                        s_.supervisor ? s_.supervisor->config().stale_after_ns : s_.period_ns, s_.period_ns)}),
+      acc_(s_.metrics),
       trial_lateness_(1000, 20000),  // 1 µs bins up to 20 ms
       run_lateness_(1000, 20000),
       trials_(kTrialRing),
@@ -37,11 +34,7 @@ ControlLoop::ControlLoop(LoopSetup setup)
       free_events_(pow2_at_least(s_.event_slots + 1)),
       commands_(kCommandRing),
       slots_(s_.event_slots) {
-  if (!s_.backend || !s_.law || !s_.supervisor) throw std::invalid_argument("control loop: backend, law and supervisor are required");
-  if (!s_.estimator && !s_.truth) throw std::invalid_argument("control loop: an estimator or the sim's true state is required");
-  if (N_ == 0 || s_.law->memory().trial_length() != N_)
-    throw std::invalid_argument("control loop: the reference has " + std::to_string(N_) + " samples, the law's memory " +
-                                std::to_string(s_.law->memory().trial_length()));
+  if (!s_.backend || !s_.supervisor) throw std::invalid_argument("control loop: backend and supervisor are required");
   for (EventSlot& e : slots_) {
     e.states.resize(s_.supervisor->config().history_capacity);
     (void)free_events_.try_push(&e);
@@ -49,6 +42,7 @@ ControlLoop::ControlLoop(LoopSetup setup)
   snap_.assign(s_.law->memory().previous_trial().size(), 0.0);
   // ≥ 4·C values per tick finishes the copy of N·C values within N/4 ticks (never spans a boundary).
   snap_chunk_ = std::max<std::size_t>(256, 4 * s_.law->memory().channels());
+  learned_trial_ = s_.learned_trial;
   learned_.store(s_.learned_trial, std::memory_order_relaxed);
   next_.store(s_.first_trial, std::memory_order_relaxed);
 }
@@ -167,31 +161,19 @@ void ControlLoop::on_trip(const runtime::TickRecord& r) noexcept {
   }
 }
 
+// The RT thread's tick: the clock and backend I/O around the one TickPipeline (pipeline/tick_pipeline.hpp),
+// then the daemon's own work: timing fields, the trip event, telemetry, metrics, the snapshot copy.
 void ControlLoop::run_ticks() noexcept {
   hal::Backend& be = *s_.backend;
-  core::Controller& law = *s_.law;
-  supervisor::Supervisor& sup = *s_.supervisor;
-  hal::SensorSample sample;
+  pipeline::TickIn in;
   const std::int64_t t0 = runtime::monotonic_now_ns();
-  (void)be.read(t0, sample);
-  if (s_.estimator) {
-    // Bridge the sensor gaps the supervisor tolerates (a new sample up to stale_after after the
-    // last one); a longer one has tripped sensor-stale, and the estimator restarts at the next sample.
-    s_.estimator->set_max_gap_ticks(estimator_max_gap_ticks(s_.supervisor->config().stale_after_ns, s_.period_ns));
-    s_.estimator->reset(sample.position_m);
-  }
+  (void)be.read(t0, in.sample);
+  pipe_.start(in.sample);
   clock_.start(t0);
 
-  std::size_t k = 0;
-  std::int64_t trial = s_.first_trial;
-  std::int64_t learned = s_.learned_trial;
   std::int64_t trials_done = 0;
-  double u_applied = 0.0;         // deviation held over the last interval [Pa] (estimator input)
   std::int64_t prev_compute = 0;  // compute time of the previous tick [ns]
-  std::uint64_t trial_overruns = 0;
-  std::int64_t trial_compute_max = 0;
   std::uint64_t tick = 0;
-  bool trial_tripped = false;  // the supervisor was tripped at some tick of this trial
   // Periods a tick spans, for the estimator: the period-grid slot of its wake-up minus the last
   // one's (1, more after a stall of this thread: the clock skipped deadlines). On the hardware the
   // plant moved on meanwhile; the sim's plant steps once per tick whatever the wall clock did
@@ -202,109 +184,22 @@ void ControlLoop::run_ticks() noexcept {
   while (!stop_.load(std::memory_order_relaxed)) {
     runtime::TickTiming t = clock_.wait();
     handle_commands();
-    (void)be.read(t.wake_ns, sample);
-
+    (void)be.read(t.wake_ns, in.sample);
     const std::int64_t slot = (t.wake_ns - t0) / s_.period_ns;
-    const auto periods =
-        static_cast<std::uint32_t>(count_periods ? std::clamp<std::int64_t>(slot - prev_slot, 1, 1 << 30) : 1);
+    in.periods = static_cast<std::uint32_t>(count_periods ? std::clamp<std::int64_t>(slot - prev_slot, 1, 1 << 30) : 1);
     prev_slot = slot;
-    core::MeasuredState x;
-    if (s_.estimator) {
-      // The backend's newest sample may be a repeat (same sequence) across a link gap: not a measurement.
-      const core::StateEstimate e = s_.estimator->update_sample(sample.position_m, sample.sequence, u_applied, periods);
-      x = {e.x1_hat, e.x2_hat};
-    } else {
-      const sim::TrueState ts = s_.truth->true_state();  // "plant-state": the paper's full-state feedback
-      x = {ts.x_m, ts.v_mps};
-    }
-    core::TickInput in;
-    in.k = k;
-    in.x = x;
-    in.ref = s_.reference[k];
-    core::TickOutput out;
-    law.step(in, out);
+    in.now_ns = t.wake_ns;
+    in.consecutive_overruns = clock_.overruns().consecutive();
 
-    supervisor::SupervisorInput si;
-    si.now_ns = t.wake_ns;
-    si.sample = sample;
-    si.x = x;
-    si.law = out;
-    si.p0_Pa = s_.p0_Pa;
-    si.ref = in.ref;
-    si.consecutive_overruns = clock_.overruns().consecutive();
-    const supervisor::SupervisorOutput so = sup.step(si);
-    if (so.newly_tripped) be.enter_safe_state();
-    trial_tripped = trial_tripped || so.state == supervisor::SupervisorState::tripped;
-    (void)be.write(t.wake_ns, so.cmd);
-    u_applied = so.cmd.pressure_Pa - s_.p0_Pa;
-
-    runtime::TickRecord r;
-    r.utime_us = t.wake_ns / 1000;
-    r.trial = trial;
-    r.k = static_cast<std::int32_t>(k);
-    r.x_r1 = in.ref.x1;
-    r.x_r2 = in.ref.x2;
-    r.x1_measured = sample.position_m;
-    r.x1 = x.x1;
-    r.x2 = x.x2;
-    r.z1 = out.z1;
-    r.z2 = out.z2;
-    r.u = out.u;
-    r.u_ilc = out.u_ilc;
-    r.u_robust = out.u_robust;
-    r.theta_hat[0] = out.theta_hat(0);
-    r.theta_hat[1] = out.theta_hat(1);
-    r.valve_pressure_Pa = so.cmd.pressure_Pa;
-    r.barrier_margin1 = out.barrier_margin1;
-    r.barrier_margin2 = out.barrier_margin2;
-    r.supervisor_state = static_cast<std::int8_t>(so.state);
-    r.trip_reason = static_cast<std::int16_t>(so.reason);
-    r.lateness_ns = t.lateness_ns;
-    r.compute_ns = prev_compute;
-    r.sample_age_ns = sample.age_ns;
-    r.sample_sequence = static_cast<std::int64_t>(sample.sequence);  // exactly update_sample's inputs (replay)
-    r.sample_periods = static_cast<std::int32_t>(periods);
-    sup.record(r);
-    if (so.newly_tripped) on_trip(r);
-    if (s_.publisher) (void)s_.publisher->offer(r);
-    acc_.tick(x.x1, x.x2, in.ref, out.u, so.clamped);
-    copy_snapshot_chunk();
-    trial_lateness_.record(t.lateness_ns);
-    run_lateness_.record(t.lateness_ns);
+    const pipeline::TickResult& res = pipe_.step(in);
+    if (res.sup.newly_tripped) be.enter_safe_state();
+    trial_tripped_ = trial_tripped_ || res.sup.state == supervisor::SupervisorState::tripped;
+    (void)be.write(t.wake_ns, res.sup.cmd);
+    after_tick(res, t, prev_compute);
 
     bool last_trial = false;
-    if (++k == N_) {
-      // Trial boundary (alignment condition: the next trial starts from this state).
-      // Learning only from a clean trial: paused, or tripped at any tick of it (also when
-      // reset since), keeps the last good buffers.
-      const bool learn = !paused_.load(std::memory_order_relaxed) && !trial_tripped;
-      if (learn) {
-        law.end_trial();  // O(1) pointer swap (LearningMemory::swap_trials)
-        learned = trial;
-      }
-      TrialStats st = acc_.finish();
-      st.utime_us = t.wake_ns / 1000;
-      st.trial = trial;
-      st.dt_s = static_cast<double>(s_.period_ns) * 1e-9;
-      st.overruns = static_cast<std::int64_t>(trial_overruns);
-      st.lateness_p50_ns = trial_lateness_.p50();
-      st.lateness_p99_ns = trial_lateness_.p99();
-      st.lateness_max_ns = trial_lateness_.max();
-      st.compute_max_ns = trial_compute_max;
-      st.learned = learn;
-      st.tripped = trial_tripped;
-      trial_tripped = sup.tripped();  // still latched: the next trial starts tripped
-      trial_lateness_.clear();
-      trial_overruns = 0;
-      trial_compute_max = 0;
-      if (!trials_.try_push(st)) dropped_trials_.fetch_add(1, std::memory_order_relaxed);
-      ++boundaries_;
-      learned_.store(learned, std::memory_order_relaxed);
-      next_.store(trial + 1, std::memory_order_relaxed);
-      seq_.store(boundaries_, std::memory_order_relaxed);
-      begin_snapshot(learned, trial + 1);
-      k = 0;
-      ++trial;
+    if (res.last_of_trial) {
+      trial_boundary(t.wake_ns);
       ++trials_done;
       trials_done_.store(trials_done, std::memory_order_relaxed);
       last_trial = s_.max_trials > 0 && trials_done >= s_.max_trials;
@@ -312,15 +207,65 @@ void ControlLoop::run_ticks() noexcept {
 
     clock_.finish(t);
     prev_compute = t.compute_ns;
-    trial_compute_max = std::max(trial_compute_max, t.compute_ns);
+    trial_compute_max_ = std::max(trial_compute_max_, t.compute_ns);
     if (t.overrun) {
-      ++trial_overruns;
+      ++trial_overruns_;
       overruns_.fetch_add(1, std::memory_order_relaxed);
     }
     ticks_.store(++tick, std::memory_order_relaxed);
     if (s_.probe) s_.probe(tick - 1, s_.probe_ctx);
     if (last_trial) break;
   }
+}
+
+// RT: the tick's record with its timing fields, to the supervisor's history, a trip event, telemetry,
+// the trial's metrics, the snapshot copy and the lateness histograms.
+void ControlLoop::after_tick(const pipeline::TickResult& res, const runtime::TickTiming& t, std::int64_t prev_compute) noexcept {
+  runtime::TickRecord r = res.record;
+  r.utime_us = t.wake_ns / 1000;
+  r.lateness_ns = t.lateness_ns;
+  r.compute_ns = prev_compute;
+  s_.supervisor->record(r);
+  if (res.sup.newly_tripped) on_trip(r);
+  if (s_.publisher) (void)s_.publisher->offer(r);
+  // On the state the law saw; P0 + u as the law asked (the supervisor's clamp is counted apart).
+  acc_.tick(pipeline::MetricsTick{res.law_in.x.x1, res.law_in.x.x2, res.law_in.ref, res.law.u, s_.p0_Pa + res.law.u, 0.0,
+                                  res.sup.clamped});
+  copy_snapshot_chunk();
+  trial_lateness_.record(t.lateness_ns);
+  run_lateness_.record(t.lateness_ns);
+}
+
+// RT, after phase N−1 (alignment condition: the next trial starts from this state). Learning only
+// from a clean trial: paused, or tripped at any tick of it (also when reset since), keeps the last
+// good buffers. The pipeline's end_trial() is the one place of the boundary (law swap, observers).
+void ControlLoop::trial_boundary(std::int64_t wake_ns) noexcept {
+  const std::int64_t trial = pipe_.trial();
+  const bool learn = !paused_.load(std::memory_order_relaxed) && !trial_tripped_;
+  pipe_.end_trial(learn);
+  if (learn) learned_trial_ = trial;
+  TrialStats st;
+  static_cast<pipeline::TrialMetrics&>(st) = acc_.finish();
+  st.utime_us = wake_ns / 1000;
+  st.trial = trial;
+  st.dt_s = static_cast<double>(s_.period_ns) * 1e-9;
+  st.overruns = static_cast<std::int64_t>(trial_overruns_);
+  st.lateness_p50_ns = trial_lateness_.p50();
+  st.lateness_p99_ns = trial_lateness_.p99();
+  st.lateness_max_ns = trial_lateness_.max();
+  st.compute_max_ns = trial_compute_max_;
+  st.learned = learn;
+  st.tripped = trial_tripped_;
+  trial_tripped_ = s_.supervisor->tripped();  // still latched: the next trial starts tripped
+  trial_lateness_.clear();
+  trial_overruns_ = 0;
+  trial_compute_max_ = 0;
+  if (!trials_.try_push(st)) dropped_trials_.fetch_add(1, std::memory_order_relaxed);
+  ++boundaries_;
+  learned_.store(learned_trial_, std::memory_order_relaxed);
+  next_.store(trial + 1, std::memory_order_relaxed);
+  seq_.store(boundaries_, std::memory_order_relaxed);
+  begin_snapshot(learned_trial_, trial + 1);
 }
 
 }  // namespace pmilc::daemon

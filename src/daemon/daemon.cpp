@@ -10,6 +10,7 @@
 
 #include "pmilc/daemon/command_auth.hpp"
 #include "pmilc/daemon/daemon_config.hpp"
+#include "pmilc/daemon/loop_setup.hpp"
 #include "pmilc/daemon/persistence_worker.hpp"
 #include "pmilc/daemon/state_store.hpp"
 #include "pmilc/daemon/telemetry_worker.hpp"
@@ -29,7 +30,7 @@ struct Built {
   std::unique_ptr<core::Controller> law;
   std::unique_ptr<core::VelocityEstimator> estimator;
   std::unique_ptr<hal::Backend> backend;  // the sim or the rig (HwBackend)
-  const sim::SimBackend* sim = nullptr;    // the sim's true state ("plant-state"); nullptr on hw
+  const sim::SimBackend* sim = nullptr;    // the sim (also the truth of "plant-state"); nullptr on hw
   std::unique_ptr<supervisor::Supervisor> sup;
   std::unique_ptr<telemetry::Publisher> pub;
   std::string token;
@@ -56,7 +57,6 @@ Built build(const RunOptions& o) {
   if (c.commands.enabled) b.token = read_token_file(c.commands.token_file);
 
   b.law = laws::make_controller(c.scenario);
-  b.estimator = laws::make_estimator(c.scenario);  // nullptr: "plant-state" (sim only)
   if (c.backend == BackendKind::hw) {
     b.backend = std::make_unique<hw::HwBackend>(c.hw);  // opens the link in configure()
   } else {
@@ -64,6 +64,7 @@ Built build(const RunOptions& o) {
     b.sim = simb.get();
     b.backend = std::move(simb);
   }
+  b.estimator = laws::make_estimator(c.scenario, b.sim);  // "plant-state": the sim's truth (hw: refused above)
   try {
     b.sup = std::make_unique<supervisor::Supervisor>(c.supervisor);
   } catch (const std::invalid_argument& e) {
@@ -107,6 +108,44 @@ std::string us(std::int64_t ns) {
   return buf;
 }
 
+// The RT thread's report: exit 3 with one line of every refusal if the start was refused (granted
+// items and warnings do not matter then), else 0 and one line per item.
+int report_realtime(const RunOptions& o, const runtime::RealtimeReport& rt) {
+  if (!rt.ok) {
+    std::string why;
+    for (const std::string& r : rt.refusals) why += (why.empty() ? "" : "; ") + r;
+    std::fprintf(o.err, "pmilcd: realtime refused (realtime.policy = \"enforce\", stopping, nothing was driven): %s\n",
+                 why.c_str());
+    return 3;
+  }
+  for (const std::string& g : rt.granted) std::fprintf(o.err, "pmilcd: realtime: %s\n", g.c_str());
+  for (const std::string& r : rt.refusals) std::fprintf(o.err, "pmilcd: realtime refused: %s\n", r.c_str());
+  for (const std::string& w : rt.warnings) std::fprintf(o.err, "pmilcd: realtime warning: %s\n", w.c_str());
+  return 0;
+}
+
+// The final summary line (stdout) and, never silent, failed saves and skipped snapshots (stderr).
+void print_stop_summary(const RunOptions& o, const ControlLoop& loop, const telemetry::Publisher& pub,
+                        const PersistenceWorker& persist, std::int64_t learned_at_start) {
+  const runtime::LatencyHistogram& h = loop.run_lateness();
+  std::fprintf(o.out,
+               "pmilcd: stopped after %lld trials (last %lld), %llu ticks, overruns %llu, lateness p50 %s us p99 %s us "
+               "max %s us, trips %llu, telemetry drops %llu, state %s (trial %lld)\n",
+               static_cast<long long>(loop.trials_done()), static_cast<long long>(learned_at_start + loop.trials_done()),
+               static_cast<unsigned long long>(loop.ticks()), static_cast<unsigned long long>(loop.overruns()),
+               us(h.p50()).c_str(), us(h.p99()).c_str(), us(h.max()).c_str(),
+               static_cast<unsigned long long>(loop.trip_count()), static_cast<unsigned long long>(pub.drops()),
+               persist.file().c_str(), static_cast<long long>(persist.last_saved_trial()));
+  std::fflush(o.out);
+  if (persist.save_failures() > 0)
+    std::fprintf(o.err, "pmilcd: %llu state saves failed\n", static_cast<unsigned long long>(persist.save_failures()));
+  if (loop.skipped_snapshots() > 0)  // these trials were learned but not written
+    std::fprintf(o.err,
+                 "pmilcd: %llu trial snapshots not saved (the persistence worker still held the one before); "
+                 "the state file holds trial %lld\n",
+                 static_cast<unsigned long long>(loop.skipped_snapshots()), static_cast<long long>(persist.last_saved_trial()));
+}
+
 }  // namespace
 
 int run(const RunOptions& o) {
@@ -144,33 +183,10 @@ int run(const RunOptions& o) {
     return 2;
   }
 
-  LoopSetup ls;
-  ls.backend = b.backend.get();
-  ls.law = b.law.get();
-  ls.estimator = b.estimator.get();
-  ls.truth = b.estimator ? nullptr : b.sim;
-  ls.supervisor = b.sup.get();
-  ls.publisher = b.pub.get();
-  ls.reference = s.sampled_reference();
-  ls.p0_Pa = s.plant.P0_Pa;
-  ls.period_ns = s.period_ns();
+  LoopSetup ls = make_loop_setup(c, LoopParts{b.backend.get(), b.law.get(), b.estimator.get(), b.sup.get(), b.pub.get(),
+                                              b.sim != nullptr});
   ls.learned_trial = mem.learned_trial;
   ls.first_trial = mem.learned_trial + 1;
-  ls.max_trials = c.daemon.trials;
-  ls.count_skipped_periods = b.sim == nullptr;  // hardware: the plant runs in real time; the sim steps per tick
-  ls.ks1_m = s.constraints.ks1_m;
-  ls.ks2_mps = s.constraints.ks2_mps;
-  ls.kb1_m = s.controller.barrier.kb1_m;
-  ls.kb2_mps = s.controller.barrier.kb2_mps;
-  ls.kappa1 = s.controller.barrier.kappa1;
-  ls.p = s.controller.rcilc.p > 0 ? s.controller.rcilc.p : 1.0;
-  ls.q = s.controller.rcilc.q > 0 ? s.controller.rcilc.q : 1.0;
-  ls.realtime_requested = c.realtime.enabled;
-  ls.realtime.lock_memory = c.realtime.lock_memory;
-  ls.realtime.priority = c.realtime.priority;
-  ls.realtime.cpu = c.realtime.cpu;
-  ls.realtime.policy = c.realtime.policy;
-  ls.realtime.cpu_dma_latency_zero = true;  // with --realtime: no deep C-states (docs/performance.md)
   ls.probe = o.probe;
   ls.probe_ctx = o.probe_ctx;
   std::unique_ptr<ControlLoop> loop;
@@ -207,19 +223,7 @@ int run(const RunOptions& o) {
                     mem.notes.empty() ? "state loaded" : mem.notes.front());
   tele.start();
 
-  const runtime::RealtimeReport rt = loop->start();
-  int code = 0;
-  if (!rt.ok) {  // exit 3: one line with every refusal (granted items and warnings do not matter now)
-    std::string why;
-    for (const std::string& r : rt.refusals) why += (why.empty() ? "" : "; ") + r;
-    std::fprintf(o.err, "pmilcd: realtime refused (realtime.policy = \"enforce\", stopping, nothing was driven): %s\n",
-                 why.c_str());
-    code = 3;
-  } else {
-    for (const std::string& g : rt.granted) std::fprintf(o.err, "pmilcd: realtime: %s\n", g.c_str());
-    for (const std::string& r : rt.refusals) std::fprintf(o.err, "pmilcd: realtime refused: %s\n", r.c_str());
-    for (const std::string& w : rt.warnings) std::fprintf(o.err, "pmilcd: realtime warning: %s\n", w.c_str());
-  }
+  const int code = report_realtime(o, loop->start());
   if (code == 0 && !o.quiet) {
     std::fprintf(o.err, "pmilcd: running %s on the %s backend, trial %lld onward, %s; LCM %s\n",
                  std::string(core::to_string(b.law->kind())).c_str(), std::string(b.backend->name()).c_str(), static_cast<long long>(mem.learned_trial + 1),
@@ -245,27 +249,7 @@ int run(const RunOptions& o) {
   b.backend->close();
   if (code != 0) return code;
 
-  const runtime::LatencyHistogram& h = loop->run_lateness();
-  std::fprintf(o.out,
-               "pmilcd: stopped after %lld trials (last %lld), %llu ticks, overruns %llu, lateness p50 %s us p99 %s us "
-               "max %s us, trips %llu, telemetry drops %llu, state %s (trial %lld)\n",
-               static_cast<long long>(loop->trials_done()),
-               static_cast<long long>(mem.learned_trial + loop->trials_done()),
-               static_cast<unsigned long long>(loop->ticks()), static_cast<unsigned long long>(loop->overruns()),
-               us(h.p50()).c_str(), us(h.p99()).c_str(), us(h.max()).c_str(),
-               static_cast<unsigned long long>(loop->trip_count()), static_cast<unsigned long long>(b.pub->drops()),
-               persist.file().c_str(), static_cast<long long>(persist.last_saved_trial()));
-  std::fflush(o.out);
-  if (persist.save_failures() > 0) {
-    std::fprintf(o.err, "pmilcd: %llu state saves failed\n", static_cast<unsigned long long>(persist.save_failures()));
-  }
-  if (loop->skipped_snapshots() > 0) {  // never silent: these trials were learned but not written
-    std::fprintf(o.err,
-                 "pmilcd: %llu trial snapshots not saved (the persistence worker still held the one before); "
-                 "the state file holds trial %lld\n",
-                 static_cast<unsigned long long>(loop->skipped_snapshots()),
-                 static_cast<long long>(persist.last_saved_trial()));
-  }
+  print_stop_summary(o, *loop, *b.pub, persist, mem.learned_trial);
   return 0;
 }
 

@@ -54,8 +54,8 @@ void TelemetryWorker::print_header(std::FILE* out) {
 
 void TelemetryWorker::print_row(std::FILE* out, const TrialStats& s) {
   const char* note = s.tripped ? "TRIPPED (buffers kept)" : (s.learned ? "" : "learning paused");
-  std::fprintf(out, "%7lld %13.4e %14.4e %6d %9lld %14.1f %s\n", static_cast<long long>(s.trial), s.max_abs_z1,
-               s.max_abs_z1dot, s.constraint_violations, static_cast<long long>(s.overruns),
+  std::fprintf(out, "%7lld %13.4e %14.4e %6lld %9lld %14.1f %s\n", static_cast<long long>(s.trial), s.max_abs_z1,
+               s.max_abs_z1dot, static_cast<long long>(s.constraint_violations), static_cast<long long>(s.overruns),
                static_cast<double>(s.lateness_p99_ns) * 1e-3, note);
 }
 
@@ -83,12 +83,12 @@ void TelemetryWorker::drain() {
       m.max_abs_z1dot = s.max_abs_z1dot;
       m.max_abs_x1 = s.max_abs_x1;
       m.max_abs_x2 = s.max_abs_x2;
-      m.constraint_violations = s.constraint_violations;
-      m.barrier_breaches = s.barrier_breaches;
+      m.constraint_violations = static_cast<std::int32_t>(s.constraint_violations);  // ≤ N ticks
+      m.barrier_breaches = static_cast<std::int32_t>(s.barrier_breaches);
       m.max_abs_u = s.max_abs_u;
       m.saturated_fraction = s.n > 0 ? static_cast<double>(s.clamped) / static_cast<double>(s.n) : 0.0;
       m.tv_u = s.tv_u;
-      m.e_t = s.e_t;
+      m.e_t = s.E_T;
       m.overruns = s.overruns;
       m.telemetry_drops = static_cast<std::int64_t>(pub_->drops());
       m.lateness_p50_ns = s.lateness_p50_ns;

@@ -26,7 +26,8 @@ using detail::nominal_model;
                             std::string(core::to_string(s.controller.kind)) + ": " + what);
 }
 
-std::unique_ptr<core::VelocityEstimator> make_estimator_unchecked(const config::Scenario& s);
+std::unique_ptr<core::VelocityEstimator> make_estimator_unchecked(const config::Scenario& s,
+                                                                  const core::TrueStateSource* truth);
 
 }  // namespace
 
@@ -63,9 +64,9 @@ std::unique_ptr<core::Controller> make_controller(const config::Scenario& s) {
   refuse(s, "controller.kind", "unknown law");
 }
 
-std::unique_ptr<core::VelocityEstimator> make_estimator(const config::Scenario& s) {
+std::unique_ptr<core::VelocityEstimator> make_estimator(const config::Scenario& s, const core::TrueStateSource* truth) {
   try {
-    return make_estimator_unchecked(s);
+    return make_estimator_unchecked(s, truth);
   } catch (const std::invalid_argument& e) {
     throw config::ConfigError("config error: " + s.source_file + ": estimator.kind = " +
                               std::string(config::to_string(s.estimator.kind)) + ": " + e.what());
@@ -73,9 +74,12 @@ std::unique_ptr<core::VelocityEstimator> make_estimator(const config::Scenario& 
 }
 
 namespace {
-std::unique_ptr<core::VelocityEstimator> make_estimator_unchecked(const config::Scenario& s) {
+std::unique_ptr<core::VelocityEstimator> make_estimator_unchecked(const config::Scenario& s,
+                                                                  const core::TrueStateSource* truth) {
   switch (s.estimator.kind) {
-    case config::EstimatorKind::plant_state: return nullptr;
+    case config::EstimatorKind::plant_state:
+      if (!truth) throw std::invalid_argument("the true plant state exists on the sim backend only (use finite-difference or kalman)");
+      return std::make_unique<core::TruthEstimator>(*truth);
     case config::EstimatorKind::finite_difference:
       return std::make_unique<core::FilteredDifference>(s.controller.dt_s, s.estimator.fd_cutoff_Hz);
     case config::EstimatorKind::kalman: {

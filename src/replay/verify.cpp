@@ -7,11 +7,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "pmilc/config/reader.hpp"
 #include "pmilc/daemon/control_loop.hpp"
 #include "pmilc/persistence/state_file.hpp"
 #include "pmilc/laws/factory.hpp"
+#include "pmilc/pipeline/tick_pipeline.hpp"
 
 namespace pmilc::replay {
 
@@ -25,10 +27,77 @@ std::string num(double v) {
   return b;
 }
 
+// The truth of "plant-state" in replay: the state the law saw, as logged (set before each tick).
+struct LoggedState final : core::TrueStateSource {
+  core::StateEstimate x;
+  [[nodiscard]] core::StateEstimate true_state_now() const noexcept override { return x; }
+};
+
 struct FileCloser {
   std::FILE* f = nullptr;
   ~FileCloser() { if (f) std::fclose(f); }
 };
+
+// Same layout as the recorded config builds (format, law, N, C), else LogError.
+void check_layout(const pmilc_lcm::pmilc_buffers_t& b, const core::Controller& law, std::size_t N) {
+  const std::size_t C = law.channel_count();
+  if (b.format_version != static_cast<std::int32_t>(persistence::kStateFormatVersion))
+    throw LogError("pmilc-replay: buffers of trial " + std::to_string(b.trial) + ": format version " +
+                   std::to_string(b.format_version) + ", this pmilc-replay reads " +
+                   std::to_string(persistence::kStateFormatVersion));
+  if (b.controller_kind != core::to_string(law.kind()) || static_cast<std::size_t>(b.n) != N ||
+      static_cast<std::size_t>(b.c) != C)
+    throw LogError("pmilc-replay: buffers of trial " + std::to_string(b.trial) + " are " + b.controller_kind + " N=" +
+                   std::to_string(b.n) + " C=" + std::to_string(b.c) + ", the recorded config builds " +
+                   std::string(core::to_string(law.kind())) + " N=" + std::to_string(N) + " C=" + std::to_string(C));
+}
+
+// M equals the logged buffers bit for bit; else the first differing channel and phase.
+bool equal_bits(const Eigen::MatrixXd& M, const pmilc_lcm::pmilc_buffers_t& b, std::size_t& bad_ch, std::size_t& bad_k) {
+  for (std::size_t ch = 0; ch < static_cast<std::size_t>(M.cols()); ++ch)
+    for (std::size_t k = 0; k < static_cast<std::size_t>(M.rows()); ++k)
+      if (!same_bits(M(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(ch)), b.data[ch][k])) {
+        bad_ch = ch;
+        bad_k = k;
+        return false;
+      }
+  return true;
+}
+
+std::FILE* open_verify_csv(const std::string& dir) {
+  if (dir.empty()) return nullptr;
+  std::filesystem::create_directories(dir);
+  const std::string p = dir + "/replay-verify.csv";
+  std::FILE* f = std::fopen(p.c_str(), "w");
+  if (!f) throw LogError("pmilc-replay: --csv " + dir + ": cannot write " + p);
+  std::fputs("trial,k,x1,x2,u_logged,u_replayed,u_ilc_logged,u_ilc_replayed,u_robust_logged,u_robust_replayed\n", f);
+  return f;
+}
+
+// The first field (in data-flow order: estimator → reference → z1, z2 → θ̂ (16c) → u_ilc (16b) → u_r (16a)
+// → u (16)) whose replayed value differs from the logged one in any bit.
+struct Field {
+  const char* name;
+  double logged;
+  double replayed;
+};
+std::optional<Field> first_difference(const pmilc_lcm::pmilc_state_t& m, const core::TickInput& lin,
+                                      const core::TickOutput& out) {
+  const Field fields[] = {
+      {"x1 (estimator)", m.x1, lin.x.x1},   {"x2 (estimator)", m.x2, lin.x.x2}, {"x_r1 (reference)", m.x_r1, lin.ref.x1},
+      {"x_r2 (reference)", m.x_r2, lin.ref.x2}, {"z1", m.z1, out.z1},          {"z2", m.z2, out.z2},
+      {"theta_hat_1", m.theta_hat[0], out.theta_hat(0)}, {"theta_hat_2", m.theta_hat[1], out.theta_hat(1)},
+      {"u_ilc", m.u_ilc, out.u_ilc},       {"u_robust", m.u_robust, out.u_robust}, {"u", m.u, out.u}};
+  for (const Field& f : fields)
+    if (!same_bits(f.logged, f.replayed)) return f;
+  return std::nullopt;
+}
+
+std::string difference_message(const pmilc_lcm::pmilc_state_t& m, const core::TickOutput& out, const Field& f) {
+  return "trial " + std::to_string(m.trial) + ", k " + std::to_string(m.k) + ": u logged " + num(m.u) + " Pa, replayed " +
+         num(out.u) + " Pa" + (same_bits(m.u, out.u) ? " (equal)" : "") + "\n  first differing intermediate: " + f.name +
+         ": logged " + num(f.logged) + ", replayed " + num(f.replayed);
+}
 
 }  // namespace
 
@@ -73,44 +142,32 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
     throw LogError("pmilc-replay: trial " + std::to_string(first) + " has no logged buffers; replayable trials: " +
                    replayable_trials(ix));
   std::unique_ptr<core::Controller> law = laws::make_controller(s);
-  std::unique_ptr<core::VelocityEstimator> est = laws::make_estimator(s);
+  // "plant-state": the law saw the true state, which the log holds (x1, x2): the truth of replay.
+  LoggedState logged;
+  std::unique_ptr<core::VelocityEstimator> est = laws::make_estimator(s, &logged);
+  const bool stateful = s.estimator.kind != config::EstimatorKind::plant_state;  // carries state across ticks
   const std::size_t N = s.ticks_per_trial();
   const std::size_t C = law->channel_count();
-  auto check_layout = [&](const pmilc_lcm::pmilc_buffers_t& b) {
-    if (b.format_version != static_cast<std::int32_t>(persistence::kStateFormatVersion))
-      throw LogError("pmilc-replay: buffers of trial " + std::to_string(b.trial) + ": format version " +
-                     std::to_string(b.format_version) + ", this pmilc-replay reads " +
-                     std::to_string(persistence::kStateFormatVersion));
-    if (b.controller_kind != core::to_string(law->kind()) || static_cast<std::size_t>(b.n) != N ||
-        static_cast<std::size_t>(b.c) != C)
-      throw LogError("pmilc-replay: buffers of trial " + std::to_string(b.trial) + " are " + b.controller_kind + " N=" +
-                     std::to_string(b.n) + " C=" + std::to_string(b.c) + ", the recorded config builds " +
-                     std::string(core::to_string(law->kind())) + " N=" + std::to_string(N) + " C=" + std::to_string(C));
-  };
-  check_layout(*buf);
+  check_layout(*buf, *law, N);
   Eigen::MatrixXd& prev = law->memory().previous_trial_mutable();
   for (std::size_t ch = 0; ch < C; ++ch)
     for (std::size_t k = 0; k < N; ++k)
       prev(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(ch)) = buf->data[ch][k];
 
-  const core::ReferenceTrajectory ref = s.sampled_reference();
   const double P0 = s.plant.P0_Pa;
   const std::int64_t period_ns = s.period_ns();  // as daemon.cpp's LoopSetup
+  // The daemon's tick without its supervisor (the logged supervisor state decides learning) and with
+  // the logged valve pressure as the estimator's input; the same gap limit as the daemon's.
+  pipeline::TickPipeline pipe(pipeline::PipelineParts{
+      law.get(), est.get(), nullptr, s.sampled_reference(), P0, first,
+      pipeline::estimator_max_gap_ticks(cfg.supervisor.stale_after_ns, period_ns)});
   VerifyResult r;
   r.first_trial = r.last_trial = first;
-  FileCloser csv;
-  if (!o.csv_dir.empty()) {
-    std::filesystem::create_directories(o.csv_dir);
-    const std::string p = o.csv_dir + "/replay-verify.csv";
-    csv.f = std::fopen(p.c_str(), "w");
-    if (!csv.f) throw LogError("pmilc-replay: --csv " + o.csv_dir + ": cannot write " + p);
-    std::fputs("trial,k,x1,x2,u_logged,u_replayed,u_ilc_logged,u_ilc_replayed,u_robust_logged,u_robust_replayed\n", csv.f);
-  }
+  FileCloser csv{open_verify_csv(o.csv_dir)};
 
   bool started = false, estimator_started = false, in_range = false, last_tripped = false;
   std::int64_t prev_trial = 0, cur_trial = 0;
   std::int32_t prev_k = -1;
-  double u_applied = 0.0;  // control_loop.cpp: the deviation held over the last interval [Pa]
   bool done = false;
   const auto t0 = std::chrono::steady_clock::now();
   auto stop = [&](VerifyStatus st, std::int64_t trial, std::int32_t k, std::string what, double lv, double rv,
@@ -136,7 +193,7 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
     if (started) {
       const bool next_ok = (m.trial == prev_trial && m.k == prev_k + 1) ||
                            (m.trial == prev_trial + 1 && m.k == 0 && static_cast<std::size_t>(prev_k) == N - 1);
-      if (!next_ok && (in_range || est))
+      if (!next_ok && (in_range || stateful))
         return stop(VerifyStatus::incomplete, m.trial, m.k, "missing ticks", 0, 0,
                     "the log skips from trial " + std::to_string(prev_trial) + " k " + std::to_string(prev_k) +
                         " to trial " + std::to_string(m.trial) + " k " + std::to_string(m.k) +
@@ -145,30 +202,31 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
     started = true;
     prev_trial = m.trial;
     prev_k = m.k;
-    core::StateEstimate e{m.x1, m.x2};
-    if (est) {
-      if (!estimator_started) {
-        if (m.k != 0 || m.trial > first)
-          throw LogError("pmilc-replay: estimator \"" + std::string(config::to_string(s.estimator.kind)) +
-                         "\" carries state across ticks and the log starts at trial " + std::to_string(m.trial) +
-                         " k " + std::to_string(m.k) + ", not at the run's first tick: --verify not possible");
-        // As control_loop.cpp at the run's start: the gap limit from the supervisor's stale_after, then
-        // reset (the sim's initial sample is the first tick's sample).
-        est->set_max_gap_ticks(daemon::estimator_max_gap_ticks(cfg.supervisor.stale_after_ns, period_ns));
-        est->reset(m.x1_measured);
-        estimator_started = true;
-      }
-      // The daemon's call with the logged sequence (a repeat across a sensor gap is not differenced)
-      // and periods (a late tick's skipped periods, hardware only).
-      if (m.sample_periods < 1)
-        return stop(VerifyStatus::incomplete, m.trial, m.k, "sample_periods", 0, 0,
-                    "trial " + std::to_string(m.trial) + ", k " + std::to_string(m.k) + ": sample_periods = " +
-                        std::to_string(m.sample_periods) + " (pmilcd logs >= 1): corrupt log");
-      e = est->update_sample(m.x1_measured, static_cast<std::uint64_t>(m.sample_sequence), u_applied,
-                             static_cast<std::uint32_t>(m.sample_periods));
-      u_applied = m.valve_pressure - P0;
+    logged.x = {m.x1, m.x2};
+    pipeline::TickIn in;
+    in.sample.position_m = m.x1_measured;
+    in.sample.sequence = static_cast<std::uint64_t>(m.sample_sequence);
+    in.periods = m.sample_periods < 1 ? 1u : static_cast<std::uint32_t>(m.sample_periods);
+    if (!estimator_started) {
+      if (stateful && (m.k != 0 || m.trial > first))
+        throw LogError("pmilc-replay: estimator \"" + std::string(config::to_string(s.estimator.kind)) +
+                       "\" carries state across ticks and the log starts at trial " + std::to_string(m.trial) +
+                       " k " + std::to_string(m.k) + ", not at the run's first tick: --verify not possible");
+      // As control_loop.cpp at the run's start (the sim's initial sample is the first tick's sample).
+      pipe.start(in.sample);
+      estimator_started = true;
     }
-    if (m.trial < first) return true;
+    // The daemon's call with the logged sequence (a repeat across a sensor gap is not differenced)
+    // and periods (a late tick's skipped periods, hardware only).
+    if (stateful && m.sample_periods < 1)
+      return stop(VerifyStatus::incomplete, m.trial, m.k, "sample_periods", 0, 0,
+                  "trial " + std::to_string(m.trial) + ", k " + std::to_string(m.k) + ": sample_periods = " +
+                      std::to_string(m.sample_periods) + " (pmilcd logs >= 1): corrupt log");
+    (void)pipe.sense(in);
+    if (m.trial < first) {
+      pipe.set_applied_input(m.valve_pressure - P0);  // what the valve held over the next interval
+      return true;
+    }
     if (!in_range) {
       if (m.k != 0)
         return stop(VerifyStatus::incomplete, m.trial, m.k, "k", 0, 0,
@@ -177,23 +235,13 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
       cur_trial = m.trial;
     } else if (m.trial != cur_trial) {
       // Trial boundary: the daemon learns from a trial that ended untripped (and not paused).
-      if (!last_tripped) law->end_trial();
+      pipe.end_trial(!last_tripped);
       if (const auto b = load_buffers(ix, m.trial)) {
-        check_layout(*b);
-        auto equal_to = [&](const Eigen::MatrixXd& M, std::size_t& bad_ch, std::size_t& bad_k) {
-          for (std::size_t ch = 0; ch < C; ++ch)
-            for (std::size_t k = 0; k < N; ++k)
-              if (!same_bits(M(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(ch)), b->data[ch][k])) {
-                bad_ch = ch;
-                bad_k = k;
-                return false;
-              }
-          return true;
-        };
+        check_layout(*b, *law, N);
         std::size_t bc = 0, bk = 0, bc2 = 0, bk2 = 0;
-        if (!equal_to(law->memory().previous_trial(), bc, bk)) {
-          if (equal_to(law->memory().current_trial(), bc2, bk2)) {
-            law->end_trial();  // the daemon did the other thing (learning paused, or a trip cleared by a reset)
+        if (!equal_bits(law->memory().previous_trial(), *b, bc, bk)) {
+          if (equal_bits(law->memory().current_trial(), *b, bc2, bk2)) {
+            law->end_trial();  // the daemon did the other thing (learning paused, or a trip cleared by a reset): swap back
           } else {
             const double lv = b->data[bc][bk];
             const double rv = law->memory().previous(bk, bc);
@@ -207,31 +255,16 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
       }
       cur_trial = m.trial;
     }
-    core::TickInput in;
-    in.k = static_cast<std::size_t>(m.k);
-    in.x = {e.x1_hat, e.x2_hat};
-    in.ref = ref[in.k];
-    core::TickOutput out;
-    law->step(in, out);
+    const pipeline::TickResult& res = pipe.act(in);
+    pipe.set_applied_input(m.valve_pressure - P0);
+    const core::TickInput& lin = res.law_in;
+    const core::TickOutput& out = res.law;
     last_tripped = m.supervisor_state == pmilc_lcm::pmilc_state_t::SUPERVISOR_TRIPPED;
     if (csv.f)
-      std::fprintf(csv.f, "%" PRId64 ",%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", m.trial, m.k, in.x.x1,
-                   in.x.x2, m.u, out.u, m.u_ilc, out.u_ilc, m.u_robust, out.u_robust);
-    // Data-flow order: estimator → reference → z1, z2 → θ̂ (16c) → u_ilc (16b) → u_r (16a) → u (16).
-    struct Field { const char* name; double logged; double replayed; };
-    const Field fields[] = {
-        {"x1 (estimator)", m.x1, in.x.x1},   {"x2 (estimator)", m.x2, in.x.x2}, {"x_r1 (reference)", m.x_r1, in.ref.x1},
-        {"x_r2 (reference)", m.x_r2, in.ref.x2}, {"z1", m.z1, out.z1},          {"z2", m.z2, out.z2},
-        {"theta_hat_1", m.theta_hat[0], out.theta_hat(0)}, {"theta_hat_2", m.theta_hat[1], out.theta_hat(1)},
-        {"u_ilc", m.u_ilc, out.u_ilc},       {"u_robust", m.u_robust, out.u_robust}, {"u", m.u, out.u}};
-    for (const Field& f : fields) {
-      if (same_bits(f.logged, f.replayed)) continue;
-      std::string msg = "trial " + std::to_string(m.trial) + ", k " + std::to_string(m.k) + ": u logged " + num(m.u) +
-                        " Pa, replayed " + num(out.u) + " Pa" + (same_bits(m.u, out.u) ? " (equal)" : "") +
-                        "\n  first differing intermediate: " + f.name + ": logged " + num(f.logged) + ", replayed " +
-                        num(f.replayed);
-      return stop(VerifyStatus::differs, m.trial, m.k, f.name, f.logged, f.replayed, msg);
-    }
+      std::fprintf(csv.f, "%" PRId64 ",%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", m.trial, m.k, lin.x.x1,
+                   lin.x.x2, m.u, out.u, m.u_ilc, out.u_ilc, m.u_robust, out.u_robust);
+    if (const std::optional<Field> f = first_difference(m, lin, out))
+      return stop(VerifyStatus::differs, m.trial, m.k, f->name, f->logged, f->replayed, difference_message(m, out, *f));
     ++r.ticks;
     r.last_trial = m.trial;
     return true;
@@ -245,7 +278,7 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
       r.status = VerifyStatus::identical;
       r.message = "bit-identical: trials " + std::to_string(r.first_trial) + "-" + std::to_string(r.last_trial) + ", " +
                   std::to_string(r.ticks) + " ticks (u, z1, z2, u_ilc, u_robust, theta_hat" +
-                  (est ? ", estimator x1 x2" : "") + "; buffers at each logged trial start)";
+                  (stateful ? ", estimator x1 x2" : "") + "; buffers at each logged trial start)";
     }
   }
   return r;

@@ -143,16 +143,29 @@ bool Supervisor::tracking_lost(const SupervisorInput& in) noexcept {
   return held_longer(out, tracking_out_, tracking_out_since_ns_, in.now_ns, cfg_.tracking_window_ns);
 }
 
+TripReason Supervisor::sample_problem(const hal::SensorSample& s) const noexcept {
+  if (!std::isfinite(s.position_m)) return TripReason::sensor_non_finite;
+  if (s.position_m < cfg_.position_min_m || s.position_m > cfg_.position_max_m || (s.status & hal::kSensorOutOfRange))
+    return TripReason::sensor_out_of_range;
+  if (s.status & (hal::kSensorHeartbeatLost | hal::kNodeFault | hal::kValveRejected)) return TripReason::sensor_fault;
+  return TripReason::none;
+}
+
+bool Supervisor::check_sample(const hal::SensorSample& s) noexcept {
+  if (state_ == SupervisorState::tripped) return false;
+  const TripReason r = sample_problem(s);
+  return r != TripReason::none && latch(r).newly_tripped;
+}
+
 SupervisorOutput Supervisor::step(const SupervisorInput& in) noexcept {
   if (state_ == SupervisorState::tripped) return latch(reason_);
   const hal::SensorSample& s = in.sample;
 
-  // Sensor sanity first: nothing downstream means anything without it.
+  // Sensor sanity first: nothing downstream means anything without it (the tick pipeline runs
+  // check_sample() before the estimator; repeated here for a caller of step() alone).
   if (!std::isfinite(s.position_m) || !std::isfinite(in.x.x1) || !std::isfinite(in.x.x2))
     return latch(TripReason::sensor_non_finite);
-  if (s.position_m < cfg_.position_min_m || s.position_m > cfg_.position_max_m || (s.status & hal::kSensorOutOfRange))
-    return latch(TripReason::sensor_out_of_range);
-  if (s.status & (hal::kSensorHeartbeatLost | hal::kNodeFault | hal::kValveRejected)) return latch(TripReason::sensor_fault);
+  if (const TripReason r = sample_problem(s); r != TripReason::none) return latch(r);
   // Command: P = P0 + u (3); checked below, needed here for the stuck-sensor spans.
   const double p = in.p0_Pa + in.law.u;
   if (stuck(in, p)) return latch(TripReason::sensor_stuck);

@@ -21,6 +21,9 @@ set_tests_properties(pmilcd_netns_lcm_subscribers PROPERTIES TIMEOUT 90 SKIP_RET
 
 pmilc_add_gtest(test_daemon_rt SOURCES test_daemon_rt.cpp LIBS pmilc_daemon pmilc_test_support)
 target_compile_definitions(test_daemon_rt PRIVATE PMILC_TEST_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/short-trial.toml")
+# Issue 16: the daemon's loop and the study run one TickPipeline: same config and seed, identical trials.
+pmilc_add_gtest(test_daemon_vs_study SOURCES test_daemon_vs_study.cpp LIBS pmilc_daemon)
+target_compile_definitions(test_daemon_vs_study PRIVATE PMILC_DEFAULT_CONFIG="${PROJECT_SOURCE_DIR}/configs/default.toml")
 include(${CMAKE_CURRENT_SOURCE_DIR}/hw/daemon_hw.cmake OPTIONAL)  # pmilcd --backend hw e2e (issue 5)
 include(${CMAKE_CURRENT_SOURCE_DIR}/faults/CMakeLists.txt OPTIONAL)  # fault campaign (issue 7)
 include(${CMAKE_CURRENT_SOURCE_DIR}/security/CMakeLists.txt OPTIONAL)  # security rows (issue 7)

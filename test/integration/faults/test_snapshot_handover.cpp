@@ -53,6 +53,7 @@ TEST(SnapshotHandover, SnapshotsAreExactHeldOnesUntouchedAndSkipsCounted) {
   pmilc::sim::SimBackend sim(pmilc::study::make_sim_settings(c.scenario));
   ASSERT_TRUE(sim.configure(nullptr) && sim.activate(nullptr));
   pmilc::supervisor::Supervisor sup(c.supervisor);
+  const auto est = pmilc::laws::make_estimator(c.scenario, &sim);  // short-trial.toml: "plant-state", the sim's truth
 
   Truth truth;
   truth.law = law.get();
@@ -63,7 +64,7 @@ TEST(SnapshotHandover, SnapshotsAreExactHeldOnesUntouchedAndSkipsCounted) {
   pmilc::daemon::LoopSetup ls;
   ls.backend = &sim;
   ls.law = law.get();
-  ls.truth = &sim;  // short-trial.toml: estimator "plant-state"
+  ls.estimator = est.get();
   ls.supervisor = &sup;
   ls.reference = c.scenario.sampled_reference();
   ls.p0_Pa = c.scenario.plant.P0_Pa;

@@ -91,3 +91,31 @@ TEST(Study, FeasibilityOfPaperSimMatchesTheModel) {
   EXPECT_TRUE(r.c15.holds());   // the paper's kb satisfy (15)
   EXPECT_FALSE(r.feasible());
 }
+
+// Issue 16, the drift fixed: the study used the estimator's update() (every sample new) where the
+// daemon uses update_sample() (a repeat, same sequence, is not a measurement). Under a sensor dropout
+// the sim repeats the last sample with its sequence; the finite-difference estimator must then HOLD
+// x̂2 over the gap (update_sample), as in the daemon and replay — update() would difference the
+// repeats as zero motion and decay x̂2 towards 0 by (1 − α) per tick (α ≈ 0.47 at 100 Hz, 1 ms).
+// Exact: a held value is the same double (EXPECT_EQ, no tolerance).
+TEST(Study, SensorDropoutHoldsTheEstimateAsTheDaemonDoes) {
+  auto s = paper_sim();
+  s.estimator.kind = pmilc::config::EstimatorKind::finite_difference;
+  s.faults.push_back({pmilc::config::FaultKind::sensor_dropout, 2, 0.3, 0.03, 0.0});  // trial 2, 30 ms
+  pmilc::study::StudyOptions o;
+  o.iterations = 2;
+  std::vector<pmilc::study::StudyTick> ticks;
+  o.on_tick = [&](const pmilc::study::StudyTick& t) { ticks.push_back(t); };
+  (void)pmilc::study::run_study(s, o);
+  std::size_t repeats = 0, moving = 0;
+  for (std::size_t i = 1; i < ticks.size(); ++i) {
+    if (ticks[i].sample_sequence != ticks[i - 1].sample_sequence) continue;
+    ++repeats;
+    EXPECT_EQ(ticks[i].trial, 2) << "k " << ticks[i].k;
+    EXPECT_EQ(ticks[i].x2_hat_mps, ticks[i - 1].x2_hat_mps) << "x̂2 not held at trial " << ticks[i].trial << " k " << ticks[i].k;
+    EXPECT_EQ(ticks[i].x1_hat_m, ticks[i - 1].x1_hat_m) << "x̂1 is the last measurement during the gap";
+    if (std::abs(ticks[i].x2_hat_mps) > 1e-4) ++moving;  // the hold is visible: x̂2 ≠ 0 (paper-sim moves at 0.3 s)
+  }
+  EXPECT_GE(repeats, 25u) << "the 30 ms dropout repeats the sample on ~29 ticks";
+  EXPECT_GE(moving, 25u) << "a held x̂2 of 0 could not tell hold from decay";
+}

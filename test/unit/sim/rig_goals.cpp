@@ -54,8 +54,9 @@ RigRun run(cfg::Scenario s) {
   const std::size_t N = ref.size();
   const std::vector<double> P = pc::invert_along_reference(s.plant.params, s.plant.P0_Pa, ref).P_Pa;
   for (std::size_t k = 1; k < N; ++k) r.tv_exact += std::abs(P[k] - P[k - 1]);
-  std::unique_ptr<pc::VelocityEstimator> est = pmilc::laws::make_estimator(s);
   pmilc::sim::SimBackend plant(pmilc::study::make_sim_settings(s));
+  std::unique_ptr<pc::VelocityEstimator> est;
+  if (s.estimator.kind != pmilc::config::EstimatorKind::plant_state) est = pmilc::laws::make_estimator(s, &plant);
   std::string err;
   if (!plant.configure(&err) || !plant.activate(&err) || !est) {
     ADD_FAILURE() << s.name << ": " << err << (est ? "" : " (rig scenarios measure velocity, no plant-state)");

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "pmilc/core/truth_estimator.hpp"
 #include "pmilc/hal/backend.hpp"
 #include "pmilc/sim/faults.hpp"
 #include "pmilc/sim/plant.hpp"
@@ -47,7 +48,8 @@ struct TrueState {
   bool at_end_stop = false;
 };
 
-class SimBackend final : public hal::Backend {
+// Also the truth of estimator.kind = "plant-state" (core::TruthEstimator).
+class SimBackend final : public hal::Backend, public core::TrueStateSource {
  public:
   explicit SimBackend(SimSettings settings);
 
@@ -64,6 +66,10 @@ class SimBackend final : public hal::Backend {
 
   // Valid after configure().
   [[nodiscard]] TrueState true_state() const noexcept;
+  [[nodiscard]] core::StateEstimate true_state_now() const noexcept override {
+    const TrueState t = true_state();
+    return {t.x_m, t.v_mps};
+  }
   [[nodiscard]] double x0_m() const noexcept;
   [[nodiscard]] double nominal_pressure_Pa() const noexcept { return settings_.plant.nominal_pressure_Pa; }
   [[nodiscard]] const SimSettings& settings() const noexcept { return settings_; }

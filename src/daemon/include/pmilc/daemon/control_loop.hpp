@@ -1,5 +1,5 @@
 // The real-time control loop: one thread at the configured period,
-//   read → estimate → reference → law → supervisor → write → record,
+//   read → TickPipeline (sanity → estimate → law → supervisor → command → record) → write → publish,
 // trials back to back (Assumption 3: k wraps at N, no reset between trials).
 // After start-up the thread allocates nothing, takes no lock and makes no syscall
 // but the backend's I/O and the clock: everything it hands out goes through
@@ -19,6 +19,8 @@
 #include "pmilc/core/reference.hpp"
 #include "pmilc/daemon/trial_stats.hpp"
 #include "pmilc/hal/backend.hpp"
+#include "pmilc/pipeline/tick_pipeline.hpp"
+#include "pmilc/pipeline/trial_metrics.hpp"
 #include "pmilc/runtime/latency_histogram.hpp"
 #include "pmilc/runtime/periodic_clock.hpp"
 #include "pmilc/runtime/realtime.hpp"
@@ -26,7 +28,6 @@
 #include "pmilc/runtime/tick_record.hpp"
 #include "pmilc/supervisor/supervisor.hpp"
 
-namespace pmilc::sim { class SimBackend; }
 namespace pmilc::telemetry { class Publisher; }
 
 namespace pmilc::daemon {
@@ -52,8 +53,7 @@ using TickProbe = void (*)(std::uint64_t tick, void* ctx) noexcept;
 struct LoopSetup {
   hal::Backend* backend = nullptr;             // configured and active
   core::Controller* law = nullptr;
-  core::VelocityEstimator* estimator = nullptr;  // nullptr: use truth (estimator "plant-state")
-  const sim::SimBackend* truth = nullptr;        // the sim, for "plant-state"
+  core::VelocityEstimator* estimator = nullptr;  // required ("plant-state": the factory's TruthEstimator)
   supervisor::Supervisor* supervisor = nullptr;
   telemetry::Publisher* publisher = nullptr;     // nullptr: no per-tick telemetry
   core::ReferenceTrajectory reference;
@@ -65,19 +65,14 @@ struct LoopSetup {
   // The estimator's periods per tick: true counts the period-grid slots a late wake-up skipped (the
   // rig's plant moved on meanwhile); false, 1 per tick (the sim's plant steps once per tick).
   bool count_skipped_periods = true;
-  // Metrics (TrialAccumulator): constraints (9), barriers (14), κ1, CEF gains.
-  double ks1_m = 0.05, ks2_mps = 0.18, kb1_m = 0.01, kb2_mps = 0.024, kappa1 = 3.0, p = 1.0, q = 1.0;
+  // Per-trial metrics (pipeline::TrialAccumulator): constraints (9), barriers (14), κ1, CEF gains, valve range.
+  pipeline::MetricGains metrics;
   runtime::RealtimeRequest realtime;             // applied in the RT thread before the first tick
   bool realtime_requested = false;
   std::size_t event_slots = 4;
   TickProbe probe = nullptr;
   void* probe_ctx = nullptr;
 };
-
-// The estimator's gap limit (VelocityEstimator::set_max_gap_ticks): the sensor gaps the supervisor
-// tolerates (a new sample up to stale_after after the last one) are bridged; a longer one has tripped
-// sensor-stale. Set at the loop's start; pmilc-replay --verify sets the same.
-[[nodiscard]] std::uint32_t estimator_max_gap_ticks(std::int64_t stale_after_ns, std::int64_t period_ns) noexcept;
 
 // The learned buffers of one trial boundary, handed to the persistence thread.
 // Race-free hand-over (no seqlock): early in the next trial the RT thread copies the
@@ -138,6 +133,8 @@ class ControlLoop {
  private:
   void thread_main() noexcept;
   void run_ticks() noexcept;
+  void after_tick(const pipeline::TickResult& res, const runtime::TickTiming& t, std::int64_t prev_compute) noexcept;
+  void trial_boundary(std::int64_t wake_ns) noexcept;
   void handle_commands() noexcept;
   void on_trip(const runtime::TickRecord& r) noexcept;
   void begin_snapshot(std::int64_t learned, std::int64_t next) noexcept;
@@ -146,7 +143,13 @@ class ControlLoop {
   LoopSetup s_;
   std::size_t N_;
   runtime::PeriodicClock clock_;
-  TrialAccumulator acc_;
+  pipeline::TickPipeline pipe_;     // the tick (RT thread only)
+  pipeline::TrialAccumulator acc_;  // this trial's metrics (RT thread only)
+  // RT thread only: the current trial's bookkeeping.
+  bool trial_tripped_ = false;      // the supervisor was tripped at some tick of this trial
+  std::int64_t learned_trial_ = 0;  // whose buffers memory().previous holds
+  std::uint64_t trial_overruns_ = 0;
+  std::int64_t trial_compute_max_ = 0;
   runtime::LatencyHistogram trial_lateness_;
   runtime::LatencyHistogram run_lateness_;
   runtime::SpscRing<TrialStats> trials_;

@@ -7,6 +7,7 @@
 #include "pmilc/config/scenario.hpp"
 #include "pmilc/core/controller.hpp"
 #include "pmilc/core/estimator.hpp"
+#include "pmilc/core/truth_estimator.hpp"
 
 namespace pmilc::laws {
 
@@ -15,8 +16,12 @@ namespace pmilc::laws {
 // Throws config::ConfigError (one line) if the law refuses the settings.
 [[nodiscard]] std::unique_ptr<core::Controller> make_controller(const config::Scenario& s);
 
-// nullptr for "plant-state" (the law sees the true plant state, as the paper assumes).
-[[nodiscard]] std::unique_ptr<core::VelocityEstimator> make_estimator(const config::Scenario& s);
+// The estimator of [estimator]; never nullptr. "plant-state" is a core::TruthEstimator reading
+// `truth` (the sim backend; pmilc-replay: the logged state), so the loop sees only the estimator
+// interface. Throws config::ConfigError (one line) if the settings are refused, or for "plant-state"
+// without a truth (the hardware has none).
+[[nodiscard]] std::unique_ptr<core::VelocityEstimator> make_estimator(const config::Scenario& s,
+                                                                      const core::TrueStateSource* truth);
 
 
 }  // namespace pmilc::laws

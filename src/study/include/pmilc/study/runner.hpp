@@ -11,29 +11,20 @@
 
 #include "pmilc/config/scenario.hpp"
 #include "pmilc/core/controller.hpp"
+#include "pmilc/pipeline/trial_metrics.hpp"
 
 namespace pmilc::study {
 
-struct TrialMetrics {
+// One trial of the study: the one accumulator's metrics (pipeline/trial_metrics.hpp) on the TRUE
+// plant state, plus what the study's JSON reports besides.
+struct TrialMetrics : pipeline::TrialMetrics {
   int iteration = 0;                 // 1-based trial index
-  double max_abs_z1 = 0.0;           // [m]   z1 = x1 − x_r1 (true state)
-  double max_abs_z1dot = 0.0;        // [m/s] ż1 = x2 − x_r2
-  double max_abs_z2 = 0.0;           // [m/s] z2 = x2 − σ, σ of II.B with kb1, κ1 of [controller.rcilc]
-  double max_abs_x1 = 0.0;           // [m]
-  double max_abs_x2 = 0.0;           // [m/s]
-  std::int64_t constraint_violations = 0;  // ticks with |x1| ≥ ks1 or |x2| ≥ ks2 (9)
-  std::int64_t barrier_breaches = 0;       // ticks with |z1| ≥ kb1 or |z2| ≥ kb2 (14)
-  double max_abs_u = 0.0;            // commanded |u| = |P_cmd − P0| [Pa]
-  double max_abs_u_applied = 0.0;    // |P_applied − P0| [Pa]
   double saturated_fraction = 0.0;   // share of ticks with P_cmd outside the valve range
-  double tv_u = 0.0;                 // Σ|u_k − u_{k−1}| over the trial [Pa]
-  double rms_z1 = 0.0;               // [m]
-  bool has_cef = false;              // E_T, dE computed (RCILC laws)
-  double E_T = 0.0;                  // E_i(T), V¹ part of (22)/(23) on the true state
-  bool has_dE = false;
-  double dE = 0.0;                   // ΔE_i(T) (34)
-  bool non_finite = false;           // a NaN/inf reached the plant command or the state
+  bool has_cef = false;              // E_T, dE reported (RCILC laws)
 };
+
+// The metrics' gains of a scenario: ks (9), kb and κ1 ([controller.barrier]), the CEF's p, q, the valve range.
+[[nodiscard]] pipeline::MetricGains metric_gains(const config::Scenario& s);
 
 // One tick of the closed loop as the runner measured it on the TRUE plant state: the CSV row, and
 // what on_tick sees (the loop's own record is runtime::TickRecord).
@@ -47,6 +38,9 @@ struct StudyTick {
   double u_Pa = 0.0, u_ilc_Pa = 0.0, u_robust_Pa = 0.0;
   double P_cmd_Pa = 0.0, P_applied_Pa = 0.0;
   double theta_hat_1 = 0.0, theta_hat_2 = 0.0;
+  // What the law saw (not in the CSV): the estimate x̂ and the sample's sequence (a repeat: a dropout).
+  double x1_hat_m = 0.0, x2_hat_mps = 0.0;
+  std::uint64_t sample_sequence = 0;
 };
 
 struct StudyOptions {

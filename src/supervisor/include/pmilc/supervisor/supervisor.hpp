@@ -99,6 +99,10 @@ class Supervisor {
  public:
   explicit Supervisor(const SupervisorConfig& cfg);  // throws std::invalid_argument with one line
 
+  // The sample alone (non-finite, out of range, backend fault bits), before anything uses it: latches
+  // the trip and returns true if this call tripped. step() checks the same first (then the state, the
+  // barrier and the command), so a caller of step() alone gets the same trip at the same tick.
+  bool check_sample(const hal::SensorSample& s) noexcept;
   [[nodiscard]] SupervisorOutput step(const SupervisorInput& in) noexcept;
   // Latch a trip from outside (operator, daemon fault).
   void trip(TripReason r) noexcept;
@@ -121,6 +125,7 @@ class Supervisor {
 
  private:
   SupervisorOutput latch(TripReason r) noexcept;
+  [[nodiscard]] TripReason sample_problem(const hal::SensorSample& s) const noexcept;
   [[nodiscard]] bool stuck(const SupervisorInput& in, double p_Pa) noexcept;
   [[nodiscard]] bool tracking_lost(const SupervisorInput& in) noexcept;
   [[nodiscard]] bool valve_lost(const SupervisorInput& in) noexcept;
