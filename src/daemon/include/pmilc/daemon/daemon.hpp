@@ -3,8 +3,9 @@
 //
 // Exit codes: 0 clean stop (trial limit or SIGINT/SIGTERM: safe state, buffers
 // persisted, summary line); 1 internal failure; 2 bad command line, config, token file
-// or state file (one line on stderr, nothing started, nothing on disk changed);
-// 3 --realtime with policy enforce and something was refused.
+// or state file, unusable or locked state directory (one line on stderr, nothing started,
+// nothing on disk changed); 3 --realtime with policy enforce and something was refused;
+// 4 the run ended but at least one state save failed (the file may hold an older trial).
 #pragma once
 
 #include <atomic>
@@ -23,6 +24,8 @@ struct RunOptions {
   std::optional<std::int64_t> trials;   // 0 = until a signal
   std::optional<std::string> state_dir;
   std::optional<std::string> lcm_url;
+  std::optional<std::string> link;      // hw link spec (hw::link_problem); selects the hw backend
+  std::optional<std::string> can_log;   // hw: every frame sent/received → this candump .log
   bool fresh = false;
   bool realtime = false;
   std::optional<int> cpu;
