@@ -78,6 +78,7 @@ sim_case() {  # name config law
   "$BIN/pmilc-sim" --config "$2" --controller "$3" --iterations "$ITER" --allow-infeasible --json "$d.json" \
     --csv "$d.csv" --csv-trials 1,"$ITER" > "$d.txt" 2> "$d.err" || rc=$?
   echo "$rc" > "$d.rc"
+  sed -i '/^wall time /d' "$d.txt"  # the run's duration: measures the host
   # stderr: the one-line refusal (kept), progress lines (kept); nothing timed is printed there.
 }
 # Table without the columns that measure the host (overruns, p99 lateness) and the summary line's timing.

@@ -22,13 +22,17 @@ def fields(m):
 def main():
     log, prefix = sys.argv[1], (sys.argv[2] if len(sys.argv) > 2 else "PMILC_")
     types = {prefix + "STATE": pmilc_state_t, prefix + "TRIAL": pmilc_trial_t, prefix + "BUFFERS": pmilc_buffers_t}
-    out = sys.stdout
+    # Grouped by channel, in log order within each: the daemon's threads publish STATE (telemetry
+    # thread) and BUFFERS/TRIAL (workers) independently, so their interleaving is timing.
+    lines = {c: [] for c in types}
     for ev in lcm.EventLog(log, "r"):
         t = types.get(ev.channel)
         if t is None:
             continue
         m = t.decode(ev.data)
-        out.write(ev.channel[len(prefix):] + " " + " ".join(f"{f}={v!r}" for f, v in fields(m)) + "\n")
+        lines[ev.channel].append(ev.channel[len(prefix):] + " " + " ".join(f"{f}={v!r}" for f, v in fields(m)) + "\n")
+    for c in types:
+        sys.stdout.writelines(lines[c])
 
 
 if __name__ == "__main__":
