@@ -44,6 +44,7 @@ ControlLoop::ControlLoop(LoopSetup setup)
   snap_.assign(s_.law->memory().previous_trial().size(), 0.0);
   // ≥ 4·C values per tick finishes the copy of N·C values within N/4 ticks (never spans a boundary).
   snap_chunk_ = std::max<std::size_t>(256, 4 * s_.law->memory().channels());
+  pipe_.set_observer(s_.trial_observer);
   learned_trial_ = s_.learned_trial;
   learned_.store(s_.learned_trial, std::memory_order_relaxed);
   next_.store(s_.first_trial, std::memory_order_relaxed);

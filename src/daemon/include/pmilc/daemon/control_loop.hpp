@@ -72,6 +72,9 @@ struct LoopSetup {
   std::size_t event_slots = 4;
   TickProbe probe = nullptr;
   void* probe_ctx = nullptr;
+  // Called at every trial boundary in the RT thread (TickPipeline::end_trial): O(1), noexcept, no
+  // allocation — the place for trial-domain work (robust θ̂ update, identification). nullptr: none.
+  pipeline::TrialObserver* trial_observer = nullptr;
 };
 
 // The learned buffers of one trial boundary, handed to the persistence thread.

@@ -1,9 +1,10 @@
 // Bit-exact verification of a logged run: the law (and estimator) rebuilt from the
 // recorded config and the first replayed trial's buffers, fed the logged sensor inputs
 // tick by tick; every replayed command must equal the logged one bit for bit.
-// Estimator input convention (control_loop.cpp): update(x1_measured, u_applied) with
-// u_applied = the previous tick's valve_pressure − P0 (0 before the first tick), reset
-// at the run's first sample (the sim's initial sample = the first tick's x1_measured).
+// It runs the daemon's own tick (pipeline::TickPipeline) without a supervisor: sense() from the
+// run's first logged tick (update_sample with the logged x1_measured, sample_sequence, sample_periods
+// and u_applied = the previous tick's logged valve_pressure − P0, 0 before the first tick; reset at
+// the run's first sample), act() from the first replayed trial, end_trial() at each logged boundary.
 #pragma once
 
 #include <cstdint>
