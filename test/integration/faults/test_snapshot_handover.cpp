@@ -60,6 +60,7 @@ TEST(SnapshotHandover, SnapshotsAreExactHeldOnesUntouchedAndSkipsCounted) {
   sc.overrun_run_limit = std::numeric_limits<std::uint32_t>::max();
   sc.stale_after_ns = 3'600'000'000'000;  // 1 h
   pmilc::supervisor::Supervisor sup(sc);
+  const auto est = pmilc::laws::make_estimator(c.scenario, &sim);  // short-trial.toml: "plant-state", the sim's truth
 
   Truth truth;
   truth.law = law.get();
@@ -70,7 +71,7 @@ TEST(SnapshotHandover, SnapshotsAreExactHeldOnesUntouchedAndSkipsCounted) {
   pmilc::daemon::LoopSetup ls;
   ls.backend = &sim;
   ls.law = law.get();
-  ls.truth = &sim;  // short-trial.toml: estimator "plant-state"
+  ls.estimator = est.get();
   ls.supervisor = &sup;
   ls.reference = c.scenario.sampled_reference();
   ls.p0_Pa = c.scenario.plant.P0_Pa;
