@@ -99,13 +99,24 @@ int main(int argc, char** argv) {
   // one of other settings (N 4, C 1), the payload a ramp.
   using namespace pmilc::persistence;
   LearningState st;
-  st.meta = {16, 3, 0.001, pmilc::core::ControllerKind::rcilc_sampled, 0x5eed5eed5eed5eedull};
+  // The header fields a seed sets (bounds, section digests and the carry flag stay at their defaults).
+  const auto meta = [](std::uint64_t n, std::uint64_t channels, double dt_s, pmilc::core::ControllerKind kind,
+                       std::uint64_t hash) {
+    StateExpectation m;
+    m.trial_length = n;
+    m.channels = channels;
+    m.dt_s = dt_s;
+    m.kind = kind;
+    m.settings_hash = hash;
+    return m;
+  };
+  st.meta = meta(16, 3, 0.001, pmilc::core::ControllerKind::rcilc_sampled, 0x5eed5eed5eed5eedull);
   st.trial_index = 41;
   for (int i = 0; i < 48; ++i) st.data.push_back(0.01 * i);
   Bytes v = encode_state(st);
   write(out / "state_file" / "valid.state", v);
   write(out / "state_file" / "truncated.state", Bytes(v.begin(), v.begin() + 100));
-  st.meta = {4, 1, 0.002, pmilc::core::ControllerKind::pd_ilc, 1};
+  st.meta = meta(4, 1, 0.002, pmilc::core::ControllerKind::pd_ilc, 1);
   st.data.assign(4, 0.5);
   write(out / "state_file" / "other_settings.state", encode_state(st));
   std::printf("seeds written under %s\n", out.c_str());
