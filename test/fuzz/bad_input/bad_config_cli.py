@@ -51,7 +51,7 @@ CONFIG_CASES = [
     ("out of range: ks1 = 0", patched("ks1 =", "ks1 = 0.0"), "constraints.ks1"),
     ("out of range: P0 above the valve", patched("P0_Pa =", "P0_Pa = 7e5"), "plant.P0_Pa"),
     ("valve max below min", patched("max_Pa =", "max_Pa = -1.0"), "valve.max_Pa"),
-    ("kb2 violating (15)", patched("kb2 =", "kb2 = 0.05"), "controller.rcilc.kb2"),
+    ("kb2 violating (15)", patched("kb2 =", "kb2 = 0.05"), "controller.barrier.kb2"),
     ("kc >= ks", patched("kc1 =", "kc1 = 0.06"), "constraints.kc1"),
     ("negative gain p (16b)", patched("p =", "p = -1e6"), "controller.rcilc.p"),
     ("negative gain Gamma (46)", patched("gamma =", "gamma = -6e6"), "controller.pd_ilc.gamma"),
