@@ -82,3 +82,19 @@ class TelemetryBus:
     def trials(self):
         from pmilc_lcm import pmilc_trial_t
         return [pmilc_trial_t.decode(d) for d in self.raw["PMILC_TRIAL"]]
+
+
+def write_config(d, base, edits=()):
+    """A copy of config BASE in directory D with each (old, new) fragment replaced once; a fragment
+    that is not in BASE fails the case (a silently unpatched config would test nothing). 0644:
+    the security cases check the daemon's refusal of group/other-writable files separately."""
+    text = open(base).read()
+    for old, new in edits:
+        if old not in text:
+            fail(f"config fragment not found: {old!r}")
+        text = text.replace(old, new, 1)
+    path = os.path.join(d, "config.toml")
+    with open(path, "w") as f:
+        f.write(text)
+    os.chmod(path, 0o644)
+    return path

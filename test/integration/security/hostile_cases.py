@@ -37,20 +37,13 @@ for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 22
 sys.path.insert(0, PYDIR)
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "faults"))
+import driver_util  # noqa: E402
 from driver_util import check, fail, fresh_dir, skip  # noqa: E402,F401
 import state_reader  # noqa: E402
 
 
 def write_config(d, edits=(), base=SHORT):
-    text = open(base).read()
-    for old, new in edits:
-        if old not in text:
-            fail(f"config fragment not found: {old!r}")
-        text = text.replace(old, new, 1)
-    path = os.path.join(d, "config.toml")
-    with open(path, "w") as f:
-        f.write(text)
-    return path
+    return driver_util.write_config(d, base, edits)
 
 
 def start(cfg, state, extra=(), **kw):

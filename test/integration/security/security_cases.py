@@ -43,6 +43,7 @@ if CASE != "service_unit":
         subprocess.run(cmd.split(), check=True)
 sys.path.insert(0, PYDIR)
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import driver_util  # noqa: E402
 from driver_util import TelemetryBus, check, fail, fresh_dir, skip  # noqa: E402,F401
 import lcm  # noqa: E402
 from pmilc_lcm import pmilc_command_t, pmilc_event_t  # noqa: E402
@@ -63,16 +64,7 @@ def workdir(name):
 
 
 def write_config(d, edits=(), base=SHORT):
-    text = open(base).read()
-    for old, new in edits:
-        if old not in text:
-            fail(f"config fragment not found: {old!r}")
-        text = text.replace(old, new, 1)
-    path = os.path.join(d, "config.toml")
-    with open(path, "w") as f:
-        f.write(text)
-    os.chmod(path, 0o644)
-    return path
+    return driver_util.write_config(d, base, edits)
 
 
 def daemon(cfg, state, extra=(), wrap=(), **kw):
