@@ -161,6 +161,24 @@ RcilcGains read_rcilc(const TableReader& t) {
   return g;
 }
 
+ThetaSection read_theta(const TableReader& t) {
+  ThetaSection h;
+  h.enabled = t.boolean("enabled", h.enabled);
+  auto range = [&](const char* lo_key, const char* hi_key, double& lo, double& hi, Range r, const char* unit) {
+    lo = t.number(lo_key, lo, r, unit);
+    hi = t.number(hi_key, hi, r, unit);
+    if (!(hi > lo)) t.fail(hi_key, std::string("a value > ") + lo_key + " = " + format_number(lo));
+  };
+  range("spring_scale_min", "spring_scale_max", h.spring_scale_min, h.spring_scale_max, Range::closed(0.5, 1.5), "");
+  range("damping_scale_min", "damping_scale_max", h.damping_scale_min, h.damping_scale_max, Range::closed(0.5, 1.5), "");
+  range("lag_min_s", "lag_max_s", h.lag_min_s, h.lag_max_s, Range::closed(0.0, 0.05), "s");
+  h.max_step_scale = t.number("max_step_scale", h.max_step_scale, Range::open_closed(0.0, 0.5), "");
+  h.max_step_lag_s = t.number("max_step_lag_s", h.max_step_lag_s, Range::open_closed(0.0, 0.05), "s");
+  h.apply_delay_trials = static_cast<int>(t.integer("apply_delay_trials", h.apply_delay_trials, 2, 100));
+  h.min_windows = static_cast<int>(t.integer("min_windows", h.min_windows, 2, 10000));
+  return h;
+}
+
 ControllerSection read_controller(const TableReader& t, const std::string& source, std::vector<std::string>& notices) {
   ControllerSection c;
   c.kind = parse_controller_kind(t.choice("kind", "rcilc", {"rcilc", "rcilc-paper", "pd-ilc", "inverse-ilc", "noilc"}));
@@ -186,6 +204,10 @@ ControllerSection read_controller(const TableReader& t, const std::string& sourc
   g.switch_guard_s = sm.number("switch_guard_s", g.switch_guard_s, Range::closed(0.0, 1e4), "s");
   g.switch_side_margin_Pa = sm.number("switch_side_margin_Pa", g.switch_side_margin_Pa, Range::closed(-1.0, 1e5), "Pa");
   g.q_grid_ticks = static_cast<int>(sm.integer("q_grid_ticks", g.q_grid_ticks, 0, 1000));
+  const TableReader th = t.table("theta");
+  c.theta = read_theta(th);
+  if (c.theta.enabled && c.kind != core::ControllerKind::rcilc_sampled)
+    th.fail("enabled", "true only with controller.kind = \"rcilc\" (θ̂ rescales that law's model)");
   const TableReader pd = t.table("pd_ilc");
   c.pd_ilc.gamma_Pa_per_m = pd.number("gamma", c.pd_ilc.gamma_Pa_per_m, Range::non_negative(), "Pa/m");
   c.pd_ilc.upsilon_Pa_per_mps = pd.number("upsilon", c.pd_ilc.upsilon_Pa_per_mps, Range::non_negative(), "Pa/(m/s)");

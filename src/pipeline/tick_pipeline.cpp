@@ -97,6 +97,7 @@ const TickResult& TickPipeline::act(const TickIn& in) noexcept {
   t.sample_periods = static_cast<std::int32_t>(in.periods);
   r.last_of_trial = k + 1 == N_;
   ++k_;
+  if (observer_) observer_->on_tick(r);
   return r;
 }
 

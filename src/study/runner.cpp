@@ -12,6 +12,7 @@
 #include "pmilc/pipeline/tick_pipeline.hpp"
 #include "pmilc/pipeline/trial_metrics.hpp"
 #include "pmilc/study/sim_settings.hpp"
+#include "pmilc/theta/theta_adapter.hpp"
 
 namespace pmilc::study {
 
@@ -51,7 +52,11 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
   res.ticks_per_trial = N;
   const double dt = s.controller.dt_s;
   const core::ReferenceTrajectory ref = s.sampled_reference();
-  std::unique_ptr<core::Controller> law = laws::make_controller(s);
+  // [controller.theta]: the law is built from the θ̂-scaled model and θ̂ follows the trials (inline: the
+  // same rule as the daemon's worker, so both run the same trials).
+  const bool theta_on = s.controller.theta.enabled;
+  const theta::Theta theta0 = o.theta_start ? *o.theta_start : theta::initial_theta(s);
+  std::unique_ptr<core::Controller> law = theta_on ? theta::make_theta_law(s, theta0) : laws::make_controller(s);
   sim::SimBackend plant(make_sim_settings(s));
   std::unique_ptr<core::VelocityEstimator> est = laws::make_estimator(s, &plant);  // "plant-state": the sim's truth
   if (o.prepare_law) o.prepare_law(*law);
@@ -61,6 +66,11 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
   // The tick, as the daemon runs it, without a supervisor: the valve gets P0 + u (the sim's valve limits it).
   pipeline::TickPipeline pipe(pipeline::PipelineParts{law.get(), est.get(), nullptr, ref, s.plant.P0_Pa, o.first_trial,
                                                       core::VelocityEstimator::kDefaultMaxGapTicks});
+  std::unique_ptr<theta::ThetaAdapter> theta_fit;
+  if (theta_on) {
+    theta_fit = std::make_unique<theta::ThetaAdapter>(s, *law, theta0, theta::ThetaMode::inline_fit);
+    pipe.set_observer(theta_fit.get());
+  }
 
   const bool rcilc_law = s.controller.kind == core::ControllerKind::rcilc_sampled ||
                          s.controller.kind == core::ControllerKind::rcilc_paper;  // the CEF is reported for these
@@ -104,10 +114,17 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
         const pipeline::BarrierErrors e = acc.errors(ts.x_m, ts.v_mps, ref[k]);
         rec = {trial, k, static_cast<double>(k) * dt, ts.x_m, ts.v_mps, ref[k].x1, ref[k].x2, e.z1, e.z2, out.u,
                out.u_ilc, out.u_robust, P_cmd, after.applied_pressure_Pa, out.theta_hat(0), out.theta_hat(1),
-               r.law_in.x.x1, r.law_in.x.x2, in.sample.sequence};
+               r.law_in.x.x1, r.law_in.x.x2, in.sample.sequence, in.sample.position_m};
         if (csv.f) write_row(csv.f, rec);
         if (o.on_tick) o.on_tick(rec);
       }
+    }
+    if (theta_fit) {  // the θ̂ this trial ran with (before the boundary may swap in the next)
+      const theta::Theta& t = theta_fit->current();
+      m.has_theta = true;
+      m.theta_spring_scale = t.spring_scale;
+      m.theta_damping_scale = t.damping_scale;
+      m.theta_lag_s = t.lag_s;
     }
     pipe.end_trial(true);  // the study learns from every trial
     static_cast<pipeline::TrialMetrics&>(m) = acc.finish();

@@ -31,6 +31,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string_view>
+#include <utility>
 
 #include "pmilc/core/barrier.hpp"
 #include "pmilc/core/barrier_cos.hpp"
@@ -174,6 +175,19 @@ class SampledRcilc final : public Controller {
   [[nodiscard]] std::size_t channel_count() const noexcept override { return kChannelNames.size(); }
   [[nodiscard]] std::string_view channel_name(std::size_t ch) const noexcept override {
     return ch < kChannelNames.size() ? kChannelNames[ch] : std::string_view{};
+  }
+
+  // θ̂ swap at a trial boundary (src/theta, issue 14): take every model-derived part of `built` — a law
+  // of the same trial, Q-filter and sensor delay built off the RT thread from the θ̂-scaled model — and
+  // give it ours (its owner destroys them off the RT thread). The learned memory stays: u_ilc is stored
+  // as P − P0, not relative to the warm start, so the applied feed-forward is continuous across the swap.
+  // O(1): moves of vectors and a settings copy, no allocation.
+  void exchange_model(SampledRcilc& built) noexcept {
+    std::swap(s_, built.s_);
+    std::swap(sc_, built.sc_);
+    std::swap(inverse_, built.inverse_);
+    std::swap(rows_, built.rows_);
+    if (rows_) rows_->invalidate();
   }
 
   [[nodiscard]] const SampledRcilcOutput& last_output() const noexcept { return last_; }

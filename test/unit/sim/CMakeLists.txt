@@ -16,3 +16,9 @@ if(TARGET pmilc::study AND TARGET pmilc_sweep)
   pmilc_add_gtest(sim_box_sweep SOURCES box_sweep.cpp LIBS pmilc_sweep pmilc::study pmilc::sim)
   target_compile_definitions(sim_box_sweep PRIVATE PMILC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
 endif()
+
+# Issue 14 item 2: the trial-domain θ̂ (src/theta) converging on the single-parameter edges.
+if(TARGET pmilc::study AND TARGET pmilc_theta)
+  pmilc_add_gtest(sim_theta_convergence SOURCES theta_convergence.cpp LIBS pmilc::study pmilc_theta pmilc::sim)
+  target_compile_definitions(sim_theta_convergence PRIVATE PMILC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
+endif()

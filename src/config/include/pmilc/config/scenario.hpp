@@ -128,12 +128,27 @@ struct SampledRcilcGains {        // [controller.sampled]: the product's "rcilc"
   int q_grid_ticks = 0;             // learning row exact every M ticks, cubic between; 0 = auto (σ/10), 1 = every row
 };
 
+// [controller.theta]: the trial-domain θ̂ of "rcilc" (src/theta, docs/control.md "θ̂ in the trial domain").
+// θ̂ = (K scale, B scale, valve lag τ̂) of the controller's model, fitted from one trial's measured
+// samples and valve commands (core::fit_scales), F held (one trial pins F:K:B's ratios, not their scale).
+struct ThetaSection {
+  bool enabled = false;
+  double spring_scale_min = 0.85, spring_scale_max = 1.15;    // the box of K's factor [1]
+  double damping_scale_min = 0.75, damping_scale_max = 1.25;  // the box of B's factor [1]
+  double lag_min_s = 0.005, lag_max_s = 0.02;                 // the box of τ̂ [s]
+  double max_step_scale = 0.05;   // largest change of a factor per update [1] (rate limit, (19) in spirit)
+  double max_step_lag_s = 0.002;  // largest change of τ̂ per update [s]
+  int apply_delay_trials = 2;     // θ̂ fitted from trial k is applied from trial k + this (≥ 2: the worker's trial)
+  int min_windows = 5;            // fewer usable 100 ms windows in a trial: no update
+};
+
 struct ControllerSection {
   core::ControllerKind kind = core::ControllerKind::rcilc_sampled;
   double dt_s = 1e-3;             // controller tick period
   BarrierGains barrier{};
   RcilcGains rcilc{};
   SampledRcilcGains sampled{};
+  ThetaSection theta{};
   PdIlcGains pd_ilc{};
   InverseIlcGains inverse_ilc{};
   NoilcGains noilc{};

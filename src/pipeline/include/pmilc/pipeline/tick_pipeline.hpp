@@ -52,10 +52,21 @@ struct TrialEnd {
   std::int64_t trial = 0;  // the trial that just ended
   bool learned = false;    // its buffers were swapped in (false: paused or tripped; the last good kept)
 };
+// What a trial-domain observer reports beside the trial summary: the θ̂ (src/theta) the next trial runs with.
+struct TrialReport {
+  bool has_theta = false;
+  double spring_scale = 1.0, damping_scale = 1.0;  // K, B factors of the law's model [1]
+  double lag_s = 0.0;                              // τ̂ [s]
+  std::int64_t fitted_trial = 0;                   // the trial whose data gave it (0: the configured model)
+  std::int64_t applied_trial = 0;                  // the first trial that ran with it (0: from the start)
+};
 class TrialObserver {
  public:
   virtual ~TrialObserver() = default;
   virtual void on_trial_end(const TrialEnd& e, core::Controller& law) noexcept = 0;
+  // After every tick's act(), in the RT thread: O(1), noexcept, no allocation (record a sample).
+  virtual void on_tick(const TickResult& /*r*/) noexcept {}
+  [[nodiscard]] virtual TrialReport report() const noexcept { return {}; }
 };
 
 struct PipelineParts {

@@ -12,6 +12,7 @@
 #include "pmilc/config/scenario.hpp"
 #include "pmilc/core/controller.hpp"
 #include "pmilc/pipeline/trial_metrics.hpp"
+#include "pmilc/theta/theta.hpp"
 
 namespace pmilc::study {
 
@@ -21,6 +22,9 @@ struct TrialMetrics : pipeline::TrialMetrics {
   int iteration = 0;                 // 1-based trial index
   double saturated_fraction = 0.0;   // share of ticks with P_cmd outside the valve range
   bool has_cef = false;              // E_T, dE reported (RCILC laws)
+  // [controller.theta] enabled: the θ̂ this trial ran with (src/theta).
+  bool has_theta = false;
+  double theta_spring_scale = 1.0, theta_damping_scale = 1.0, theta_lag_s = 0.0;
 };
 
 // The metrics' gains of a scenario: ks (9), kb and κ1 ([controller.barrier]), the CEF's p, q, the valve range.
@@ -41,6 +45,7 @@ struct StudyTick {
   // What the law saw (not in the CSV): the estimate x̂ and the sample's sequence (a repeat: a dropout).
   double x1_hat_m = 0.0, x2_hat_mps = 0.0;
   std::uint64_t sample_sequence = 0;
+  double x1_measured_m = 0.0;          // the sensor's sample the estimator (and the θ̂ fit) got [m]
 };
 
 struct StudyOptions {
@@ -53,6 +58,8 @@ struct StudyOptions {
   std::function<void(core::Controller&)> prepare_law;
   // Called after every tick (e.g. a caller's own per-tick CSV); may throw to stop the run.
   std::function<void(const StudyTick&)> on_tick;
+  // [controller.theta] enabled: θ̂ at the first trial (a resumed state); nullptr: the configured model.
+  const theta::Theta* theta_start = nullptr;
 };
 
 struct StudyResult {
