@@ -18,7 +18,7 @@ add_library(pmilc_daemon STATIC
 add_library(pmilc::daemon ALIAS pmilc_daemon)
 pmilc_gcc_vptr_pmf_workaround(telemetry_worker.cpp)  # lcm-cpp member subscribe (cmake/PmilcWarnings.cmake)
 target_include_directories(pmilc_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pmilc_daemon PUBLIC pmilc::config pmilc::laws pmilc_pipeline pmilc::study pmilc::sim pmilc_runtime pmilc_supervisor
+target_link_libraries(pmilc_daemon PUBLIC pmilc::config pmilc::laws pmilc_theta pmilc_pipeline pmilc::study pmilc::sim pmilc_runtime pmilc_supervisor
                       pmilc_persistence pmilc_telemetry
                       pmilc_hw  # by name: src/hw is added after src/daemon
                       PRIVATE pmilc_warnings)

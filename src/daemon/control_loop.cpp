@@ -81,6 +81,7 @@ BoundarySnapshot ControlLoop::quiescent_snapshot() const noexcept {
   b.size = static_cast<std::size_t>(s_.law->memory().previous_trial().size());
   b.learned_trial = learned_.load(std::memory_order_relaxed);
   b.next_trial = next_.load(std::memory_order_relaxed);
+  if (s_.trial_observer) b.theta = s_.trial_observer->report();
   return b;
 }
 
@@ -97,6 +98,7 @@ void ControlLoop::begin_snapshot(std::int64_t learned, std::int64_t next) noexce
   snap_meta_.size = snap_.size();
   snap_meta_.learned_trial = learned;
   snap_meta_.next_trial = next;
+  snap_meta_.theta = s_.trial_observer ? s_.trial_observer->report() : pipeline::TrialReport{};
   snap_pos_ = 0;
   snap_copying_ = true;
 }
@@ -262,6 +264,7 @@ void ControlLoop::trial_boundary(std::int64_t wake_ns) noexcept {
   st.compute_max_ns = trial_compute_max_;
   st.learned = learn;
   st.tripped = trial_tripped_;
+  if (s_.trial_observer) st.theta = s_.trial_observer->report();
   trial_tripped_ = s_.supervisor->tripped();  // still latched: the next trial starts tripped
   trial_lateness_.clear();
   trial_overruns_ = 0;

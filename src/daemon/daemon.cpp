@@ -22,6 +22,7 @@
 #include "pmilc/study/sim_settings.hpp"
 #include "pmilc/telemetry/convert.hpp"
 #include "pmilc/telemetry/publisher.hpp"
+#include "pmilc/theta/theta_adapter.hpp"
 #include "pmilc_lcm/pmilc_config_t.hpp"
 
 namespace pmilc::daemon {
@@ -234,12 +235,38 @@ int run(const RunOptions& o) {
     return 2;
   }
 
+  // [controller.theta]: θ̂ from the state file (or the configured model); the law's model rebuilt from it
+  // (its learned memory kept), and the worker that fits each trial off the RT thread (src/theta).
+  std::unique_ptr<theta::ThetaAdapter> theta_fit;
+  if (s.controller.theta.enabled) {
+    const theta::Theta configured = theta::initial_theta(s);
+    theta::Theta start = configured;
+    if (mem.theta)
+      start = theta::Theta{mem.theta->spring_scale, mem.theta->damping_scale, mem.theta->lag_s, mem.theta->fitted_trial,
+                           mem.theta->applied_trial};
+    try {
+      if (start.spring_scale != configured.spring_scale || start.damping_scale != configured.damping_scale ||
+          start.lag_s != configured.lag_s) {
+        const std::unique_ptr<core::Controller> built = theta::make_theta_law(s, start);
+        dynamic_cast<core::SampledRcilc&>(*b.law).exchange_model(dynamic_cast<core::SampledRcilc&>(*built));
+      }
+      theta_fit = std::make_unique<theta::ThetaAdapter>(s, *b.law, start, theta::ThetaMode::worker);
+    } catch (const std::exception& e) {
+      std::fprintf(o.err, "pmilcd: [controller.theta]: %s\n", e.what());
+      b.backend->close();
+      return 2;
+    }
+    std::fprintf(o.err, "pmilcd: θ̂ K ×%.6g, B ×%.6g, valve lag %.6g ms (%s)\n", start.spring_scale, start.damping_scale,
+                 start.lag_s * 1e3, mem.theta ? "from the state file" : "the configured model");
+  }
+
   LoopSetup ls = make_loop_setup(c, LoopParts{b.backend.get(), b.law.get(), b.estimator.get(), b.sup.get(), b.pub.get(),
                                               b.sim != nullptr});
   ls.learned_trial = mem.learned_trial;
   ls.first_trial = mem.learned_trial + 1;
   ls.probe = o.probe;
   ls.probe_ctx = o.probe_ctx;
+  ls.trial_observer = theta_fit.get();
   std::unique_ptr<ControlLoop> loop;
   try {
     loop = std::make_unique<ControlLoop>(std::move(ls));

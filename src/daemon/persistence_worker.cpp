@@ -73,6 +73,9 @@ bool PersistenceWorker::pass(bool final_pass) {
   copy_.data.swap(scratch_);
   const bool changed = b.learned_trial != copy_trial_;
   copy_trial_ = b.learned_trial;
+  if (b.theta.has_theta)  // the θ̂ the next trial runs with: saved beside the buffers it reads
+    copy_.theta = persistence::ThetaState{b.theta.spring_scale, b.theta.damping_scale, b.theta.lag_s,
+                                          b.theta.fitted_trial, b.theta.applied_trial};
   publish(b.next_trial);
   if (changed && b.learned_trial > 0) save(b.learned_trial);
   return true;
@@ -118,6 +121,14 @@ void PersistenceWorker::publish(std::int64_t next_trial) {
     m.channel_names[ch] = std::string(law_.channel_name(ch));
     std::copy(copy_.data.begin() + static_cast<std::ptrdiff_t>(ch * N),
               copy_.data.begin() + static_cast<std::ptrdiff_t>((ch + 1) * N), m.data[ch].begin());
+  }
+  if (copy_.theta) {
+    m.has_theta = true;
+    m.theta_spring_scale = copy_.theta->spring_scale;
+    m.theta_damping_scale = copy_.theta->damping_scale;
+    m.theta_lag_s = copy_.theta->lag_s;
+    m.theta_fitted_trial = copy_.theta->fitted_trial;
+    m.theta_applied_trial = copy_.theta->applied_trial;
   }
   pub_->publish_buffers(m);
 }

@@ -21,6 +21,9 @@ persistence::StateExpectation expectation(const config::Scenario& s, const core:
   e.settings_hash = settings_hash(s);
   e.section_fingerprint = section_fingerprint(s, hw_backend);
   e.bounds = channel_bounds(s, law);
+  if (const config::ThetaSection& t = s.controller.theta; t.enabled)
+    e.theta = persistence::ThetaBounds{t.spring_scale_min, t.spring_scale_max, t.damping_scale_min,
+                                       t.damping_scale_max, t.lag_min_s, t.lag_max_s};
   return e;
 }
 
@@ -143,6 +146,16 @@ MemoryStart prepare_memory(const DaemonConfig& cfg, const fs::path& state_dir, b
       throw StartupError("pmilcd: state file " + file.string() + ": dimensions do not fit the controller's memory");
     m.loaded = true;
     m.learned_trial = static_cast<std::int64_t>(r.state.trial_index);
+    if (cfg.scenario.controller.theta.enabled) {
+      m.theta = r.state.theta;
+      if (!m.theta)
+        m.notes.push_back("pmilcd: state file " + file.string() +
+                          " has no θ̂ (format version 1: written with [controller.theta] off or by an older pmilcd); "
+                          "θ̂ starts from the configured model, the buffers are kept");
+    } else if (r.state.theta) {
+      m.notes.push_back("pmilcd: state file " + file.string() + " holds a θ̂ but [controller.theta] is off: θ̂ ignored, "
+                        "the buffers are kept (the next save drops it)");
+    }
     m.notes.push_back("pmilcd: resumed from " + file.string() + " (buffers of trial " + std::to_string(m.learned_trial) +
                       "), next trial " + std::to_string(m.learned_trial + 1) +
                       (r.settings_changed ? "; --carry-buffers: carried across a settings change (" +

@@ -119,6 +119,12 @@ void TelemetryWorker::drain() {
       m.lateness_p50_ns = s.lateness_p50_ns;
       m.lateness_p99_ns = s.lateness_p99_ns;
       m.lateness_max_ns = s.lateness_max_ns;
+      m.has_theta = s.theta.has_theta;
+      m.theta_spring_scale = s.theta.spring_scale;
+      m.theta_damping_scale = s.theta.damping_scale;
+      m.theta_lag_s = s.theta.lag_s;
+      m.theta_fitted_trial = s.theta.fitted_trial;
+      m.theta_applied_trial = s.theta.applied_trial;
       pub_->publish_trial(m);
     }
   }

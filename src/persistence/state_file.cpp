@@ -22,6 +22,9 @@ static_assert(sizeof(double) == 8);
 // Header field offsets [bytes] (see state_file_format.md).
 constexpr std::size_t kOffVersion = 8, kOffHeaderBytes = 12, kOffN = 16, kOffC = 24, kOffDt = 32, kOffKind = 40,
                       kOffSections = 44, kOffHash = 48, kOffTrial = 56, kOffPayload = 64, kOffChecksum = 72;
+// Version 2's θ̂ section (after the version-1 header; covered by the checksum after byte 72's field).
+constexpr std::size_t kOffThetaK = 80, kOffThetaB = 88, kOffThetaLag = 96, kOffThetaFitted = 104, kOffThetaApplied = 112,
+                      kOffThetaReserved = 120;
 
 template <typename T>
 void put(unsigned char* b, std::size_t off, T v) noexcept { std::memcpy(b + off, &v, sizeof v); }
@@ -117,10 +120,11 @@ std::uint64_t fnv1a64(const unsigned char* p, std::size_t n, std::uint64_t h) no
 
 std::vector<unsigned char> encode_state(const LearningState& s) {
   const std::size_t payload = s.data.size() * sizeof(double);
-  std::vector<unsigned char> b(kStateHeaderBytes + payload, 0);
+  const std::size_t hb = s.theta ? kStateHeaderBytesTheta : kStateHeaderBytes;
+  std::vector<unsigned char> b(hb + payload, 0);
   std::memcpy(b.data(), kStateMagic, sizeof kStateMagic);
-  put<std::uint32_t>(b.data(), kOffVersion, kStateFormatVersion);
-  put<std::uint32_t>(b.data(), kOffHeaderBytes, static_cast<std::uint32_t>(kStateHeaderBytes));
+  put<std::uint32_t>(b.data(), kOffVersion, s.theta ? kStateFormatVersionTheta : kStateFormatVersion);
+  put<std::uint32_t>(b.data(), kOffHeaderBytes, static_cast<std::uint32_t>(hb));
   put<std::uint64_t>(b.data(), kOffN, s.meta.trial_length);
   put<std::uint64_t>(b.data(), kOffC, s.meta.channels);
   put<double>(b.data(), kOffDt, s.meta.dt_s);
@@ -129,9 +133,18 @@ std::vector<unsigned char> encode_state(const LearningState& s) {
   put<std::uint64_t>(b.data(), kOffHash, s.meta.settings_hash);
   put<std::uint64_t>(b.data(), kOffTrial, s.trial_index);
   put<std::uint64_t>(b.data(), kOffPayload, payload);
-  if (payload) std::memcpy(b.data() + kStateHeaderBytes, s.data.data(), payload);
+  if (s.theta) {
+    put<double>(b.data(), kOffThetaK, s.theta->spring_scale);
+    put<double>(b.data(), kOffThetaB, s.theta->damping_scale);
+    put<double>(b.data(), kOffThetaLag, s.theta->lag_s);
+    put<std::int64_t>(b.data(), kOffThetaFitted, s.theta->fitted_trial);
+    put<std::int64_t>(b.data(), kOffThetaApplied, s.theta->applied_trial);
+    put<std::uint64_t>(b.data(), kOffThetaReserved, 0);
+  }
+  if (payload) std::memcpy(b.data() + hb, s.data.data(), payload);
   std::uint64_t h = fnv1a64(b.data(), kOffChecksum);
-  h = fnv1a64(b.data() + kStateHeaderBytes, payload, h);
+  h = fnv1a64(b.data() + kStateHeaderBytes, hb - kStateHeaderBytes, h);  // the θ̂ section (none in version 1)
+  h = fnv1a64(b.data() + hb, payload, h);
   put<std::uint64_t>(b.data(), kOffChecksum, h);
   return b;
 }
@@ -153,21 +166,29 @@ LoadResult load_state(const std::filesystem::path& file, const StateExpectation&
   if (size < kStateHeaderBytes)
     return fail(LoadError::truncated, file, "truncated: " + std::to_string(size) + " B, shorter than the " +
                                                 std::to_string(kStateHeaderBytes) + " B header");
-  unsigned char h[kStateHeaderBytes];
-  if (!read_exact(f.fd, h, sizeof h)) return fail(LoadError::unreadable, file, "read error in header: " + err_text(errno));
+  unsigned char h[kStateHeaderBytesTheta] = {};
+  if (!read_exact(f.fd, h, kStateHeaderBytes)) return fail(LoadError::unreadable, file, "read error in header: " + err_text(errno));
   if (std::memcmp(h, kStateMagic, sizeof kStateMagic) != 0)
     return fail(LoadError::bad_magic, file, "wrong magic (not a pmilc state file)");
   const auto version = get<std::uint32_t>(h, kOffVersion);
-  if (version != kStateFormatVersion)
+  if (version != kStateFormatVersion && version != kStateFormatVersionTheta)
     return fail(LoadError::bad_version, file, "format version " + std::to_string(version) + ", this build reads " +
-                                                  std::to_string(kStateFormatVersion));
+                                                  std::to_string(kStateFormatVersion) + " and " +
+                                                  std::to_string(kStateFormatVersionTheta) + " (with θ̂)");
+  const bool has_theta = version == kStateFormatVersionTheta;
+  const std::size_t hb = has_theta ? kStateHeaderBytesTheta : kStateHeaderBytes;
   const auto header_bytes = get<std::uint32_t>(h, kOffHeaderBytes);
   const auto n = get<std::uint64_t>(h, kOffN);
   const auto c = get<std::uint64_t>(h, kOffC);
   const auto payload = get<std::uint64_t>(h, kOffPayload);
-  if (header_bytes != kStateHeaderBytes)
+  if (header_bytes != hb)
     return fail(LoadError::bad_length, file, "header length field " + std::to_string(header_bytes) + " B, expected " +
-                                                 std::to_string(kStateHeaderBytes));
+                                                 std::to_string(hb) + " for format version " + std::to_string(version));
+  if (size < hb)
+    return fail(LoadError::truncated, file, "truncated: " + std::to_string(size) + " B, shorter than the " +
+                                                std::to_string(hb) + " B header");
+  if (has_theta && !read_exact(f.fd, h + kStateHeaderBytes, hb - kStateHeaderBytes))
+    return fail(LoadError::unreadable, file, "read error in the θ̂ section: " + err_text(errno));
   // Length field: checked against N·C (overflow-safe, bounded) and the real file size.
   if (n != 0 && c > kMaxStateValues / n)
     return fail(LoadError::bad_length, file, "N·C = " + std::to_string(n) + "·" + std::to_string(c) + " exceeds the limit of " +
@@ -175,14 +196,15 @@ LoadResult load_state(const std::filesystem::path& file, const StateExpectation&
   if (payload != n * c * sizeof(double))
     return fail(LoadError::bad_length, file, "payload length field " + std::to_string(payload) + " B does not match N·C·8 = " +
                                                  std::to_string(n * c * sizeof(double)) + " B");
-  if (size < kStateHeaderBytes + payload)
+  if (size < hb + payload)
     return fail(LoadError::truncated, file, "truncated: " + std::to_string(size) + " B, header declares " +
-                                                std::to_string(kStateHeaderBytes + payload) + " B");
-  if (size > kStateHeaderBytes + payload)
-    return fail(LoadError::bad_length, file, std::to_string(size - kStateHeaderBytes - payload) + " trailing bytes after the payload");
+                                                std::to_string(hb + payload) + " B");
+  if (size > hb + payload)
+    return fail(LoadError::bad_length, file, std::to_string(size - hb - payload) + " trailing bytes after the payload");
   // Checksum streamed in fixed chunks: corruption is found before any mismatch verdict
   // and before allocating anything sized by the file.
   std::uint64_t sum = fnv1a64(h, kOffChecksum);
+  sum = fnv1a64(h + kStateHeaderBytes, hb - kStateHeaderBytes, sum);
   unsigned char chunk[4096];
   for (std::uint64_t left = payload; left > 0;) {
     const std::size_t take = left < sizeof chunk ? static_cast<std::size_t>(left) : sizeof chunk;
@@ -228,11 +250,12 @@ LoadResult load_state(const std::filesystem::path& file, const StateExpectation&
   r.file_section_fingerprint = sections;
   r.settings_changed = changed;
   r.state.data.resize(static_cast<std::size_t>(n * c));
-  if (::lseek(f.fd, static_cast<off_t>(kStateHeaderBytes), SEEK_SET) < 0 ||
+  if (::lseek(f.fd, static_cast<off_t>(hb), SEEK_SET) < 0 ||
       !read_exact(f.fd, reinterpret_cast<unsigned char*>(r.state.data.data()), static_cast<std::size_t>(payload)))
     return fail(LoadError::unreadable, file, "payload re-read failed: " + err_text(errno));
   // The file could change between the two reads; re-verify what we keep.
   std::uint64_t sum2 = fnv1a64(h, kOffChecksum);
+  sum2 = fnv1a64(h + kStateHeaderBytes, hb - kStateHeaderBytes, sum2);
   sum2 = fnv1a64(reinterpret_cast<const unsigned char*>(r.state.data.data()), static_cast<std::size_t>(payload), sum2);
   if (sum2 != sum) return fail(LoadError::checksum, file, "changed while being read");
   // Finiteness first: the learning laws never store NaN/inf, a file holding one was not theirs.
@@ -240,6 +263,28 @@ LoadResult load_state(const std::filesystem::path& file, const StateExpectation&
     if (!std::isfinite(r.state.data[i]))
       return fail(LoadError::non_finite, file, "non-finite value (NaN or inf) at channel " + std::to_string(i / n) +
                                                    ", phase " + std::to_string(i % n) + " (valid checksum; rejected)");
+  if (has_theta) {
+    ThetaState t;
+    t.spring_scale = get<double>(h, kOffThetaK);
+    t.damping_scale = get<double>(h, kOffThetaB);
+    t.lag_s = get<double>(h, kOffThetaLag);
+    t.fitted_trial = get<std::int64_t>(h, kOffThetaFitted);
+    t.applied_trial = get<std::int64_t>(h, kOffThetaApplied);
+    if (!std::isfinite(t.spring_scale) || !std::isfinite(t.damping_scale) || !std::isfinite(t.lag_s))
+      return fail(LoadError::non_finite, file, "non-finite θ̂ (valid checksum; rejected)");
+    if (const auto& b = expect.theta;
+        b && !(t.spring_scale >= b->spring_min && t.spring_scale <= b->spring_max && t.damping_scale >= b->damping_min &&
+               t.damping_scale <= b->damping_max && t.lag_s >= b->lag_min_s && t.lag_s <= b->lag_max_s)) {
+      char v[240];
+      std::snprintf(v, sizeof v,
+                    "θ̂ (K %.6g, B %.6g, lag %.6g s) outside the [controller.theta] box (K [%.6g, %.6g], B [%.6g, %.6g], "
+                    "lag [%.6g, %.6g] s; valid checksum; rejected)",
+                    t.spring_scale, t.damping_scale, t.lag_s, b->spring_min, b->spring_max, b->damping_min,
+                    b->damping_max, b->lag_min_s, b->lag_max_s);
+      return fail(LoadError::out_of_bounds, file, v);
+    }
+    r.state.theta = t;
+  }
   // Finite but beyond what the configuration lets the law store (a hand-made or foreign file):
   // applied, it would drive the valve before the supervisor sees any violation.
   for (std::size_t i = 0; i < r.state.data.size() && !expect.bounds.empty(); ++i) {

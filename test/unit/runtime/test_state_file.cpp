@@ -127,12 +127,17 @@ TEST_F(StateFile, WrongMagic) {
 }
 
 TEST_F(StateFile, WrongVersion) {
+  // Version 2 is now the θ̂ layout (issue 14), so the unknown version is 3.
   auto b = encode_state(make_state(1));
-  b[8] = 2;
+  b[8] = 3;
   write_bytes(b);
   const LoadResult r = load_state(file(), meta());
   EXPECT_EQ(r.error, LoadError::bad_version);
-  EXPECT_NE(r.message.find("format version 2, this build reads 1"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("format version 3, this build reads 1 and 2"), std::string::npos) << r.message;
+  // A version-2 tag on a version-1 header (80 B): its header length is wrong for that version.
+  b[8] = 2;
+  write_bytes(b);
+  EXPECT_EQ(load_state(file(), meta()).error, LoadError::bad_length);
 }
 
 TEST_F(StateFile, HugeLengthFieldIsRejectedBeforeAllocating) {
@@ -421,4 +426,73 @@ TEST_F(StateFile, SigkillDuringWritesAlwaysLeavesALoadableFile) {
   }
   EXPECT_GE(iterations, 50);
   EXPECT_GT(last_seen, 0u) << "the writer never completed a write";
+}
+
+// [controller.theta] (issue 14): θ̂ beside the buffers, as format version 2 (header 128 B); a file
+// without θ̂ stays version 1 byte for byte; a θ̂ outside the configured box is refused like corruption.
+namespace {
+ThetaBounds theta_box() { return ThetaBounds{0.85, 1.15, 0.75, 1.25, 0.005, 0.02}; }
+LearningState theta_state(std::uint64_t trial, double K) {
+  LearningState s = make_state(trial);
+  s.theta = ThetaState{K, 0.93, 0.0125, 7, 9};
+  return s;
+}
+}  // namespace
+
+TEST_F(StateFile, ThetaRoundTripAsVersion2) {
+  ASSERT_TRUE(save_state(dir, "learning.state", theta_state(12, 1.07)).ok);
+  EXPECT_EQ(fs::file_size(file()), kStateHeaderBytesTheta + 1000 * 3 * 8);
+  StateExpectation e = meta();
+  e.theta = theta_box();
+  const LoadResult r = load_state(file(), e);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_TRUE(content_is_trial(r.state, 12));
+  ASSERT_TRUE(r.state.theta.has_value());
+  EXPECT_EQ(r.state.theta->spring_scale, 1.07);
+  EXPECT_EQ(r.state.theta->damping_scale, 0.93);
+  EXPECT_EQ(r.state.theta->lag_s, 0.0125);
+  EXPECT_EQ(r.state.theta->fitted_trial, 7);
+  EXPECT_EQ(r.state.theta->applied_trial, 9);
+  // Without θ̂ the encoding is version 1, exactly the old layout (80 B header).
+  const std::vector<unsigned char> v1 = encode_state(make_state(12));
+  EXPECT_EQ(v1.size(), kStateHeaderBytes + 1000 * 3 * 8);
+  std::uint32_t version = 0;
+  std::memcpy(&version, v1.data() + 8, 4);
+  EXPECT_EQ(version, kStateFormatVersion);
+}
+
+TEST_F(StateFile, Version1FileLoadsWithoutTheta) {
+  ASSERT_TRUE(save_state(dir, "learning.state", make_state(5)).ok);
+  StateExpectation e = meta();
+  e.theta = theta_box();
+  const LoadResult r = load_state(file(), e);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_FALSE(r.state.theta.has_value());  // the daemon says so and starts θ̂ from the configured model
+  EXPECT_TRUE(content_is_trial(r.state, 5));
+}
+
+TEST_F(StateFile, ThetaOutsideTheBoxOrNonFiniteIsRefused) {
+  StateExpectation e = meta();
+  e.theta = theta_box();
+  ASSERT_TRUE(save_state(dir, "learning.state", theta_state(3, 1.2)).ok);  // K 1.2 > 1.15
+  LoadResult r = load_state(file(), e);
+  EXPECT_EQ(r.error, LoadError::out_of_bounds) << r.message;
+  EXPECT_TRUE(is_corruption(r.error));
+  EXPECT_NE(r.message.find("[controller.theta] box"), std::string::npos) << r.message;
+  ASSERT_TRUE(save_state(dir, "learning.state", theta_state(3, std::nan(""))).ok);
+  r = load_state(file(), e);
+  EXPECT_EQ(r.error, LoadError::non_finite) << r.message;
+}
+
+TEST_F(StateFile, EveryFlippedBitOfTheThetaSectionIsCorruption) {
+  const std::vector<unsigned char> good = encode_state(theta_state(4, 1.0));
+  StateExpectation e = meta();
+  e.theta = theta_box();
+  for (std::size_t byte = 80; byte < kStateHeaderBytesTheta; ++byte) {
+    std::vector<unsigned char> b = good;
+    b[byte] ^= 0x10;
+    write_bytes(b);
+    const LoadResult r = load_state(file(), e);
+    EXPECT_EQ(r.error, LoadError::checksum) << "byte " << byte << ": " << r.message;
+  }
 }

@@ -10,6 +10,10 @@
 
 #include "pmilc/config/scenario.hpp"
 #include "pmilc/study/runner.hpp"
+#include "pmilc/theta/theta.hpp"
+
+#include <cstdio>
+#include <vector>
 
 namespace {
 
@@ -77,6 +81,66 @@ TEST(Theta, StaysInItsBoxWhenThePlantIsOutside) {
   const pmilc::study::StudyResult r = run(s, 10);
   expect_in_box(r, s.controller.theta);
   EXPECT_EQ(r.trials.back().theta_spring_scale, s.controller.theta.spring_scale_max);
+}
+
+}  // namespace
+
+namespace {
+
+// One trial of the loop recorded through the study's on_tick (the sample the law's estimator got and the
+// valve command), then fitted once: what one trial identifies, with the estimator's intervals.
+pmilc::theta::ThetaUpdate fit_trial(const pmilc::config::Scenario& s, int trial) {
+  std::vector<double> x, P;
+  double P_before = std::nan("");
+  pmilc::study::StudyOptions o;
+  o.iterations = trial;
+  o.on_tick = [&](const pmilc::study::StudyTick& t) {
+    if (t.trial == trial - 1 && t.k + 1 == s.ticks_per_trial()) P_before = t.P_cmd_Pa;
+    if (t.trial != trial) return;
+    x.push_back(t.x1_measured_m);
+    P.push_back(t.P_cmd_Pa);
+  };
+  (void)pmilc::study::run_study(s, o);
+  const pmilc::theta::TrialData d{x, P, {}, P_before};
+  const pmilc::theta::ThetaUpdate u = pmilc::theta::update_theta(s, pmilc::theta::initial_theta(s), d, trial);
+  const auto& f = u.fit;
+  std::printf("trial %d: K %.4f [%.4f, %.4f]%s  B %.4f [%.4f, %.4f]%s  lag %.2f [%.2f, %.2f] ms%s; %s\n", trial,
+              f.spring.value, f.spring.lo, f.spring.hi, f.spring.identified ? "" : " (held)", f.damping.value,
+              f.damping.lo, f.damping.hi, f.damping.identified ? "" : " (held)", f.lag_s.value * 1e3, f.lag_s.lo * 1e3,
+              f.lag_s.hi * 1e3, f.lag_s.identified ? "" : " (held)", f.missing.empty() ? "all identified" : f.missing[0].c_str());
+  return u;
+}
+
+TEST(Theta, OneTrialIdentifiesKBAndTheLagOnTheNominalPlant) {
+  const pmilc::theta::ThetaUpdate u = fit_trial(theta_scenario(), 2);
+  EXPECT_TRUE(u.fit.spring.identified);
+  EXPECT_TRUE(u.fit.damping.identified);
+  EXPECT_TRUE(u.fit.lag_s.identified);
+  EXPECT_FALSE(u.fit.force.identified);  // held by design (one trial pins F:K:B's ratios, not their scale)
+  // The truth (1, 1, 10 ms) inside each 95 % interval widened by the rounding of the stated 2 % / 1 ms goal.
+  EXPECT_NEAR(u.fit.spring.value, 1.0, 0.02);
+  EXPECT_NEAR(u.fit.damping.value, 1.0, 0.02);
+  EXPECT_NEAR(u.fit.lag_s.value, 0.010, 1e-3);
+}
+
+TEST(Theta, WhatATrialDoesNotIdentifyIsHeld) {
+  // A still reference (0.05 mm sine): nothing moves enough to pin K, B or τ̂; θ̂ must not drift.
+  pmilc::config::Scenario s = theta_scenario();
+  s.reference.sine.amplitude_m = 5e-5;
+  s.reference.sine.offset_m = 5e-5;
+  s.plant.spring_scale = 1.1;  // a truth θ̂ would move to if it were identified
+  const pmilc::theta::ThetaUpdate u = fit_trial(s, 2);
+  EXPECT_FALSE(u.fit.spring.identified && u.fit.damping.identified && u.fit.lag_s.identified);
+  const pmilc::theta::Theta t0 = pmilc::theta::initial_theta(s);
+  if (!u.fit.spring.identified) {
+    EXPECT_EQ(u.theta.spring_scale, t0.spring_scale);
+  }
+  if (!u.fit.damping.identified) {
+    EXPECT_EQ(u.theta.damping_scale, t0.damping_scale);
+  }
+  if (!u.fit.lag_s.identified) {
+    EXPECT_EQ(u.theta.lag_s, t0.lag_s);
+  }
 }
 
 }  // namespace

@@ -90,6 +90,7 @@ struct BoundarySnapshot {
   std::size_t size = 0;             // N·C
   std::int64_t learned_trial = 0;   // whose buffers those are (0: none)
   std::int64_t next_trial = 0;      // the trial that reads them
+  pipeline::TrialReport theta;      // [controller.theta]: the θ̂ that trial runs with (has_theta false: off)
 };
 
 class ControlLoop {

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -28,6 +29,7 @@ struct MemoryStart {
   std::vector<std::string> notes;     // one line each (info or warning) for the log
   bool loaded = false;
   bool warm_started = false;
+  std::optional<persistence::ThetaState> theta;  // [controller.theta]: the θ̂ of the loaded file (in its box)
 };
 
 [[nodiscard]] persistence::StateExpectation expectation(const config::Scenario& s, const core::Controller& law,

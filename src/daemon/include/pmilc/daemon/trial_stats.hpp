@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "pmilc/pipeline/tick_pipeline.hpp"
 #include "pmilc/pipeline/trial_metrics.hpp"
 
 namespace pmilc::daemon {
@@ -19,6 +20,7 @@ struct TrialStats : pipeline::TrialMetrics {
   std::int64_t compute_max_ns = 0;
   bool learned = false;             // buffers swapped at the end (false: paused or tripped)
   bool tripped = false;             // the supervisor was tripped at the end of the trial
+  pipeline::TrialReport theta;      // [controller.theta]: the θ̂ the next trial runs with (has_theta false: off)
 };
 static_assert(std::is_trivially_copyable_v<TrialStats>);
 

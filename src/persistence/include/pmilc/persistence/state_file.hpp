@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -17,6 +18,10 @@ namespace pmilc::persistence {
 inline constexpr char kStateMagic[8] = {'P', 'M', 'I', 'L', 'C', 'S', 'T', '\0'};
 inline constexpr std::uint32_t kStateFormatVersion = 1;
 inline constexpr std::size_t kStateHeaderBytes = 80;
+// Version 2 = version 1 plus the θ̂ section of [controller.theta] (issue 14) at offsets 80–127, written only
+// when the state carries θ̂; without θ̂ the file stays version 1, byte for byte as before.
+inline constexpr std::uint32_t kStateFormatVersionTheta = 2;
+inline constexpr std::size_t kStateHeaderBytesTheta = 128;
 // Upper bound on N·C accepted from any file (64 Mi doubles = 512 MiB): a length field
 // beyond it is rejected before anything is allocated.
 inline constexpr std::uint64_t kMaxStateValues = 64ull << 20;
@@ -31,6 +36,17 @@ struct ChannelBound {
   std::string name;                 // the law's channel name, for the message
   double max_abs = 0.0;             // [the channel's unit]; +inf: finiteness only
   std::string why;                  // where the bound comes from, e.g. "valve range [0, 6e5] Pa"
+};
+
+// The trial-domain θ̂ (src/theta) the buffers were learned with: the next trial runs with it.
+struct ThetaState {
+  double spring_scale = 1.0, damping_scale = 1.0;  // K, B factors of the model [1]
+  double lag_s = 0.0;                              // τ̂ [s]
+  std::int64_t fitted_trial = 0, applied_trial = 0;
+};
+// The [controller.theta] box: a θ̂ outside it is refused at load like a corrupt file (out_of_bounds).
+struct ThetaBounds {
+  double spring_min = 0.0, spring_max = 0.0, damping_min = 0.0, damping_max = 0.0, lag_min_s = 0.0, lag_max_s = 0.0;
 };
 
 // Stable on-disk codes of the controller kinds (never reorder; append new kinds).
@@ -50,6 +66,8 @@ struct StateExpectation {
   // Load buffers written under other settings (same N, C, dt, kind) anyway: the operator's
   // deliberate change (pmilcd --carry-buffers). Bounds are still checked.
   bool accept_settings_change = false;
+  // [controller.theta] enabled: the box a file's θ̂ must lie in. nullopt: a file's θ̂ is read, not checked.
+  std::optional<ThetaBounds> theta;
 };
 
 struct LearningState {
@@ -57,6 +75,7 @@ struct LearningState {
   std::uint64_t trial_index = 0;  // index of the trial whose buffers these are
   // Column-major N×C (channel ch, phase k at data[ch·N + k]) — Eigen's default layout.
   std::vector<double> data;
+  std::optional<ThetaState> theta;  // written as version 2 when present; a version-1 file loads without
 };
 
 enum class LoadError {
