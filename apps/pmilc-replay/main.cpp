@@ -69,9 +69,9 @@ int main(int argc, char** argv) {
         std::snprintf(b, sizeof b,
                       "{\"status\": \"%s\", \"ticks\": %" PRId64 ", \"first_trial\": %" PRId64 ", \"last_trial\": %" PRId64
                       ", \"seconds\": %.6f, \"ticks_per_s\": %.1f, \"trial\": %" PRId64 ", \"k\": %d, \"what\": \"%s\", "
-                      "\"logged\": %.17g, \"replayed\": %.17g}\n",
+                      "\"logged\": %.17g, \"replayed\": %.17g, \"theta_swaps\": %" PRId64 "}\n",
                       st, r.ticks, r.first_trial, r.last_trial, r.seconds, rate, r.trial, r.k, r.what.c_str(), r.logged,
-                      r.replayed);
+                      r.replayed, r.theta_swaps);
         j << b;
       }
       return r.status == pmilc::replay::VerifyStatus::identical ? 0 : r.status == pmilc::replay::VerifyStatus::differs ? 1 : 3;

@@ -14,6 +14,8 @@
 #include "pmilc/persistence/state_file.hpp"
 #include "pmilc/laws/factory.hpp"
 #include "pmilc/pipeline/tick_pipeline.hpp"
+#include "pmilc/core/rcilc_sampled.hpp"
+#include "pmilc/theta/theta.hpp"
 
 namespace pmilc::replay {
 
@@ -99,6 +101,16 @@ std::string difference_message(const pmilc_lcm::pmilc_state_t& m, const core::Ti
          ": logged " + num(f.logged) + ", replayed " + num(f.replayed);
 }
 
+// [controller.theta]: the θ̂ a trial ran with, as the daemon logged it with the trial's buffers.
+theta::Theta logged_theta(const pmilc_lcm::pmilc_buffers_t& b) {
+  return theta::Theta{b.theta_spring_scale, b.theta_damping_scale, b.theta_lag_s, b.theta_fitted_trial,
+                      b.theta_applied_trial};
+}
+bool same_model(const theta::Theta& a, const theta::Theta& b) noexcept {
+  return same_bits(a.spring_scale, b.spring_scale) && same_bits(a.damping_scale, b.damping_scale) &&
+         same_bits(a.lag_s, b.lag_s);
+}
+
 }  // namespace
 
 daemon::DaemonConfig logged_config(const LogIndex& ix) {
@@ -141,7 +153,12 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
   if (!buf)
     throw LogError("pmilc-replay: trial " + std::to_string(first) + " has no logged buffers; replayable trials: " +
                    replayable_trials(ix));
-  std::unique_ptr<core::Controller> law = laws::make_controller(s);
+  // θ̂ (issue 14): replay does not fit, it rebuilds the law the daemon ran from the θ̂ logged with each
+  // trial's buffers, so a swap the daemon's worker deferred replays exactly as it happened.
+  theta::Theta replay_theta = theta::initial_theta(s);
+  if (buf->has_theta) replay_theta = logged_theta(*buf);
+  std::unique_ptr<core::Controller> law =
+      buf->has_theta ? theta::make_theta_law(s, replay_theta) : laws::make_controller(s);
   // "plant-state": the law saw the true state, which the log holds (x1, x2): the truth of replay.
   LoggedState logged;
   std::unique_ptr<core::VelocityEstimator> est = laws::make_estimator(s, &logged);
@@ -252,6 +269,16 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
                             ", replayed " + num(rv));
           }
         }
+        if (b->has_theta && !same_model(logged_theta(*b), replay_theta)) {  // the daemon swapped θ̂ in here
+          replay_theta = logged_theta(*b);
+          const std::unique_ptr<core::Controller> built = theta::make_theta_law(s, replay_theta);
+          auto* to = dynamic_cast<core::SampledRcilc*>(law.get());
+          auto* from = dynamic_cast<core::SampledRcilc*>(built.get());
+          if (!to || !from)
+            throw LogError("pmilc-replay: trial " + std::to_string(m.trial) + ": θ̂ logged for a law other than rcilc");
+          to->exchange_model(*from);
+          ++r.theta_swaps;
+        }
       }
       cur_trial = m.trial;
     }
@@ -278,7 +305,9 @@ VerifyResult verify(const LogIndex& ix, const VerifyOptions& o) {
       r.status = VerifyStatus::identical;
       r.message = "bit-identical: trials " + std::to_string(r.first_trial) + "-" + std::to_string(r.last_trial) + ", " +
                   std::to_string(r.ticks) + " ticks (u, z1, z2, u_ilc, u_robust, theta_hat" +
-                  (stateful ? ", estimator x1 x2" : "") + "; buffers at each logged trial start)";
+                  (stateful ? ", estimator x1 x2" : "") + "; buffers at each logged trial start" +
+                  (r.theta_swaps > 0 ? "; " + std::to_string(r.theta_swaps) + " θ̂ swaps rebuilt from the log" : std::string()) +
+                  ")";
     }
   }
   return r;

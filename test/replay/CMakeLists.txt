@@ -17,7 +17,12 @@ add_test(NAME replay_netns_sensor_gap_verify
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_netns_replay.sh ${PMILC_PYTHON} replay_gap_cases.py ${PMILC_LCM_PYTHON_DIR}
                  ${_site}/bin $<TARGET_FILE:pmilcd> $<TARGET_FILE:pmilc-replay> ${CMAKE_CURRENT_SOURCE_DIR}
                  ${PROJECT_SOURCE_DIR}/python ${CMAKE_CURRENT_BINARY_DIR}/work-gap)
-set(_replay_tests replay_netns_record_verify_report replay_netns_sensor_gap_verify)
+# [controller.theta] (issue 14): θ̂ on PMILC_TRIAL/BUFFERS, --verify bit-exact across θ̂ swaps, resume, box refusal.
+add_test(NAME replay_netns_theta
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_netns_replay.sh ${PMILC_PYTHON} replay_theta_cases.py ${PMILC_LCM_PYTHON_DIR}
+                 ${_site}/bin $<TARGET_FILE:pmilcd> $<TARGET_FILE:pmilc-replay> ${CMAKE_CURRENT_SOURCE_DIR}
+                 ${PROJECT_SOURCE_DIR}/python ${CMAKE_CURRENT_BINARY_DIR}/work-theta)
+set(_replay_tests replay_netns_record_verify_report replay_netns_sensor_gap_verify replay_netns_theta)
 # The hardware backend against the rig emulator (test/integration/hw, case learngaps: 30/40/50 ms link
 # gaps), recorded: --verify bit-exact across the repeats and the ticks that spanned several periods.
 if(DEFINED PMILC_IO_LCM_PYTHON_DIR)

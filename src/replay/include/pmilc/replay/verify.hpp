@@ -40,6 +40,7 @@ struct VerifyResult {
   std::string what;                        // "u", "z1", "x1 (estimator)", "buffers", …
   double logged = 0.0, replayed = 0.0;
   std::string message;                     // one or a few lines, for the user
+  std::int64_t theta_swaps = 0;            // [controller.theta]: law models rebuilt from a logged θ̂
 };
 
 // Throws LogError for a log that cannot be replayed at all (no config, no buffers, …).
