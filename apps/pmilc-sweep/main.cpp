@@ -72,9 +72,16 @@ sw::Box parse_box(const std::string& spec) {
   return b;
 }
 
-// --set KEY=VALUE for a [controller.sampled] key (the same law settings for every plant).
-void apply_set(pmilc::config::SampledRcilcGains& g, const std::string& kv) {
+// --set KEY=VALUE for a [controller.sampled] key, or theta.KEY for [controller.theta] (the same law
+// settings for every plant).
+void apply_set(pmilc::config::ControllerSection& c, const std::string& kv) {
+  pmilc::config::SampledRcilcGains& g = c.sampled;
+  pmilc::config::ThetaSection& th = c.theta;
   const std::map<std::string, std::function<void(double)>> keys{
+      {"theta.enabled", [&](double v) { th.enabled = v != 0.0; }},
+      {"theta.max_step_scale", [&](double v) { th.max_step_scale = v; }},
+      {"theta.max_step_lag_s", [&](double v) { th.max_step_lag_s = v; }},
+      {"theta.apply_delay_trials", [&](double v) { th.apply_delay_trials = static_cast<int>(v); }},
       {"kappa2", [&](double v) { g.kappa2 = v; }},
       {"position_ratio", [&](double v) { g.position_ratio = v; }},
       {"beta", [&](double v) { g.beta = v; }},
@@ -159,7 +166,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "worker threads (default: the cores)")->check(CLI::Range(1, 256));
   app.add_option("--controller", controller, "law (default rcilc)")
       ->check(CLI::IsMember({"rcilc", "rcilc-paper", "pd-ilc", "inverse-ilc", "noilc"}));
-  app.add_option("--set", sets, "[controller.sampled] KEY=VALUE for every plant (repeatable)");
+  app.add_option("--set", sets, "[controller.sampled] KEY=VALUE or theta.KEY=VALUE ([controller.theta]) for every plant (repeatable)");
   app.add_option("--json", json_path, "write every row (and max|z1| of every trial) as JSON");
   app.add_option("--csv", csv_path, "write one CSV row per plant");
   app.add_flag("--require-goals", require_goals, "exit 5 if any plant misses one of issue 14's goals");
@@ -196,7 +203,7 @@ int main(int argc, char** argv) {
     std::vector<sw::SweepRun> runs;
     for (const std::string& path : configs) {
       pmilc::config::Scenario s = pmilc::config::load_scenario(path);
-      for (const std::string& kv : sets) apply_set(s.controller.sampled, kv);
+      for (const std::string& kv : sets) apply_set(s.controller, kv);
       for (const auto& e : scen)
         if (e.name == s.name) bad("--config", path, "scenarios with distinct names (" + s.name + " twice)");
       const double model_lag = s.controller.sampled.model_valve_lag_s >= 0.0 ? s.controller.sampled.model_valve_lag_s : s.valve.lag_s;

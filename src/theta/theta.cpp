@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "pmilc/core/rcilc_sampled.hpp"
 #include "pmilc/laws/factory.hpp"
 
 namespace pmilc::theta {
@@ -44,8 +45,23 @@ config::Scenario believed_scenario(const config::Scenario& s, const Theta& t) {
   return b;
 }
 
-std::unique_ptr<core::Controller> make_theta_law(const config::Scenario& s, const Theta& t) {
-  return laws::make_controller(believed_scenario(s, t));
+std::unique_ptr<core::Controller> make_theta_law(const config::Scenario& s, const Theta& t,
+                                                 const core::Controller* configured_law) {
+  std::unique_ptr<core::Controller> law = laws::make_controller(believed_scenario(s, t));
+  const Theta configured = initial_theta(s);
+  if (t.spring_scale == configured.spring_scale && t.damping_scale == configured.damping_scale && t.lag_s == configured.lag_s)
+    return law;  // the configured model itself: the law laws::make_controller(s) builds, bit for bit
+  // The learned feed-forward crosses P_th where the configured model's warm start does: keep that law's
+  // switch guard (core::SampledRcilc::keep_switch_guard_of).
+  std::unique_ptr<core::Controller> built_reference;
+  if (!configured_law) {
+    built_reference = laws::make_controller(believed_scenario(s, configured));
+    configured_law = built_reference.get();
+  }
+  auto* l = dynamic_cast<core::SampledRcilc*>(law.get());
+  const auto* r = dynamic_cast<const core::SampledRcilc*>(configured_law);
+  if (l && r) l->keep_switch_guard_of(*r);
+  return law;
 }
 
 namespace {

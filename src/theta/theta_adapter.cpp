@@ -18,6 +18,7 @@ ThetaAdapter::ThetaAdapter(const config::Scenario& s, core::Controller& law, con
     b.command_Pa.assign(N_, 0.0);
     b.valid.assign(N_, 0);
   }
+  configured_ = make_theta_law(s_, initial_theta(s_));
   if (mode_ == ThetaMode::worker) worker_ = std::thread([this] { worker_main(); });
 }
 
@@ -101,7 +102,7 @@ void ThetaAdapter::run_job() noexcept {
       state_.store(kIdle, std::memory_order_release);
       return;
     }
-    std::unique_ptr<core::Controller> law = make_theta_law(s_, t);
+    std::unique_ptr<core::Controller> law = make_theta_law(s_, t, configured_.get());
     if (!dynamic_cast<core::SampledRcilc*>(law.get()) || law->memory().trial_length() != N_) {
       state_.store(kIdle, std::memory_order_release);
       return;

@@ -190,6 +190,17 @@ class SampledRcilc final : public Controller {
     if (rows_) rows_->invalidate();
   }
 
+  // θ̂ (src/theta): no learning (γ_k = 0) wherever the reference law does not learn, off the RT thread on
+  // a law built from a θ̂-scaled model. That law's switch guard comes from its model's exact input, whose
+  // switch phases move with θ̂, while the adopted feed-forward still crosses P_th where the configured
+  // model's does (learning is off there, so it never moved): the configured law's guard must stay
+  // (measured on the B −20 % edge of rig-realistic: without it, 227 barrier breaches from trial 10 on).
+  void keep_switch_guard_of(const SampledRcilc& reference) noexcept {
+    const std::size_t n = std::min(sc_.gamma.size(), reference.sc_.gamma.size());
+    for (std::size_t k = 0; k < n; ++k)
+      if (reference.sc_.gamma[k] == 0.0) sc_.gamma[k] = 0.0;
+  }
+
   [[nodiscard]] const SampledRcilcOutput& last_output() const noexcept { return last_; }
   [[nodiscard]] const SampledRcilcSettings& settings() const noexcept { return s_; }
   [[nodiscard]] double gain_limit(std::size_t k) const noexcept { return sc_.kv_limit[k % sc_.kv_limit.size()]; }

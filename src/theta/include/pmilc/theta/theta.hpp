@@ -38,8 +38,11 @@ struct Theta {
 // scaled by θ̂ (K, B slope and offset alike, as [plant.model_error] scales the sim's plant) and its
 // model lag τ̂. Only the law's model changes; the sim plant is built from the unscaled scenario.
 [[nodiscard]] config::Scenario believed_scenario(const config::Scenario& s, const Theta& t);
-// The law of believed_scenario (laws::make_controller); throws config::ConfigError.
-[[nodiscard]] std::unique_ptr<core::Controller> make_theta_law(const config::Scenario& s, const Theta& t);
+// The law of believed_scenario (laws::make_controller), with the configured model's switch guard (no
+// learning where the law of the configured model does not learn: the learned feed-forward crosses P_th
+// there). configured_law: that law when the caller has it (else built here). Throws config::ConfigError.
+[[nodiscard]] std::unique_ptr<core::Controller> make_theta_law(const config::Scenario& s, const Theta& t,
+                                                             const core::Controller* configured_law = nullptr);
 
 // One trial as the RT thread recorded it (x as the sensor reports it, the valve command written).
 struct TrialData {

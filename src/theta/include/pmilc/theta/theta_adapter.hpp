@@ -80,6 +80,7 @@ class ThetaAdapter final : public pipeline::TrialObserver {
   std::int64_t job_trial_ = 0, apply_trial_ = 0;
   Theta job_prior_, built_theta_;
   std::unique_ptr<core::Controller> built_;  // the rebuilt law (after a swap: the old model parts)
+  std::unique_ptr<core::Controller> configured_;  // the configured model's law (its switch guard), built once
   ThetaUpdate last_update_;
   std::thread worker_;
 };
