@@ -10,6 +10,7 @@ add_library(pmilc_daemon STATIC
   control_loop.cpp
   loop_setup.cpp
   state_store.cpp
+  hmac_sha256.cpp
   command_auth.cpp
   persistence_worker.cpp
   telemetry_worker.cpp

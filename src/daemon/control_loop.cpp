@@ -127,18 +127,48 @@ void ControlLoop::thread_main() noexcept {
   finished_.store(true, std::memory_order_release);
 }
 
-void ControlLoop::handle_commands() noexcept {
+ControlLoop::ResetCounts ControlLoop::reset_counts() const noexcept {
+  ResetCounts c;
+  c.applied = resets_applied_.load(std::memory_order_relaxed);
+  c.cause_not_cleared = resets_blocked_.load(std::memory_order_relaxed);
+  c.too_soon = resets_too_soon_.load(std::memory_order_relaxed);
+  c.not_tripped = resets_not_tripped_.load(std::memory_order_relaxed);
+  c.last_blocker = last_blocker_.load(std::memory_order_relaxed);
+  return c;
+}
+
+// RT: RESET_TRIP on the last tick's sample, estimate and reference — only when the cause has cleared
+// and not within reset_min_interval of the last applied one; otherwise counted, the trip stays latched.
+void ControlLoop::reset_trip(const hal::SensorSample& last) noexcept {
+  supervisor::Supervisor& sup = *s_.supervisor;
+  if (!sup.tripped()) {
+    resets_not_tripped_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  if (last_reset_ns_ != 0 && now_ns_ - last_reset_ns_ < s_.reset_min_interval_ns) {
+    resets_too_soon_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  const pipeline::TickResult& prev = pipe_.last();
+  if (const supervisor::TripReason why = sup.reset_blocker(last, prev.law_in.x, prev.law_in.ref);
+      why != supervisor::TripReason::none) {
+    last_blocker_.store(static_cast<std::int16_t>(why), std::memory_order_relaxed);
+    resets_blocked_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  sup.reset();
+  // The backend latched its safe state; a lifecycle round trip re-enables the valve.
+  (void)s_.backend->deactivate(nullptr);
+  (void)s_.backend->activate(nullptr);
+  last_reset_ns_ = now_ns_;
+  resets_applied_.fetch_add(1, std::memory_order_relaxed);
+}
+
+void ControlLoop::handle_commands(const hal::SensorSample& last) noexcept {
   std::int8_t c = 0;
   while (commands_.try_pop(c)) {
     switch (static_cast<LoopCommand>(c)) {
-      case LoopCommand::reset_trip:
-        if (s_.supervisor->tripped()) {
-          s_.supervisor->reset();
-          // The backend latched its safe state; a lifecycle round trip re-enables the valve.
-          (void)s_.backend->deactivate(nullptr);
-          (void)s_.backend->activate(nullptr);
-        }
-        break;
+      case LoopCommand::reset_trip: reset_trip(last); break;
       case LoopCommand::pause_learning: paused_.store(true, std::memory_order_relaxed); break;
       case LoopCommand::resume_learning: paused_.store(false, std::memory_order_relaxed); break;
     }
@@ -189,7 +219,8 @@ void ControlLoop::run_ticks() noexcept {
 
   while (!stop_.load(std::memory_order_relaxed)) {
     runtime::TickTiming t = clock_.wait();
-    handle_commands();
+    now_ns_ = t.wake_ns;
+    handle_commands(in.sample);  // the last tick's sample (the one its estimate and supervisor saw)
     (void)be.read(t.wake_ns, in.sample);
     const std::int64_t slot = (t.wake_ns - t0) / s_.period_ns;
     in.periods = static_cast<std::uint32_t>(count_periods ? std::clamp<std::int64_t>(slot - prev_slot, 1, 1 << 30) : 1);

@@ -259,6 +259,8 @@ int run(const RunOptions& o) {
   to.out = o.out;
   to.commands_enabled = c.commands.enabled;
   to.token = b.token;
+  to.max_age_us = c.commands.max_age_us;
+  to.nonce_file = b.state_dir / "command.nonce";  // under the state dir's lock: one daemon's
   to.channel_prefix = c.telemetry.channel_prefix;
   TelemetryWorker tele(*loop, b.pub.get(), persist, to);
 

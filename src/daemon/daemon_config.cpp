@@ -164,7 +164,11 @@ DaemonConfig read_daemon_config(const config::Document& doc) {
   c.commands.enabled = cmd.boolean("enabled", false);
   c.commands.token_file = cmd.string("token_file", "");
   if (c.commands.enabled && c.commands.token_file.empty())
-    cmd.fail("token_file", "a file holding the command token (required when commands.enabled = true)");
+    cmd.fail("token_file", "a file holding the command secret (required when commands.enabled = true)");
+  c.commands.max_age_us =
+      static_cast<std::int64_t>(cmd.number("max_age_s", 5.0, config::Range::closed(0.1, 600.0), "s") * 1e6);
+  c.commands.reset_min_interval_ns =
+      static_cast<std::int64_t>(cmd.number("reset_min_interval_s", 2.0, config::Range::closed(0.1, 3600.0), "s") * 1e9);
   if (!c.commands.token_file.empty() && c.commands.token_file.front() != '/' && !doc.base_dir().empty())
     c.commands.token_file = doc.base_dir() + "/" + c.commands.token_file;
   doc.finish();

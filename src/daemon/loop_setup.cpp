@@ -18,6 +18,7 @@ LoopSetup make_loop_setup(const DaemonConfig& c, const LoopParts& parts) {
   ls.max_trials = c.daemon.trials;
   ls.count_skipped_periods = !parts.simulated;  // hardware: the plant runs in real time; the sim steps per tick
   ls.metrics = study::metric_gains(s);  // the study's: one set of metric gains for the two tables
+  ls.reset_min_interval_ns = c.commands.reset_min_interval_ns;
   ls.realtime_requested = c.realtime.enabled;
   ls.realtime.lock_memory = c.realtime.lock_memory;
   ls.realtime.priority = c.realtime.priority;

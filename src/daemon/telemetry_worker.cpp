@@ -4,7 +4,6 @@
 
 #include <chrono>
 
-#include "pmilc/daemon/command_auth.hpp"
 #include "pmilc/daemon/trip_note.hpp"
 #include "pmilc/telemetry/convert.hpp"
 #include "pmilc/telemetry/publisher.hpp"
@@ -15,8 +14,12 @@ namespace pmilc::daemon {
 TelemetryWorker::TelemetryWorker(ControlLoop& loop, telemetry::Publisher* pub, PersistenceWorker& persist,
                                  TelemetryWorkerOptions o)
     : loop_(loop), pub_(pub), persist_(persist), o_(std::move(o)) {
-  if (o_.commands_enabled && pub_)
-    pub_->lcm().subscribe(o_.channel_prefix + "COMMAND", &TelemetryWorker::on_command, this);
+  if (o_.commands_enabled && pub_) {
+    const std::string channel = o_.channel_prefix + "COMMAND";
+    verifier_ = std::make_unique<CommandVerifier>(o_.token, channel, o_.max_age_us, o_.nonce_file);
+    if (!verifier_->note().empty()) std::fprintf(stderr, "%s\n", verifier_->note().c_str());
+    pub_->lcm().subscribe(channel, &TelemetryWorker::on_command, this);
+  }
 }
 
 TelemetryWorker::~TelemetryWorker() {
@@ -37,6 +40,7 @@ void TelemetryWorker::stop_and_flush() {
   if (thread_.joinable()) thread_.join();
   drain();
   report_rejections(true);
+  report_resets(true);
 }
 
 void TelemetryWorker::report_rejections(bool now) {
@@ -46,12 +50,43 @@ void TelemetryWorker::report_rejections(bool now) {
   if (total == rejections_reported_) return;
   const std::int64_t t = runtime::monotonic_now_ns();
   if (!now && last_rejection_event_ns_ != 0 && t - last_rejection_event_ns_ < 1'000'000'000) return;
+  std::string why;
+  for (std::size_t v = 1; v < std::size(rejected_by_); ++v) {
+    if (rejected_by_[v] == 0) continue;
+    why += (why.empty() ? "" : ", ") + std::string(to_string(static_cast<CommandVerdict>(v))) + " " + std::to_string(rejected_by_[v]);
+    rejected_by_[v] = 0;
+  }
   info_event(pmilc_lcm::pmilc_event_t::REASON_COMMAND_REJECTED, pmilc_lcm::pmilc_event_t::SEVERITY_WARNING,
-             std::to_string(total - rejections_reported_) +
-                 " command(s) rejected since the last report (bad message, token or code); rejected so far: " +
-                 std::to_string(total));
+             std::to_string(total - rejections_reported_) + " command(s) rejected since the last report (" + why +
+                 "); rejected so far: " + std::to_string(total));
   rejections_reported_ = total;
   last_rejection_event_ns_ = t;
+}
+
+void TelemetryWorker::report_resets(bool now) {
+  const ControlLoop::ResetCounts c = loop_.reset_counts();
+  ControlLoop::ResetCounts& r = resets_reported_;
+  for (; r.applied < c.applied; ++r.applied) {
+    info_event(pmilc_lcm::pmilc_event_t::REASON_RESET, pmilc_lcm::pmilc_event_t::SEVERITY_INFO,
+               "reset trip applied (its cause had cleared)");
+    std::fprintf(stderr, "pmilcd: reset trip applied (its cause had cleared)\n");
+  }
+  const std::uint64_t refused = (c.cause_not_cleared - r.cause_not_cleared) + (c.too_soon - r.too_soon) + (c.not_tripped - r.not_tripped);
+  if (refused == 0) return;
+  const std::int64_t t = runtime::monotonic_now_ns();
+  if (!now && last_reset_event_ns_ != 0 && t - last_reset_event_ns_ < 1'000'000'000) return;
+  const std::string text =
+      std::to_string(refused) + " reset(s) not applied since the last report: cause not cleared " +
+      std::to_string(c.cause_not_cleared - r.cause_not_cleared) +
+      (c.cause_not_cleared > r.cause_not_cleared
+           ? " (" + std::string(supervisor::to_string(static_cast<supervisor::TripReason>(c.last_blocker))) + ")"
+           : std::string()) +
+      ", within reset_min_interval_s " + std::to_string(c.too_soon - r.too_soon) + ", not tripped " +
+      std::to_string(c.not_tripped - r.not_tripped);
+  info_event(pmilc_lcm::pmilc_event_t::REASON_COMMAND_REJECTED, pmilc_lcm::pmilc_event_t::SEVERITY_WARNING, text);
+  std::fprintf(stderr, "pmilcd: %s\n", text.c_str());
+  r = c;
+  last_reset_event_ns_ = t;
 }
 
 void TelemetryWorker::run() {
@@ -60,6 +95,7 @@ void TelemetryWorker::run() {
     if (o_.commands_enabled && pub_) {
       (void)pub_->lcm().handleTimeout(5);  // waits for commands at most 5 ms
       report_rejections(false);            // the summary of a burst that has gone quiet
+      report_resets(false);
     }
     else
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -146,10 +182,13 @@ void TelemetryWorker::info_event(std::int16_t reason, std::int8_t severity, cons
 }
 
 void TelemetryWorker::on_command(const lcm::ReceiveBuffer* rbuf, const std::string& /*channel*/) {
-  pmilc_lcm::pmilc_command_t c;
-  const bool decoded = decode_command(rbuf->data, rbuf->data_size, c);
+  SignedCommand c;
+  const std::int64_t now_us = telemetry::epoch_now_us();
+  CommandVerdict v = verifier_->verify(rbuf->data, static_cast<std::size_t>(rbuf->data_size), now_us, c);
+  if (v == CommandVerdict::not_persisted && !verifier_->persist_error().empty())
+    std::fprintf(stderr, "pmilcd: command refused: its nonce could not be kept: %s\n", verifier_->persist_error().c_str());
   const char* what = nullptr;
-  bool ok = decoded && token_matches(o_.token, c.token);
+  bool ok = v == CommandVerdict::accepted;
   if (ok) {
     switch (c.command) {
       case pmilc_lcm::pmilc_command_t::COMMAND_RESET_TRIP: ok = loop_.push_command(LoopCommand::reset_trip); what = "reset trip"; break;
@@ -160,14 +199,18 @@ void TelemetryWorker::on_command(const lcm::ReceiveBuffer* rbuf, const std::stri
     }
   }
   if (!ok) {
+    if (v == CommandVerdict::accepted) v = CommandVerdict::busy;
+    ++rejected_by_[static_cast<std::size_t>(v)];
     ++rejected_;
     report_rejections(false);
     return;
   }
   ++accepted_;
-  info_event(c.command == pmilc_lcm::pmilc_command_t::COMMAND_RESET_TRIP ? pmilc_lcm::pmilc_event_t::REASON_RESET
-                                                                         : pmilc_lcm::pmilc_event_t::REASON_NONE,
-             pmilc_lcm::pmilc_event_t::SEVERITY_INFO, std::string("command accepted: ") + what);
+  // A reset's outcome (applied, or why not) is reported by report_resets(): a flood of valid resets
+  // makes one summary per second, not one line per message.
+  if (c.command == pmilc_lcm::pmilc_command_t::COMMAND_RESET_TRIP) return;
+  info_event(pmilc_lcm::pmilc_event_t::REASON_NONE, pmilc_lcm::pmilc_event_t::SEVERITY_INFO,
+             std::string("command accepted: ") + what);
   std::fprintf(stderr, "pmilcd: command accepted: %s\n", what);
 }
 

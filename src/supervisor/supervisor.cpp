@@ -89,6 +89,17 @@ void Supervisor::reset() noexcept {
   valve_out_ = false;
 }
 
+TripReason Supervisor::reset_blocker(const hal::SensorSample& s, const core::MeasuredState& x,
+                                     const core::RefSample& ref) const noexcept {
+  if (!std::isfinite(s.position_m) || !std::isfinite(x.x1) || !std::isfinite(x.x2)) return TripReason::sensor_non_finite;
+  if (const TripReason r = sample_problem(s); r != TripReason::none) return r;
+  if (s.age_ns > cfg_.stale_after_ns) return TripReason::sensor_stale;
+  if (std::fabs(x.x1) >= cfg_.ks1_m - cfg_.margin1_m) return TripReason::position_limit;
+  if (std::fabs(x.x2) >= cfg_.ks2_mps - cfg_.margin2_mps) return TripReason::velocity_limit;
+  if (cfg_.tracking_error_max_m > 0 && !(std::fabs(x.x1 - ref.x1) <= cfg_.tracking_error_max_m)) return TripReason::tracking_error;
+  return TripReason::none;
+}
+
 // Stuck sensor. Only new samples are evidence (no new sample at all is sensor_stale's case).
 bool Supervisor::stuck(const SupervisorInput& in, double p_Pa) noexcept {
   const bool is_new = !have_sample_ || in.sample.sequence != last_seq_;

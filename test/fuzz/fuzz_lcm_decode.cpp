@@ -45,11 +45,11 @@ void check(const std::uint8_t* p, std::size_t n) {
 }
 
 void check_command(const std::uint8_t* p, std::size_t n) {
-  pmilc_lcm::pmilc_command_t c;
-  if (!pmilc::daemon::decode_command(p, n, c)) return;  // noexcept: a throw would terminate here
-  // lcm-gen encodes a string up to its first NUL (strlen) but sizes it by std::string::size,
-  // so a token with an embedded NUL does not re-encode; the daemon only compares the token.
-  if (c.token.find('\0') != std::string::npos) return;
+  pmilc::daemon::SignedCommand s;
+  if (!pmilc::daemon::decode_command(p, n, s)) return;  // noexcept: a throw would terminate here
+  if (s.signed_bytes != p || s.mac != p + 17 || n != pmilc::daemon::kCommandBytes) std::abort();
+  pmilc_lcm::pmilc_command_t c;  // the fixed-size type as lcm-gen decodes it: the same fields
+  if (c.decode(p, 0, static_cast<int>(n)) != static_cast<int>(n) || c.utime != s.utime_us || c.command != s.command) std::abort();
   roundtrip(c, static_cast<int>(n));
 }
 }  // namespace

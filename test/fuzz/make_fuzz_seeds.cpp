@@ -76,10 +76,8 @@ int main(int argc, char** argv) {
   pmilc_lcm::pmilc_command_t c;
   c.utime = 1700000000000000;
   c.command = pmilc_lcm::pmilc_command_t::COMMAND_RESET_TRIP;
-  c.token = "0123456789abcdef0123456789abcdef";
+  for (int i = 0; i < 32; ++i) c.mac[i] = static_cast<std::uint8_t>(i);
   write(out / "lcm_decode" / "command.bin", lcm_seed(0, c));
-  c.token.clear();
-  write(out / "lcm_decode" / "command_empty_token.bin", lcm_seed(0, c));
   pmilc_io::pmilc_io_sensor_t s{};
   s.utime = 123456;
   s.position_adc = 32768;

@@ -32,6 +32,7 @@ if os.environ.get("PMILC_FAULTS_NS") != "1":
 for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 224.0.0.0/4 dev lo"):
     subprocess.run(cmd.split(), check=True)
 sys.path.insert(0, PYDIR)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "python"))  # pmilc_tools
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from driver_util import TelemetryBus, check, fail  # noqa: E402
@@ -361,13 +362,12 @@ def case_trip_reset_not_learned():
     state = os.path.join(d, "state")
     bus = Bus()
     p = start_daemon(cfg, state, ["--trials", "5", "--quiet"])
-    tx = lcm.LCM(URL)
+    from pmilc_tools.command_sender import Sender
+    tx = Sender(token.encode(), URL)  # signed (issue 19 item 1: docs/lcm.md "Commands")
     deadline, sent = time.monotonic() + 20, False
     while time.monotonic() < deadline and not sent:
         if any(pmilc_event_t.decode(x).severity == pmilc_event_t.SEVERITY_TRIP for x in list(bus.raw["PMILC_EVENT"])):
-            c = pmilc_command_t()
-            c.utime, c.command, c.token = 1, pmilc_command_t.COMMAND_RESET_TRIP, token
-            tx.publish("PMILC_COMMAND", c.encode())
+            tx.send(pmilc_command_t.COMMAND_RESET_TRIP)
             sent = True
         time.sleep(0.005)
     out, err = p.communicate(timeout=30)
@@ -594,10 +594,10 @@ def case_clock_jump():
 
 # ------------------------------------------------------------------ LCM garbage
 def case_lcm_garbage():
-    # Commands enabled (token file 0600); PMILC_COMMAND (the only channel the sim daemon
+    # Commands enabled (secret file 0600); PMILC_COMMAND (the only channel the sim daemon
     # subscribes to) gets random bytes, wrong type hashes, every truncation of a valid
-    # message, hostile token lengths, a wrong token and an unknown code; then one valid
-    # "save now". Sent 3 ms apart: loopback in the namespace loses nothing at that rate.
+    # message, the old token-length attacks (now MAC failures), a wrong secret and unknown codes; then
+    # one valid "save now". Sent 3 ms apart: loopback in the namespace loses nothing at that rate.
     cfg, d, token = commands_config("garbage")
     state = os.path.join(d, "state")
     bus = Bus()
@@ -605,13 +605,9 @@ def case_lcm_garbage():
     time.sleep(0.4)
     tx = lcm.LCM(URL)
     rng = random.Random(11)
-
-    def cmd(code, tok):
-        c = pmilc_command_t()
-        c.utime, c.command, c.token = 1, code, tok
-        return c.encode()
-
-    good = cmd(pmilc_command_t.COMMAND_SAVE_NOW, token)
+    from pmilc_tools.command_sender import Sender
+    signer, wrong = Sender(token.encode(), URL), Sender(token[:-1].encode() + b"x", URL)
+    good = signer.message(pmilc_command_t.COMMAND_SAVE_NOW)
     bad = []
     for n in (0, 1, 7, 8, 9, 16, 64, 300, 1000):
         bad += [bytes(rng.getrandbits(8) for _ in range(n)) for _ in range(4)]
@@ -624,8 +620,7 @@ def case_lcm_garbage():
         h = bytearray(good)
         h[17:21] = length.to_bytes(4, "big", signed=True)  # hash 8 + utime 8 + command 1
         bad.append(bytes(h))
-    bad += [cmd(pmilc_command_t.COMMAND_SAVE_NOW, token[:-1] + "x"), cmd(pmilc_command_t.COMMAND_SAVE_NOW, ""),
-            cmd(42, token), cmd(-1, token)]
+    bad += [wrong.message(pmilc_command_t.COMMAND_SAVE_NOW), signer.message(42), signer.message(-1), signer.message(0)]
     for b in bad:
         tx.publish("PMILC_COMMAND", b)
         time.sleep(0.003)

@@ -35,6 +35,7 @@ if os.environ.get("PMILC_HOSTILE_NS") != "1":
 for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 224.0.0.0/4 dev lo"):
     subprocess.run(cmd.split(), check=True)
 sys.path.insert(0, PYDIR)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "python"))  # pmilc_tools
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "faults"))
 import driver_util  # noqa: E402
@@ -280,7 +281,7 @@ def case_command_flood():
     d = fresh_dir(WORK, "command_flood")
     tok = os.path.join(d, "command.token")
     fd = os.open(tok, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-    os.write(fd, b"flood-test-token-0123456789")
+    os.write(fd, b"flood-test-secret-0123456789abcdef")
     os.close(fd)
     cfg = write_config(d, [('# token_file = "/etc/pmilc/command.token"', f'token_file = "{tok}"'),
                            ("enabled = false             # off by default", "enabled = true  # on")])
@@ -372,7 +373,135 @@ def case_config_cannot_run():
     print(f"RESULT config_cannot_run: {len(cases)} configs that would trip or go NaN at once refused by validation")
 
 
-CASES = dict(config_cannot_run=case_config_cannot_run, resume_settings=case_resume_settings, command_flood=case_command_flood, cli_decimal=case_cli_decimal, state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable, signals=case_signals)
+# ------------------------------------------------------------------ item 1: authenticated commands
+SECRET = b"hostile-test-secret-0123456789abcdef"
+
+
+def commands_config(d, edits=()):
+    tok = os.path.join(d, "command.secret")
+    fd = os.open(tok, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    os.write(fd, SECRET + b"\n")
+    os.close(fd)
+    return write_config(d, [('# token_file = "/etc/pmilc/command.token"', f'token_file = "{tok}"'),
+                            ("enabled = false             # off by default", "enabled = true  # on")] + list(edits)), tok
+
+
+def sniffer():
+    from driver_util import TelemetryBus
+    return TelemetryBus(URL, ("PMILC_COMMAND", "PMILC_EVENT"))
+
+
+def wait_line(p, pattern, timeout=10):
+    """stdout lines of p until one matches (the table rows); the lines read so far."""
+    lines, deadline = [], time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        line = p.stdout.readline()
+        if not line:
+            break
+        lines.append(line)
+        if re.search(pattern, line):
+            return lines
+    fail(f"no stdout line matching {pattern!r} within {timeout} s ({lines[-3:]})")
+
+
+def case_command_auth():
+    import lcm
+    from pmilc_tools.command_sender import Sender
+    from pmilc_lcm import pmilc_command_t as C, pmilc_event_t
+    d = fresh_dir(WORK, "command_auth")
+    cfg, secret = commands_config(d)
+    state = os.path.join(d, "state")
+    os.chmod(secret, 0o640)  # group-readable: refused with one line
+    rc, out, err = run(cfg, state, ["--trials", "1", "--quiet"])
+    lines = err.strip().splitlines()
+    check(rc == 2 and len(lines) == 1 and "lets group/others read it" in lines[0], f"0640 secret: exit 2, one line ({rc}: {lines})")
+    os.chmod(secret, 0o600)
+    bus = sniffer()
+    tx, raw = Sender(SECRET, URL), lcm.LCM(URL)
+    p = start(cfg, state, ["--trials", "3", "--lcm-url", URL], bufsize=1)
+    wait_line(p, r"^\s+1\s")  # trial 1 done: trial 2 runs
+    tx.send(C.COMMAND_PAUSE_LEARNING)  # the operator's command, as any local process sees it on the bus
+    time.sleep(0.15)
+    sniffed = [m for m in bus.raw["PMILC_COMMAND"]]
+    check(len(sniffed) == 1, f"the sniffer saw the command ({len(sniffed)})")
+    pause = sniffed[0]
+    raw.publish("PMILC_COMMAND", pause)  # 1. the same bytes again
+    forged = bytearray(pause)
+    forged[15] ^= 0x40  # 2. utime moved by 64 µs after signing
+    raw.publish("PMILC_COMMAND", bytes(forged))
+    raw.publish("PMILC_COMMAND", tx.message(C.COMMAND_RESUME_LEARNING, utime_us=0))  # 3. signed, utime 0
+    raw.publish("PMILC_COMMAND", tx.message(9))  # 4. signed, a code that does not exist
+    other = Sender(b"another-daemons-secret-0123456789abcdef", URL)
+    other.send(C.COMMAND_RESUME_LEARNING)  # 5. signed with another secret
+    out, err = p.communicate(timeout=20)
+    bus.close()
+    rows = {int(m.group(1)): m.group(2).strip() for m in re.finditer(r"^\s*(\d+)\s+\S+\s+\S+\s+\d+\s+\d+\s+\S+[ \t]*(.*)$", out, re.M)}
+    rej = [e.text for e in bus.events() if e.reason == pmilc_event_t.REASON_COMMAND_REJECTED]
+    text = " ".join(rej)
+    check(p.returncode == 0 and err.count("command accepted:") == 1 and "command accepted: pause learning" in err,
+          f"only the signed command acted: one 'command accepted: pause learning' ({p.returncode}: {err.strip()[-300:]})")
+    check(rows.get(3) == "learning paused", f"trial 3 ran paused (nothing resumed it: {rows})")
+    for what in ("replayed (utime not above the last accepted) 1", "bad MAC 2", "utime outside the window 1", "unknown command code 1"):
+        check(what in text, f"rejected and counted by cause: '{what}' ({rej})")
+    check(os.stat(os.path.join(state, "command.nonce")).st_mode & 0o077 == 0, "the nonce file is 0600")
+    # Across a restart: the sniffed bytes, still inside the 5 s window, are refused (the nonce was kept).
+    bus = sniffer()
+    p = start(cfg, state, ["--trials", "2", "--lcm-url", URL], bufsize=1)
+    wait_line(p, r"^\s+\d+\s")
+    for _ in range(3):
+        raw.publish("PMILC_COMMAND", pause)
+        time.sleep(0.01)
+    age = time.time() - int.from_bytes(pause[8:16], "big") / 1e6
+    out, err = p.communicate(timeout=20)
+    bus.close()
+    rej = " ".join(e.text for e in bus.events() if e.reason == pmilc_event_t.REASON_COMMAND_REJECTED)
+    check(age < 5, f"the replay came {age:.1f} s after signing (inside the 5 s window: only the kept nonce refuses it)")
+    check(p.returncode == 0 and "command accepted" not in err and "learning paused" not in out,
+          f"after a restart the sniffed bytes did not act ({p.returncode}: {err.strip()[-200:]})")
+    replayed = sum(int(n) for n in re.findall(r"replayed \(utime not above the last accepted\) (\d+)", rej))
+    check(replayed == 3, f"… all 3 counted as replayed ({rej})")
+    print("RESULT command_auth: replayed, forged-utime, utime 0, unknown code, wrong secret all refused; "
+          "the nonce survives a restart")
+
+
+def case_reset_storm():
+    from pmilc_tools.command_sender import Sender
+    from pmilc_lcm import pmilc_command_t as C, pmilc_event_t
+    d = fresh_dir(WORK, "reset_storm")
+    # A 0.5 mm tracking bound: PD-ILC's first trials (≈ 1e-2 m) trip tracking-error ~50 ms after every
+    # reset, and at the safe pressure the muscle sits at x0 while the reference moves away: the cause
+    # clears only near the trial boundaries (x_r1 ≈ 0). A trip storm if resets were applied at once.
+    cfg, _ = commands_config(d, [("stale_after_s = 0.2", "stale_after_s = 0.2\ntracking_error_max_m = 0.0005")])
+    bus = sniffer()
+    p = start(cfg, os.path.join(d, "state"), ["--trials", "9", "--lcm-url", URL])
+    time.sleep(0.3)
+    tx = Sender(SECRET, URL)
+    sent, t0 = 0, time.monotonic()
+    while time.monotonic() - t0 < 3.0:  # 1 000 signed, valid resets per second
+        tx.send(C.COMMAND_RESET_TRIP)
+        sent += 1
+        time.sleep(max(0.0, t0 + sent / 1000 - time.monotonic()))
+    storm = time.monotonic() - t0
+    out, err = p.communicate(timeout=30)
+    bus.close()
+    m = re.search(r"trips (\d+)", out)
+    trips = int(m.group(1)) if m else -1
+    applied = err.count("reset trip applied")
+    refused = [e.text for e in bus.events() if e.reason == pmilc_event_t.REASON_COMMAND_REJECTED and "reset(s) not applied" in e.text]
+    blocked = sum(int(x) for x in re.findall(r"cause not cleared (\d+)", " ".join(refused)))
+    viol = [int(v) for v in re.findall(r"^\s*\d+\s+\S+\s+\S+\s+(\d+)\s", out, re.M)]
+    check(p.returncode == 0 and sent >= 2000, f"{sent} resets in {storm:.1f} s; the run ended, exit 0 ({p.returncode}: {err.strip()[-200:]})")
+    check(1 <= applied <= storm / 2.0 + 1, f"{applied} resets applied (≥ 1: a reset works once the cause has cleared; "
+                                           f"≤ 1 per reset_min_interval_s = 2 s)")
+    check(1 <= trips <= applied + 1, f"{trips} trips for {sent} resets: no trip storm (≤ applied + 1)")
+    check(blocked > 0 and "tracking-error" in " ".join(refused), f"resets refused while the cause held ({blocked}: {refused[:2]})")
+    check(len(refused) <= storm + 3, f"{len(refused)} refusal summaries in {storm:.1f} s (≤ 1 per second + final)")
+    check(len(viol) == 9 and all(v == 0 for v in viol), f"no tick over the constraints in any trial ({viol})")
+    print(f"RESULT reset_storm: {sent} resets → {applied} applied, {trips} trips, {blocked} refused (cause), "
+          f"{len(refused)} summaries")
+
+
+CASES = dict(command_auth=case_command_auth, reset_storm=case_reset_storm, config_cannot_run=case_config_cannot_run, resume_settings=case_resume_settings, command_flood=case_command_flood, cli_decimal=case_cli_decimal, state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable, signals=case_signals)
 if __name__ == "__main__":
     if CASE not in CASES:
         fail(f"unknown case {CASE}; known: {sorted(CASES)}")

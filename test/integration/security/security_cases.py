@@ -42,6 +42,7 @@ if CASE != "service_unit":
     for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 224.0.0.0/4 dev lo"):
         subprocess.run(cmd.split(), check=True)
 sys.path.insert(0, PYDIR)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "python"))  # pmilc_tools
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 import driver_util  # noqa: E402
 from driver_util import TelemetryBus, check, fail, fresh_dir, skip  # noqa: E402,F401
@@ -245,7 +246,7 @@ def udp_ports(pid):
 
 def command_run(name, enabled):
     d = workdir(name)
-    token = "s3cret-token-of-the-security-test-0123"
+    token = "s3cret-key-of-the-security-test-0123456789"
     tok = os.path.join(d, "command.token")
     fd = os.open(tok, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
     os.write(fd, token.encode())
@@ -255,7 +256,8 @@ def command_run(name, enabled):
         edits.append(("enabled = false             # off by default", "enabled = true  # on: positive control"))
     cfg = write_config(d, edits)
     bus = Bus()
-    tx = lcm.LCM(URL)
+    from pmilc_tools.command_sender import Sender
+    tx = Sender(token.encode(), URL)
     p = daemon(cfg, os.path.join(d, "state"), ["--trials", "4", "--lcm-url", URL], bufsize=1)
     rows = {}
     deadline, sent = time.monotonic() + 20, False
@@ -265,10 +267,8 @@ def command_run(name, enabled):
             rows[int(m.group(1))] = m.group(2).strip()
             if int(m.group(1)) == 1 and not sent:  # trial 2 runs: pause learning from now on
                 ports = udp_ports(p.pid)
-                c = pmilc_command_t()
-                c.utime, c.command, c.token = 1, pmilc_command_t.COMMAND_PAUSE_LEARNING, token
-                for _ in range(3):  # three copies: loopback UDP could lose one
-                    tx.publish("PMILC_COMMAND", c.encode())
+                for _ in range(3):  # three, each signed (a copy is a replay): loopback UDP could lose one
+                    tx.send(pmilc_command_t.COMMAND_PAUSE_LEARNING)
                     time.sleep(0.01)
                 sent = True
             if int(m.group(1)) == 4:

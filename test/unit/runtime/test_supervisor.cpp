@@ -130,6 +130,24 @@ TEST(Supervisor, StaleSensorTripsAfterConfiguredTime) {
   expect_trip(s2, in, TripReason::sensor_stale);
 }
 
+// Issue 19 item 1: a reset is allowed only once the cause has cleared, judged on the last tick.
+TEST(Supervisor, ResetBlockerNamesWhatHasNotCleared) {
+  Supervisor s(cfg());
+  SupervisorInput in = good(1);
+  in.ref.x1 = 0.01;
+  EXPECT_EQ(s.reset_blocker(in.sample, in.x, in.ref), TripReason::none);
+  pmilc::hal::SensorSample old = in.sample;
+  old.age_ns = 5'000'001;  // a dead link: the last sample is older than the stale window
+  EXPECT_EQ(s.reset_blocker(old, in.x, in.ref), TripReason::sensor_stale);
+  pmilc::hal::SensorSample fault = in.sample;
+  fault.status = pmilc::hal::kSensorHeartbeatLost;
+  EXPECT_EQ(s.reset_blocker(fault, in.x, in.ref), TripReason::sensor_fault);
+  EXPECT_EQ(s.reset_blocker(in.sample, {0.048, 0.0}, {0.048, 0.0}), TripReason::position_limit);  // ≥ ks1 − margin1
+  EXPECT_EQ(s.reset_blocker(in.sample, {0.01, 0.171}, in.ref), TripReason::velocity_limit);
+  EXPECT_EQ(s.reset_blocker(in.sample, {0.01, 0.0}, {0.0305, 0.0}), TripReason::tracking_error);  // 20.5 mm > 20 mm
+  EXPECT_EQ(s.reset_blocker(in.sample, {std::nan(""), 0.0}, in.ref), TripReason::sensor_non_finite);
+}
+
 TEST(Supervisor, CommandClampedAndCountedOrTrips) {
   Supervisor s(cfg());
   auto in = good(1);

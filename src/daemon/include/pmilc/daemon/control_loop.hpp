@@ -70,6 +70,9 @@ struct LoopSetup {
   runtime::RealtimeRequest realtime;             // applied in the RT thread before the first tick
   bool realtime_requested = false;
   std::size_t event_slots = 4;
+  // RESET_TRIP is applied only when the trip's cause has cleared (Supervisor::reset_blocker) and at
+  // most once per this interval (issue 19 item 1: a reset storm cannot make a trip storm).
+  std::int64_t reset_min_interval_ns = 2'000'000'000;
   TickProbe probe = nullptr;
   void* probe_ctx = nullptr;
   // Called at every trial boundary in the RT thread (TickPipeline::end_trial): O(1), noexcept, no
@@ -129,6 +132,12 @@ class ControlLoop {
   [[nodiscard]] std::uint64_t dropped_trials() const noexcept { return dropped_trials_.load(std::memory_order_relaxed); }
   [[nodiscard]] std::int64_t trials_done() const noexcept { return trials_done_.load(std::memory_order_relaxed); }
   [[nodiscard]] bool learning_paused() const noexcept { return paused_.load(std::memory_order_relaxed); }
+  // RESET_TRIP outcomes in the RT thread (the telemetry worker reports them; issue 19 item 1).
+  struct ResetCounts {
+    std::uint64_t applied = 0, cause_not_cleared = 0, too_soon = 0, not_tripped = 0;
+    std::int16_t last_blocker = 0;  // supervisor::TripReason of the last cause_not_cleared
+  };
+  [[nodiscard]] ResetCounts reset_counts() const noexcept;
   // Whole-run lateness histogram: read only after join().
   [[nodiscard]] const runtime::LatencyHistogram& run_lateness() const noexcept { return run_lateness_; }
   [[nodiscard]] const LoopSetup& setup() const noexcept { return s_; }
@@ -138,7 +147,8 @@ class ControlLoop {
   void run_ticks() noexcept;
   void after_tick(const pipeline::TickResult& res, const runtime::TickTiming& t, std::int64_t prev_compute) noexcept;
   void trial_boundary(std::int64_t wake_ns) noexcept;
-  void handle_commands() noexcept;
+  void handle_commands(const hal::SensorSample& last) noexcept;
+  void reset_trip(const hal::SensorSample& last) noexcept;
   void on_trip(const runtime::TickRecord& r) noexcept;
   void begin_snapshot(std::int64_t learned, std::int64_t next) noexcept;
   void copy_snapshot_chunk() noexcept;
@@ -179,6 +189,10 @@ class ControlLoop {
   std::atomic<std::uint64_t> skipped_snaps_{0};
   std::atomic<std::uint64_t> ticks_{0}, overruns_{0}, trips_{0}, dropped_events_{0}, dropped_trials_{0};
   std::atomic<std::int64_t> trials_done_{0};
+  std::atomic<std::uint64_t> resets_applied_{0}, resets_blocked_{0}, resets_too_soon_{0}, resets_not_tripped_{0};
+  std::atomic<std::int16_t> last_blocker_{0};
+  std::int64_t last_reset_ns_ = 0;  // RT only: when a reset was last applied (0: never)
+  std::int64_t now_ns_ = 0;         // RT only: this tick's wake-up
 
   // RT-setup handshake (before the first tick; the only place the thread may block).
   std::atomic<int> rt_state_{0};  // 0 pending, 1 ok (ticking), 2 refused (stopped)

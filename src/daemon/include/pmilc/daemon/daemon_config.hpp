@@ -51,7 +51,9 @@ struct DaemonSection {
 
 struct CommandsSection {
   bool enabled = false;                // PMILC_COMMAND ignored unless true
-  std::string token_file;              // required when enabled; must be 0600/0400 and ours
+  std::string token_file;              // the HMAC secret; required when enabled; must be 0600/0400 and ours
+  std::int64_t max_age_us = 5'000'000; // a command's utime within this of the daemon's clock (docs/lcm.md)
+  std::int64_t reset_min_interval_ns = 2'000'000'000;  // RESET_TRIP applied at most once per this
 };
 
 struct DaemonConfig {

@@ -108,6 +108,11 @@ class Supervisor {
   void trip(TripReason r) noexcept;
   // Clears the latch; the stale-sample timer restarts from the next sample.
   void reset() noexcept;
+  // Why a reset now would not hold (none: the trip's cause has cleared; issue 19 item 1): a bad or
+  // stale sample (age > stale_after: a dead link), the state at the constraints (9) with margin, or
+  // the tracking error over its bound. On the last tick's sample, estimate and reference.
+  [[nodiscard]] TripReason reset_blocker(const hal::SensorSample& s, const core::MeasuredState& x,
+                                         const core::RefSample& ref) const noexcept;
 
   [[nodiscard]] bool tripped() const noexcept { return state_ == SupervisorState::tripped; }
   [[nodiscard]] TripReason reason() const noexcept { return reason_; }
