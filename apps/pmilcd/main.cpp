@@ -1,5 +1,6 @@
 // pmilcd: the real-time pneumatic-muscle learning controller daemon (thin main).
-// Exit codes: see src/daemon/include/pmilc/daemon/daemon.hpp (0 ok, 2 bad input, 3 realtime refused).
+// Exit codes: see src/daemon/include/pmilc/daemon/daemon.hpp (0 ok, 2 bad input, 3 realtime refused,
+// 4 a save failed, 5 a trial ran tripped); also in --help.
 #include <CLI/CLI.hpp>
 #include <signal.h>
 #include <string.h>
@@ -35,6 +36,10 @@ int main(int argc, char** argv) {
   CLI::App app{"pmilcd: drives a pneumatic muscle at 1 kHz with a learning controller (RCILC by default),\n"
                "trial after trial; publishes LCM telemetry; persists the learned buffers. Stops on SIGINT/SIGTERM\n"
                "(safe pressure, buffers saved, summary line, exit 0) or after --trials N."};
+  app.footer(
+      "Exit status: 0 ok; 1 internal failure; 2 bad command line, config, secret or state file, unusable or\n"
+      "locked state dir (one line, nothing started); 3 --realtime refused (policy enforce); 4 a state save\n"
+      "failed; 5 a trial ran tripped (the supervisor held the safe pressure; not learned). docs/operations.md");
   pmilc::daemon::RunOptions o;
   std::string backend, state_dir, url, link, can_log;
   long long trials = -1;

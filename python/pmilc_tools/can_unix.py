@@ -10,7 +10,10 @@ daemon's CAN port and the rig emulator can be tested between processes:
     offset 8  u8  data[8]  (bytes past len sent as 0)
 
 One side listens (``listen=True``: binds the path, accepts one peer at a time, and accepts
-the next after the peer hangs up), the other connects. Registered through python-can's
+the next after the peer hangs up), the other connects. A listener owns its path (issue 19 item 15):
+it holds an flock on ``<path>.lock`` for its life, so a second listener on the same path is refused
+with one line naming the holder's PID (it used to unlink the first one's socket and take over), and
+at shutdown it unlinks the socket only if the path still is the socket it bound (same inode). Registered through python-can's
 "can.interface" entry point group:
 
     bus = can.Bus(interface="pmilc_unix", channel="/tmp/rig.sock", listen=True)
@@ -84,14 +87,15 @@ class UnixSeqpacketBus(can.BusABC):
         self._listener: socket.socket | None = None
         self._conn: socket.socket | None = None
         self.malformed_frames = 0  # link frames of the wrong size, counted and dropped
+        self._lock_fd: int | None = None
+        self._bound: tuple[int, int] | None = None  # (st_dev, st_ino) of the socket this listener bound
         try:
             if self._listen:
-                try:
-                    os.unlink(self._path)
-                except FileNotFoundError:
-                    pass
+                self._take_path()
                 self._listener = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
                 self._listener.bind(self._path)
+                st = os.stat(self._path)
+                self._bound = (st.st_dev, st.st_ino)
                 self._listener.listen(1)
                 self._listener.setblocking(False)
             else:
@@ -99,6 +103,32 @@ class UnixSeqpacketBus(can.BusABC):
         except OSError as e:
             raise can.CanInitializationError(f"pmilc_unix: {self._path}: {e.strerror or e}") from None
         super().__init__(channel=channel, **kwargs)
+
+    def _take_path(self) -> None:
+        """Listener: lock <path>.lock (held until shutdown or exit), then remove a stale socket left by a
+        listener that died; a live listener's path, or anything that is not a socket, is refused."""
+        import fcntl
+        import stat as st_
+        lock = self._path + ".lock"
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC | os.O_NOFOLLOW, 0o600)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise can.CanInitializationError(
+                f"pmilc_unix: {self._path} is in use by another listener (PID {holder}, lock {lock}); "
+                f"stop it or choose another path") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        self._lock_fd = fd
+        try:
+            mode = os.lstat(self._path).st_mode
+        except FileNotFoundError:
+            return
+        if not st_.S_ISSOCK(mode):
+            raise can.CanInitializationError(f"pmilc_unix: {self._path} exists and is not a socket; not removing it")
+        os.unlink(self._path)  # a socket whose listener is gone (we hold the lock every listener takes)
 
     def _connect(self, timeout: float) -> socket.socket:
         """Connect, retrying until the listener exists or the timeout passes."""
@@ -193,8 +223,14 @@ class UnixSeqpacketBus(can.BusABC):
             if s is not None:
                 s.close()
         self._conn = self._listener = None
-        if self._listen:
-            try:
-                os.unlink(self._path)
+        if self._listen and self._bound is not None:
+            try:  # only the socket this listener bound: never another's that replaced it
+                st = os.lstat(self._path)
+                if (st.st_dev, st.st_ino) == self._bound:
+                    os.unlink(self._path)
             except OSError:
                 pass
+            self._bound = None
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)  # releases the flock (the lock file itself stays: harmless, reused)
+            self._lock_fd = None

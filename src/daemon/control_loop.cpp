@@ -293,6 +293,7 @@ void ControlLoop::trial_boundary(std::int64_t wake_ns) noexcept {
   st.compute_max_ns = trial_compute_max_;
   st.learned = learn;
   st.tripped = trial_tripped_;
+  if (st.tripped) tripped_trials_.fetch_add(1, std::memory_order_relaxed);
   trial_tripped_ = s_.supervisor->tripped();  // still latched: the next trial starts tripped
   trial_lateness_.clear();
   trial_overruns_ = 0;

@@ -141,7 +141,8 @@ int report_realtime(const RunOptions& o, const runtime::RealtimeReport& rt) {
 }
 
 // The final summary line (stdout) and, never silent, failed saves and skipped snapshots (stderr).
-// Returns the exit status: 4 if a state save failed (the run learned, but the disk did not keep all of it).
+// Returns the exit status: 4 if a state save failed (the run learned, but the disk did not keep all of it),
+// else 5 if a trial ran tripped (issue 19 item 15), else 0.
 int print_stop_summary(const RunOptions& o, const ControlLoop& loop, const telemetry::Publisher& pub,
                         const PersistenceWorker& persist, std::int64_t learned_at_start) {
   const runtime::LatencyHistogram& h = loop.run_lateness();
@@ -158,6 +159,12 @@ int print_stop_summary(const RunOptions& o, const ControlLoop& loop, const telem
   if (persist.save_failures() > 0) {  // exit 4: the run learned, but the disk did not keep all of it
     std::fprintf(o.err, "pmilcd: %llu state saves failed (exit 4)\n", static_cast<unsigned long long>(persist.save_failures()));
     status = 4;
+  }
+  if (loop.tripped_trials() > 0) {  // exit 5 (issue 19 item 15): the run did not do its job in every trial
+    std::fprintf(o.err, "pmilcd: %lld of %lld trials ran tripped (safe pressure, not learned)%s\n",
+                 static_cast<long long>(loop.tripped_trials()), static_cast<long long>(loop.trials_done()),
+                 status == 0 ? " (exit 5)" : "");
+    if (status == 0) status = 5;
   }
   if (loop.skipped_snapshots() > 0)  // never silent: these trials were learned but not written
     std::fprintf(o.err,

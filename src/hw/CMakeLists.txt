@@ -1,6 +1,6 @@
 # pmilc_hw: the hardware backend (issue 5): I/O-node frame codec, calibration, transports
 # (SocketCAN / AF_UNIX seqpacket CanPort, LCM), HwBackend : hal::Backend, [backend.hw] reader.
-add_library(pmilc_hw STATIC io_codec.cpp calibration.cpp can_port.cpp can_capture.cpp transport.cpp hw_backend.cpp hw_settings.cpp)
+add_library(pmilc_hw STATIC io_codec.cpp calibration.cpp can_port.cpp can_capture.cpp transport.cpp relink.cpp hw_backend.cpp hw_settings.cpp)
 add_library(pmilc::hw ALIAS pmilc_hw)
 target_include_directories(pmilc_hw PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pmilc_hw PUBLIC pmilc::core PRIVATE pmilc_config pmilc_warnings)

@@ -44,6 +44,7 @@ std::string summary(const HwCounters& c) {
   kv("reads_heartbeat_lost", c.reads_heartbeat_lost);
   kv("tx_frames", c.tx_frames);
   kv("tx_failures", c.tx_failures);
+  kv("reconnects", c.reconnects);
   return out;
 }
 
@@ -56,7 +57,10 @@ bool HwBackend::configure(std::string* error) {
   if (lifecycle_ != hal::Lifecycle::unconfigured) return set_error(error, "hw: configure(): backend is not unconfigured");
   if (const std::string bad = validate(s_); !bad.empty()) return set_error(error, "hw: " + bad);
   try {
-    if (!t_) t_ = open_transport(s_.transport);
+    if (!t_) {
+      t_ = open_transport(s_.transport);
+      if (s_.transport.link.rfind("unix:", 0) == 0) relinker_ = std::make_unique<Relinker>(s_.transport);
+    }
   } catch (const std::exception& e) {
     return set_error(error, e.what());
   }
@@ -103,6 +107,7 @@ bool HwBackend::deactivate(std::string* error) {
 void HwBackend::close() noexcept {
   if (lifecycle_ == hal::Lifecycle::closed) return;
   if (t_) send_safe();
+  relinker_.reset();
   t_.reset();
   lifecycle_ = hal::Lifecycle::closed;
 }
@@ -162,8 +167,26 @@ void HwBackend::drain() noexcept {
   }
 }
 
+// RT: a dead unix link is handed to the Relinker; a new one, once ready, replaces it (pointer swaps only).
+void HwBackend::relink(std::int64_t now_ns) noexcept {
+  if (!relinker_) return;
+  if (FrameTransport* fresh = relinker_->take()) {
+    relinker_->retire(t_.release());
+    t_.reset(fresh);
+    rx_seq_.reset();               // a new node (or a restarted one): a new SEQ history
+    last_heartbeat_ns_ = now_ns;   // its heartbeat timeout counts from now
+    node_state_fault_ = false;
+    link_errors_seen_ = 0;
+    ++c_.reconnects;
+    send_safe();                   // the new node hears the safe setpoint first
+  } else if (!t_->up()) {
+    relinker_->request();
+  }
+}
+
 bool HwBackend::read(std::int64_t now_ns, hal::SensorSample& out) noexcept {
   if (!t_ || lifecycle_ == hal::Lifecycle::unconfigured || lifecycle_ == hal::Lifecycle::closed) return false;
+  relink(now_ns);
   drain();
   if (s_.sync == SyncPolicy::wait && !new_since_read_) {
     const std::int64_t deadline = mono_now_ns() + s_.wait_timeout_ns;

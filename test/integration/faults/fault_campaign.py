@@ -226,7 +226,10 @@ def fault_case(name):
     n = spec.get("n", N)  # ticks per trial of the base config
     state = os.path.join(d, "state")
     r, bus = run_daemon(cfg, state, 4)
-    check(r.returncode == 0, f"daemon ran all 4 trials and exited 0 (got {r.returncode}: {r.stderr.strip()[-300:]})")
+    # Exit 5 when a trial ran tripped (issue 19 item 15: it used to be 0, as if every trial had done its job).
+    want = 0 if spec["reason"] in (None, "bridged") else 5
+    check(r.returncode == want and (want == 0 or "trials ran tripped" in r.stderr),
+          f"daemon ran all 4 trials and exited {want} (got {r.returncode}: {r.stderr.strip()[-300:]})")
     if spec["reason"] is None:
         return gap_case(name, spec, r, bus, state)
     if spec["reason"] == "bridged":
@@ -277,7 +280,8 @@ def case_overrun_burst():
                                 ("overrun_run_limit = 1000", "overrun_run_limit = 5")])
     state = os.path.join(d, "state")
     r, bus = run_daemon(cfg, state, 1, rt=False)
-    check(r.returncode == 0, f"exit 0 after the trial ({r.returncode}: {r.stderr.strip()[-300:]})")
+    # Exit 5: the trial ran tripped (issue 19 item 15; it was 0).
+    check(r.returncode == 5, f"exit 5 after the tripped trial ({r.returncode}: {r.stderr.strip()[-300:]})")
     trips = [e for e in bus.events() if e.severity == pmilc_event_t.SEVERITY_TRIP]
     check(len(trips) == 1 and trips[0].reason == pmilc_event_t.REASON_OVERRUN_RUN,
           f"one overrun-run trip event ({[(e.reason, e.k) for e in trips]})")
@@ -323,7 +327,9 @@ def case_overrun_cpu_load():
             b.kill()
             b.wait()
     bus.close()
-    check(p.returncode == 0, f"under load: ran 4 trials, exit 0 ({p.returncode}: {err.strip()[-300:]})")
+    # 0, or 5 if a trial ran tripped (issue 19 item 15): whether the load trips is not guaranteed.
+    check(p.returncode in (0, 5) and (p.returncode == 0) == ("trials ran tripped" not in err),
+          f"under load: ran 4 trials, exit 0 (5 if one tripped) ({p.returncode}: {err.strip()[-300:]})")
     tr = sorted(bus.trials(), key=lambda t: t.trial)
     check([t.trial for t in tr] == [1, 2, 3, 4], f"4 trial summaries ({[t.trial for t in tr]})")
     m = re.search(r"overruns (\d+)", out)
@@ -373,7 +379,8 @@ def case_trip_reset_not_learned():
     out, err = p.communicate(timeout=30)
     bus.close()
     check(sent, "saw the trip event and sent a reset")
-    check(p.returncode == 0, f"exit 0 after 5 trials ({p.returncode}: {err.strip()[-200:]})")
+    # Exit 5: trial 3 ran tripped (issue 19 item 15), although it was reset inside the trial.
+    check(p.returncode == 5 and "1 of 5 trials ran tripped" in err, f"exit 5 after 5 trials ({p.returncode}: {err.strip()[-200:]})")
     trips = [e for e in bus.events() if e.severity == pmilc_event_t.SEVERITY_TRIP]
     check(len(trips) == 1 and trips[0].trial == 3 and trips[0].reason == 4, f"one NaN trip in trial 3 "
           f"({[(e.reason, e.trial, e.k) for e in trips]})")

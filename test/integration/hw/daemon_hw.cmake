@@ -36,3 +36,11 @@ foreach(case bad run)
     ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
 endforeach()
 set_tests_properties(pmilcd_link_run PROPERTIES RUN_SERIAL TRUE)
+# The emulator link (issue 19 item 15): socket path ownership, reconnect after a link loss, exit 5.
+foreach(case socket_owner relink)
+  add_test(NAME pmilcd_hw_link_${case}
+           COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/daemon_hw_link.py ${case} $<TARGET_FILE:pmilcd> ${PMILC_PYTHON}
+                   ${CMAKE_CURRENT_LIST_DIR}/daemon-hw.toml ${CMAKE_CURRENT_BINARY_DIR}/work/hw_link_${case})
+  set_tests_properties(pmilcd_hw_link_${case} PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+    ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${PMILC_LCM_PYTHON_DIR}:${PMILC_IO_LCM_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
+endforeach()

@@ -81,7 +81,9 @@ stop.set()
 th.join()
 print(d.stdout + d.stderr + emu_out)
 
-check(d.returncode == 0, f"pmilcd exit {d.returncode}")
+# Exit 5 when a trial ran tripped (issue 19 item 15; it was 0): freeze/heartbeat always, learn only if the link failed.
+check(d.returncode in (0, 5) and (d.returncode == 5) == ("trials ran tripped" in d.stderr)
+      and (d.returncode == 5 or CASE not in ("freeze", "heartbeat")), f"pmilcd exit {d.returncode}")
 check("on the hw backend" in d.stderr, "pmilcd ran on the hw backend although the config says kind = \"sim\"")
 check(emu_p.returncode == 0, f"emulator exit {emu_p.returncode}")
 rows = {}

@@ -168,7 +168,8 @@ for line in d.stdout.splitlines():
     if r:
         rows[int(r.group(1))] = (float(r.group(2)), "TRIPPED" in r.group(7))
 
-check(d.returncode == 0, f"pmilcd exit {d.returncode} (kept running, no crash)")
+# Exit 5 when a trial ran tripped (issue 19 item 15; it was 0).
+check(d.returncode == (5 if REASON is not None else 0), f"pmilcd exit {d.returncode} (kept running, no crash)")
 check(emu_p.returncode == 0, f"emulator exit {emu_p.returncode}")
 check(sorted(rows) == list(range(1, TRIALS + 1)), f"all {TRIALS} trials ran: table rows {sorted(rows)}")
 check(bool(counters), f"link counters on stderr: {counters}")

@@ -63,6 +63,12 @@ def run(cfg, state, extra=(), timeout=20):
     return p.returncode, out, err
 
 
+def ran(rc, err):
+    """A run that ended: exit 0, or 5 when a trial ran tripped (issue 19 item 15; it was 0) — on a loaded
+    host a stall can trip a trial of these sim runs, which is not what they test."""
+    return rc == 0 or (rc == 5 and "trials ran tripped" in err)
+
+
 def listing(root):
     return sorted(os.path.relpath(os.path.join(dp, n), root) for dp, ds, fs in os.walk(root) for n in ds + fs)
 
@@ -93,7 +99,7 @@ def case_state_dir_lock():
             pass
         time.sleep(0.01)
     out_a, err_a = a.communicate()
-    check(a.returncode == 0 and "rename failed" not in err_a and "not saved" not in err_a,
+    check(ran(a.returncode, err_a) and "rename failed" not in err_a and "not saved" not in err_a,
           f"the first daemon ran its 8 trials, every save succeeded ({a.returncode}: {err_a.strip()[-200:]})")
     # The final index is the summary's (a trial tripped by a stall on a loaded host is not learned,
     # so it may be < 8); what must hold is that it never went back and the file is what was learned.
@@ -227,7 +233,7 @@ def case_signals():
         bus.close()
         m = re.search(r"stopped after (\d+) trials \(last (\d+)\).*state \S+ \(trial (\d+)\)", out)
         stopped = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_STOPPED]
-        check(p.returncode == 0 and dt < 2, f"{name}: orderly stop, exit 0 in {dt * 1000:.0f} ms (rc {p.returncode})")
+        check(ran(p.returncode, err) and dt < 2, f"{name}: orderly stop, exit 0 in {dt * 1000:.0f} ms (rc {p.returncode})")
         check(m is not None and int(m.group(3)) == state_reader.load(f)["trial"],
               f"{name}: summary line, file = last complete trial ({m.group(0) if m else out.strip()[-200:]})")
         check(len(stopped) == 1, f"{name}: one 'stopped' event on the bus ({len(stopped)})")
@@ -244,7 +250,7 @@ def case_signals():
         head = [rd.readline(), rd.readline()]  # header + trial 1
     err = p.communicate(timeout=20)[1]
     check(len(head) == 2 and "trial" in head[0], f"head read the table header and trial 1 ({head})")
-    check(p.returncode == 0 and state_reader.load(os.path.join(state, "learning.state"))["trial"] == 4,
+    check(ran(p.returncode, err) and state_reader.load(os.path.join(state, "learning.state"))["trial"] == 4,
           f"stdout closed after 2 lines: all 4 trials ran and were saved, exit 0 ({p.returncode}: {err.strip()[-200:]})")
     # SIGXFSZ: a file-size limit below the state file's size makes the start-up probe fail with
     # EFBIG (one line, exit 2), instead of a death by signal inside the write.
@@ -300,7 +306,7 @@ def case_command_flood():
     bus.close()
     rej = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_COMMAND_REJECTED]
     total = int(re.search(r"rejected so far: (\d+)", rej[-1].text).group(1)) if rej else 0
-    check(p.returncode == 0 and "stopped after 6 trials" in out, f"6 trials ran, exit 0 ({p.returncode}: {err.strip()[-200:]})")
+    check(ran(p.returncode, err) and "stopped after 6 trials" in out, f"6 trials ran, exit 0 ({p.returncode}: {err.strip()[-200:]})")
     check(total >= 0.5 * sent, f"{total} of {sent} garbage messages counted (≥ 50 %: a flooded loopback socket drops)")
     check(len(rej) <= burst + 3, f"{len(rej)} rejection events for {total} rejections in {burst:.1f} s (≤ 1 per second + first + final)")
     print(f"RESULT command_flood: {sent} sent, {total} rejected, {len(rej)} events")
@@ -490,7 +496,8 @@ def case_reset_storm():
     refused = [e.text for e in bus.events() if e.reason == pmilc_event_t.REASON_COMMAND_REJECTED and "reset(s) not applied" in e.text]
     blocked = sum(int(x) for x in re.findall(r"cause not cleared (\d+)", " ".join(refused)))
     viol = [int(v) for v in re.findall(r"^\s*\d+\s+\S+\s+\S+\s+(\d+)\s", out, re.M)]
-    check(p.returncode == 0 and sent >= 2000, f"{sent} resets in {storm:.1f} s; the run ended, exit 0 ({p.returncode}: {err.strip()[-200:]})")
+    check(p.returncode == 5 and "trials ran tripped" in err and sent >= 2000,
+          f"{sent} resets in {storm:.1f} s; the run ended, exit 5: trials ran tripped ({p.returncode}: {err.strip()[-200:]})")
     check(1 <= applied <= storm / 2.0 + 1, f"{applied} resets applied (≥ 1: a reset works once the cause has cleared; "
                                            f"≤ 1 per reset_min_interval_s = 2 s)")
     check(1 <= trips <= applied + 1, f"{trips} trips for {sent} resets: no trip storm (≤ applied + 1)")

@@ -131,6 +131,8 @@ class ControlLoop {
   [[nodiscard]] std::uint64_t dropped_events() const noexcept { return dropped_events_.load(std::memory_order_relaxed); }
   [[nodiscard]] std::uint64_t dropped_trials() const noexcept { return dropped_trials_.load(std::memory_order_relaxed); }
   [[nodiscard]] std::int64_t trials_done() const noexcept { return trials_done_.load(std::memory_order_relaxed); }
+  // Trials of this run in which the supervisor was tripped at some tick (not learned; exit 5).
+  [[nodiscard]] std::int64_t tripped_trials() const noexcept { return tripped_trials_.load(std::memory_order_relaxed); }
   [[nodiscard]] bool learning_paused() const noexcept { return paused_.load(std::memory_order_relaxed); }
   // RESET_TRIP outcomes in the RT thread (the telemetry worker reports them; issue 19 item 1).
   struct ResetCounts {
@@ -188,7 +190,7 @@ class ControlLoop {
   std::atomic<std::uint64_t> seq_{0};
   std::atomic<std::uint64_t> skipped_snaps_{0};
   std::atomic<std::uint64_t> ticks_{0}, overruns_{0}, trips_{0}, dropped_events_{0}, dropped_trials_{0};
-  std::atomic<std::int64_t> trials_done_{0};
+  std::atomic<std::int64_t> trials_done_{0}, tripped_trials_{0};
   std::atomic<std::uint64_t> resets_applied_{0}, resets_blocked_{0}, resets_too_soon_{0}, resets_not_tripped_{0};
   std::atomic<std::int16_t> last_blocker_{0};
   std::int64_t last_reset_ns_ = 0;  // RT only: when a reset was last applied (0: never)

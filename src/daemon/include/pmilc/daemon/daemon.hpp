@@ -2,10 +2,11 @@
 // learning memory → RT loop + workers → clean stop. The main only parses the CLI.
 //
 // Exit codes: 0 clean stop (trial limit or SIGINT/SIGTERM: safe state, buffers
-// persisted, summary line); 1 internal failure; 2 bad command line, config, token file
+// persisted, summary line); 1 internal failure; 2 bad command line, config, secret file
 // or state file, unusable or locked state directory (one line on stderr, nothing started,
 // nothing on disk changed); 3 --realtime with policy enforce and something was refused;
-// 4 the run ended but at least one state save failed (the file may hold an older trial).
+// 4 the run ended but at least one state save failed (the file may hold an older trial);
+// 5 the run ended but at least one trial ran tripped (safe pressure, not learned; issue 19 item 15).
 #pragma once
 
 #include <atomic>

@@ -14,6 +14,8 @@
 //   kSensorHeartbeatLost  no heartbeat for heartbeat_timeout (counted from configure())
 //   kValveRejected        the node's SETPOINT_REJECTED flag
 //   kNodeFault            ADC_FAULT or VALVE_FAULT, or heartbeat NODE_STATE = FAULT, or the unix link went down
+//                         (then a Relinker re-opens it with back-off, relink.hpp; the new link starts a new
+//                         SEQ history and heartbeat timeout; the last sample ages meanwhile)
 // write(now, cmd): one VALVE_SETPOINT per call (limits, then calibration); the safe output
 // while not active, after enter_safe_state(), for cmd.enable = false or a non-finite command.
 // read()/write() allocate nothing (test/unit/hw/test_hw_backend.cpp proves it for CanPort).
@@ -27,6 +29,7 @@
 #include "pmilc/hal/backend.hpp"
 #include "pmilc/hw/hw_settings.hpp"
 #include "pmilc/hw/io_codec.hpp"
+#include "pmilc/hw/relink.hpp"
 #include "pmilc/hw/transport.hpp"
 
 namespace pmilc::hw {
@@ -46,6 +49,7 @@ struct HwCounters {
   std::uint64_t wait_timeouts = 0;      // wait policy: no fresh sample within wait_timeout
   std::uint64_t tx_frames = 0;
   std::uint64_t tx_failures = 0;
+  std::uint64_t reconnects = 0;         // unix link re-opened after a loss (Relinker)
   std::uint8_t last_setpoint_seq = 0;   // SEQ of the last VALVE_SETPOINT sent
   std::uint8_t last_seq_echo = 0;       // SETPOINT_SEQ_ECHO of the newest sample
 };
@@ -80,11 +84,13 @@ class HwBackend final : public hal::Backend {
 
  private:
   void drain() noexcept;
+  void relink(std::int64_t now_ns) noexcept;
   bool send_setpoint(double pressure_Pa, bool enable) noexcept;
   bool send_safe() noexcept;
 
   HwSettings s_;
   std::unique_ptr<FrameTransport> t_;
+  std::unique_ptr<Relinker> relinker_;  // unix links the backend opened itself
   hal::Lifecycle lifecycle_ = hal::Lifecycle::unconfigured;
   SequenceTracker rx_seq_{};
   HwCounters c_{};

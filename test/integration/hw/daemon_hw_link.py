@@ -1,0 +1,161 @@
+"""The emulator link (issue 19 item 15) through the real processes: pmilc-rig ↔ pmilcd --backend hw.
+
+usage: daemon_hw_link.py CASE PMILCD PYTHON CONFIG WORK
+Re-executes itself in a private network namespace (`unshare -n`; exit 77 where refused).
+  socket_owner  a second pmilc-rig on a taken socket path: exit 2 within 2 s, one line naming the first
+                one's PID; the first one's socket is untouched (same inode) and still serves a host. A
+                socket another program put at the path after the first one bound it survives the first
+                one's exit (it unlinked the socket of whoever held the path). A SIGKILLed rig's stale
+                socket is taken over by the next one (the lock died with it).
+  relink        SIGKILL of the emulator in trial 2: the daemon trips and holds the safe pressure; a new
+                emulator on the same path: the daemon reconnects with back-off (stderr says when), the trip
+                stays latched — a signed RESET_TRIP before the link is back is refused (sensor-stale /
+                sensor-fault), one after it is applied — later trials run clean and learn; exit 5 with
+                "N of M trials ran tripped".
+"""
+import os
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+CASE, PMILCD, PY, CONFIG, WORK = sys.argv[1:6]
+URL = "udpm://239.255.76.67:7667?ttl=0"  # only ever inside the test's network namespace
+if os.environ.get("PMILC_HWL_NS") != "1":
+    if subprocess.run(["unshare", "-n", "true"], capture_output=True).returncode != 0:
+        print("SKIP: cannot create a network namespace (unshare -n needs CAP_SYS_ADMIN)")
+        sys.exit(77)
+    os.execvpe("unshare", ["unshare", "-n", sys.executable] + sys.argv, dict(os.environ, PMILC_HWL_NS="1"))
+for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 224.0.0.0/4 dev lo"):
+    subprocess.run(cmd.split(), check=True)
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, ".."))
+sys.path.insert(0, HERE)
+from driver_util import TelemetryBus, check  # noqa: E402
+from hw_case_common import prepare, rt_prefix  # noqa: E402
+
+ROW = re.compile(r"^\s*(\d+)\s+(\S+)\s+(\S+)\s+(\d+)\s+(\d+)\s+(\S+)(.*)$")
+SECRET = b"hw-link-test-secret-0123456789abcdef"
+
+
+def rig(sock, extra=()):
+    return subprocess.Popen(rt_prefix(70) + [PY, "-m", "pmilc_tools.rig_emulator", "--rate-hz", "1000", "--duration", "60",
+                                             "--can", f"pmilc_unix:{sock}"] + list(extra),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_path(p, timeout=10):
+    deadline = time.monotonic() + timeout
+    while not os.path.exists(p) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    check(os.path.exists(p), f"{p} appeared")
+
+
+def case_socket_owner():
+    cfg, sock = prepare(CONFIG, WORK, "unix")
+    a = rig(sock)
+    wait_path(sock)
+    ino = os.stat(sock).st_ino
+    t0 = time.monotonic()
+    b = rig(sock)
+    out, err = b.communicate(timeout=10)
+    lines = err.strip().splitlines()
+    check(b.returncode == 2 and time.monotonic() - t0 < 5, f"second pmilc-rig on the same path: exit 2 ({b.returncode})")
+    check(len(lines) == 1 and "in use" in lines[0] and f"PID {a.pid}" in lines[0], f"one line naming PID {a.pid}: {lines}")
+    check(os.stat(sock).st_ino == ino and a.poll() is None, "the first one's socket is untouched, it still runs")
+    d = subprocess.run([PMILCD, "--config", cfg, "--backend", "hw", "--trials", "1", "--quiet", "--state-dir",
+                        os.path.join(WORK, "state")], capture_output=True, text=True, timeout=30)
+    check(d.returncode in (0, 5) and "stopped after 1 trials" in d.stdout, f"a host still reaches the first one ({d.returncode}: {d.stderr.strip()[-200:]})")
+    # Another program replaces the socket at the path; the first rig's exit must leave it alone.
+    os.unlink(sock)
+    other = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+    other.bind(sock)
+    theirs = os.stat(sock).st_ino
+    a.send_signal(signal.SIGTERM)
+    a.communicate(timeout=10)
+    check(os.path.exists(sock) and os.stat(sock).st_ino == theirs, "the first rig's exit did not delete another's socket")
+    other.close()
+    os.unlink(sock)
+    # A SIGKILLed rig leaves its socket file; its lock dies with it: the next rig takes the path.
+    k = rig(sock)
+    wait_path(sock)
+    k.kill()
+    k.communicate()
+    check(os.path.exists(sock), "a SIGKILLed rig's socket file stays behind")
+    n = rig(sock)
+    time.sleep(1.0)
+    check(n.poll() is None, f"the next rig takes over the stale path (running: {n.poll()})")
+    n.send_signal(signal.SIGTERM)
+    n.communicate(timeout=10)
+    check(not os.path.exists(sock), "its own socket removed at its exit")
+    print("RESULT socket_owner: second rig refused naming the holder; another's socket survives; stale path taken over")
+
+
+def case_relink():
+    sys.path.insert(0, os.path.join(HERE, "..", "..", "..", "python"))
+    from pmilc_tools.command_sender import Sender
+    from pmilc_lcm import pmilc_command_t as C, pmilc_event_t
+    tok = os.path.join(WORK, "..", os.path.basename(WORK) + ".secret")
+    cfg, sock = prepare(CONFIG, WORK, "unix", edits=[
+        (r"^# token_file = .*$", f'token_file = "{tok}"\nreset_min_interval_s = 0.5'),
+        (r"^enabled = false .*$", "enabled = true")])
+    if os.path.exists(tok):
+        os.unlink(tok)
+    fd = os.open(tok, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    os.write(fd, SECRET)
+    os.close(fd)
+    bus = TelemetryBus(URL, ("PMILC_EVENT", "PMILC_STATE"))
+    a = rig(sock)
+    wait_path(sock)
+    d = subprocess.Popen(rt_prefix(60) + [PMILCD, "--config", cfg, "--backend", "hw", "--trials", "8", "--lcm-url", URL,
+                                          "--state-dir", os.path.join(WORK, "state")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, bufsize=1)
+    rows = []
+    while len(rows) < 1:  # trial 1 done: kill the node in trial 2
+        line = d.stdout.readline()
+        check(line != "", "the daemon runs trial 1")
+        if ROW.match(line):
+            rows.append(line)
+    time.sleep(0.2)
+    a.kill()
+    a.communicate()
+    killed = time.monotonic()
+    tx = Sender(SECRET, URL)
+    time.sleep(0.5)
+    tx.send(C.COMMAND_RESET_TRIP)  # the link is down: the cause has not cleared
+    time.sleep(0.3)
+    b = rig(sock)  # a new node on the same path (the killed one's stale socket is taken over)
+    applied_at = None
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and applied_at is None:  # one reset per 0.6 s until one is applied
+        time.sleep(0.6)
+        tx.send(C.COMMAND_RESET_TRIP)
+        if any(b"reset trip applied" in e for e in list(bus.raw["PMILC_EVENT"])):
+            applied_at = time.monotonic()
+    out, err = d.communicate(timeout=60)
+    b.send_signal(signal.SIGTERM)
+    b.communicate(timeout=10)
+    bus.close()
+    ev = bus.events()
+    trips = [e for e in ev if e.severity == pmilc_event_t.SEVERITY_TRIP]
+    table = {int(m.group(1)): m.group(7).strip() for m in (ROW.match(x) for x in (rows + out.splitlines())) if m}
+    refused = " ".join(e.text for e in ev if "reset(s) not applied" in e.text)
+    m = re.search(r"reconnected after (\S+) s", err)
+    check(trips and trips[0].reason in (pmilc_event_t.REASON_SENSOR_STALE, pmilc_event_t.REASON_SENSOR_FAULT),
+          f"the link loss tripped sensor-stale/-fault ({[(e.reason, e.trial) for e in trips]})")
+    check("went down; reconnecting" in err and m is not None, f"the daemon reconnected ({err.strip()[-400:]})")
+    check(re.search(r"cause not cleared [1-9]\d* \(sensor-(stale|fault)\)", refused) is not None,
+          f"a reset while the link was down was refused ({refused})")
+    check(applied_at is not None, f"a reset after the reconnect was applied ({killed:.1f})")
+    clean = [t for t, note in table.items() if note == "" and t > trips[0].trial]
+    check(sorted(table) == list(range(1, 9)) and clean and max(clean) == 8,
+          f"8 trials; after the reset the trials run clean and learn ({table})")
+    check(d.returncode == 5 and re.search(r"\d+ of 8 trials ran tripped", err) is not None,
+          f"exit 5, naming the tripped trials ({d.returncode}: {err.strip()[-200:]})")
+    print(f"RESULT relink: reconnected after {m.group(1)} s; reset refused while down, applied after; "
+          f"clean trials {clean}; exit 5")
+
+
+{"socket_owner": case_socket_owner, "relink": case_relink}[CASE]()
