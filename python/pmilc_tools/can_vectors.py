@@ -17,8 +17,8 @@ import json
 import sys
 from pathlib import Path
 
-from pmilc_tools.io_codec import (NODE_HEARTBEAT, REASONS, RETIRED_REASONS, SENSOR, SEQ_RESTART_RUN, VALVE_SETPOINT,
-                                  FrameError, IoCodec, SequenceTracker, crc8_sae_j1850)
+from pmilc_tools.io_codec import (NODE_HEARTBEAT, REASONS, RETIRED_REASONS, SENSOR, SEQ_REORDER_DEPTH, SEQ_RESTART_RUN,
+                                  VALVE_SETPOINT, FrameError, IoCodec, SequenceTracker, crc8_sae_j1850)
 
 FORMAT = "pmilc-can-vectors/1"
 
@@ -112,7 +112,7 @@ def build_vectors(codec: IoCodec) -> dict:
         ("setpoint SEQ repeats", sp, good_sp, 7, "sequence_repeat"),
         ("sensor SEQ repeats", sn, good_sn, 7, "sequence_repeat"),
         ("sensor SEQ one behind (reordered)", sn, good_sn, 8, "sequence_old"),
-        ("heartbeat SEQ 127 behind is old", hb, good_hb, 134, "sequence_old"),
+        ("heartbeat SEQ 16 behind is old", hb, good_hb, 23, "sequence_old"),
     ]
     bad = []
     for name, fid, data, prev, reason in malformed:
@@ -135,8 +135,10 @@ def build_vectors(codec: IoCodec) -> dict:
         "retired_reasons": list(RETIRED_REASONS),
         "sequence": ("per message; prev_seq = last SEQ accepted; d = (SEQ - prev_seq) mod 256: d == 0 -> sequence_repeat "
                      "(tracker unchanged); d == 1 -> in order; 2 <= d <= 128 -> accepted, seq_missed = d - 1; "
-                     f"d >= 129 -> sequence_old (tracker unchanged), except the {SEQ_RESTART_RUN}th consecutive old frame "
-                     "with SEQ +1 each, accepted with seq_restart (tracker resyncs); no prev_seq -> any SEQ"),
+                     f"d >= {256 - SEQ_REORDER_DEPTH} -> sequence_old (tracker unchanged), except the {SEQ_RESTART_RUN}th "
+                     "consecutive old frame with SEQ +1 each, accepted with seq_restart (tracker resyncs); "
+                     f"129 <= d < {256 - SEQ_REORDER_DEPTH} -> accepted with seq_restart at once; no prev_seq -> any SEQ"),
+        "seq_reorder_depth": SEQ_REORDER_DEPTH,
         "seq_restart_run": SEQ_RESTART_RUN,
         "messages": {m.name: {"id": m.frame_id, "dlc": m.length,
                               "signals": {s.name: {"start_bit": s.start, "length": s.length, "scale": s.scale,
@@ -157,13 +159,15 @@ def _sequence_cases(codec: IoCodec, sensor_zero: dict) -> list[dict]:
         ("sustained pairwise reorder never starves", SENSOR, None, swap + [19, 18, 21, 20, 22]),
         ("frame overtaken by three: old frames never resync", SENSOR, None, [50, 54, 51, 52, 53, 55]),
         ("duplicate then in order", SENSOR, None, [7, 7, 8, 8, 9]),
-        ("gap of 128 is ahead, 127 behind is old", SENSOR, 0, [128, 1, 129]),
+        ("gap of 128 is ahead, 127 behind is a restart", SENSOR, 0, [128, 1, 129]),
+        ("16 behind is old, 17 behind a restart", SENSOR, 100, [84, 83, 84]),
         ("wrap 255 -> 0, gap across the wrap", VALVE_SETPOINT, 254, [255, 0, 3, 2, 4]),
-        ("node restart: SEQ from 0 after 100", SENSOR, 100, list(range(0, SEQ_RESTART_RUN + 2))),
-        ("restart run broken by an accepted frame", SENSOR, 100,
-         list(range(0, SEQ_RESTART_RUN - 1)) + [101] + list(range(SEQ_RESTART_RUN - 1, SEQ_RESTART_RUN + 1))),
-        ("restart run must be consecutive", NODE_HEARTBEAT, 50, [0, 1, 3, 4, 5, 6, 7, 8, 9, 10, 11]),
-        ("a duplicate inside a restart run starts the count again", NODE_HEARTBEAT, 50,
+        ("node restart: SEQ from 0 after 100, accepted at once", SENSOR, 100, list(range(0, 3))),
+        ("node restart within the reorder depth: SEQ from 0 after 12", SENSOR, 12, list(range(0, SEQ_RESTART_RUN + 2))),
+        ("restart run broken by an accepted frame", SENSOR, 12,
+         list(range(0, SEQ_RESTART_RUN - 1)) + [13] + list(range(SEQ_RESTART_RUN - 1, SEQ_RESTART_RUN + 1))),
+        ("restart run must be consecutive", NODE_HEARTBEAT, 12, [0, 1, 3, 4, 5, 6, 7, 8, 9, 10, 11]),
+        ("a duplicate inside a restart run starts the count again", NODE_HEARTBEAT, 12,
          [0, 1, 1, 2, 3, 4, 5, 6, 7, 8, 9]),
     ]
     cases = []

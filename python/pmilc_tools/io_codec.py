@@ -34,6 +34,7 @@ RETIRED_REASONS = ("sequence_gap",)  # codes kept for the counters, never raised
 # A restart (node reboot: SEQ starts again) is this many consecutive frames behind the last
 # accepted one, SEQ +1 each: the last of them is accepted and the tracker resyncs (io_codec.hpp).
 SEQ_RESTART_RUN = 8
+SEQ_REORDER_DEPTH = 16  # further behind than this: a restart at once, not a late frame (kSeqReorderDepth)
 
 # Bytes 0..6 carry signals; byte 7 is the CRC (see the DBC's file comment).
 CRC_BYTE = 7
@@ -84,9 +85,10 @@ class SequenceTracker:
     d == 0        sequence_repeat (duplicate or frozen frame), tracker unchanged;
     d == 1        in order;
     2 <= d <= 128 gap: accepted (it is the newest data), d - 1 frames missed;
-    d >= 129      sequence_old (1..127 behind: a late, reordered frame); the tracker does NOT
-                  resync, so an old sample never becomes the newest. SEQ_RESTART_RUN of them in
+    d >= 240      sequence_old (1..SEQ_REORDER_DEPTH behind: a late, reordered frame); the tracker does
+                  NOT resync, so an old sample never becomes the newest. SEQ_RESTART_RUN of them in
                   a row, SEQ +1 each, are a node restart: the last one is accepted, tracker resyncs.
+    129 <= d < 240 (17..127 behind): a node restart, accepted at once (the tracker resyncs).
     """
 
     last: dict[str, int] = field(default_factory=dict)
@@ -100,7 +102,9 @@ class SequenceTracker:
             ahead = (seq - prev) % 256
             if ahead == 0:
                 raise FrameError("sequence_repeat", f"{name} SEQ {seq} repeats the last accepted one")
-            if ahead > 128:
+            if ahead > 128 and 256 - ahead > SEQ_REORDER_DEPTH:
+                verdict = SeqVerdict(restart=True)  # far behind: the node's SEQ started again
+            elif ahead > 128:
                 n, run_last = self.run.get(name, (0, 0))
                 n = n + 1 if n > 0 and seq == (run_last + 1) % 256 else 1
                 self.run[name] = (n, seq)

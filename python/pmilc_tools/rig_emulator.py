@@ -28,6 +28,16 @@ one "KIND [DURATION] [ARG]" per line, starting at once):
                   safe setpoint
   heartbeat-stop  no NODE_HEARTBEAT
   adc-fault       ADC_FAULT = 1;  valve-fault: VALVE_FAULT = 1
+The node's own word (issue 19 item 2; the host must notice each):
+  valve-disable   the node drives its safe setpoint whatever ENABLE says and honestly reports
+                  VALVE_ENABLED = 0 (heartbeat READY)
+  echo-stall      setpoints are received but no longer applied: the last one stays on the valve and
+                  SETPOINT_SEQ_ECHO stays at its SEQ
+  node-init       heartbeats say NODE_STATE = INIT
+  seq-skip        SENSOR SEQ advances by ARG (default 50) per frame: a stride no 1 kHz node makes
+  restart         the node reboots once at START: uptime from 0, setpoint tracking anew, its SEQs
+                  restart ARG (default 100) behind where they were (a real node starts at 0: where
+                  that lands relative to the host's last SEQ is chance; ARG makes the test repeatable)
 """
 
 from __future__ import annotations
@@ -51,7 +61,7 @@ from .pm_plant import PmParams, PmPlant
 from .rt_timing import GapStats, GcPaused, enter_realtime
 
 FAULT_KINDS = ("drop", "corrupt", "freeze", "delay", "reorder", "duplicate", "heartbeat-stop", "adc-fault",
-               "valve-fault", "reject-setpoints")
+               "valve-fault", "reject-setpoints", "valve-disable", "echo-stall", "node-init", "seq-skip", "restart")
 
 
 @dataclass
@@ -85,6 +95,7 @@ class Fault:
     duration_s: float = math.inf
     arg: float | None = None
     onset_mono_s: float | None = None  # CLOCK_MONOTONIC when first active (the host's clock too)
+    done: bool = False                 # restart: performed (once)
 
     def active(self, t: float | None) -> bool:
         return t is not None and self.start_s <= t < self.start_s + self.duration_s
@@ -171,6 +182,10 @@ class IoNode:
             self.stats[f"rejected_{e.reason}"] += 1
             return
         self.stats["setpoints"] += 1
+        if self._active("echo-stall", self.fault_clock(now)):
+            self.last_valid_t = now  # alive, but the new setpoint is not applied (nor echoed)
+            self.stats["not_applied"] += 1
+            return
         self.setpoint_V = float(d.physical["SETPOINT_V"])
         self.enable = bool(d.raw["ENABLE"])
         self.echo = d.raw["SEQ"]
@@ -181,7 +196,7 @@ class IoNode:
     # --- one node tick --------------------------------------------------------------------
     def commanded_Pa(self, now: float) -> tuple[float, bool]:
         live = self.last_valid_t is not None and now - self.last_valid_t <= self.s.watchdog_s
-        if live and self.enable:
+        if live and self.enable and not self._active("valve-disable", self.fault_clock(now)):
             return self.s.calibration.setpoint_Pa(self.setpoint_V), True
         return self.s.node_safe_Pa, False
 
@@ -196,6 +211,15 @@ class IoNode:
                 if f.onset_mono_s is None and f.active(t):
                     f.onset_mono_s = now
         out: list[tuple[int, bytes]] = []
+        if (f := self._active("restart", t)) and not f.done:
+            f.done = True  # a reboot: SEQs and uptime from 0, the setpoint tracker forgets the host
+            back = int(f.arg if f.arg is not None else 100)
+            self.seq_sensor, self.seq_hb = (self.seq_sensor - back) % 256, (self.seq_hb - back) % 256
+            self.boot_t = now
+            self.rx = SequenceTracker()
+            self.stats["restarts"] += 1
+        if f := self._active("seq-skip", t):
+            self.seq_sensor = (self.seq_sensor + int(f.arg if f.arg is not None else 50) - 1) % 256
         P_cmd, enabled = self.commanded_Pa(now)
         x1, _ = self.plant.step(P_cmd)
         self.ticks += 1
@@ -252,6 +276,8 @@ class IoNode:
                 self.next_hb_t = now + self.s.heartbeat_period_s  # we fell behind: do not burst
             if not self._active("heartbeat-stop", t):
                 state = 3 if values["ADC_FAULT"] or values["VALVE_FAULT"] else (2 if enabled else 1)
+                if self._active("node-init", t):
+                    state = 0
                 out.append(self.codec.encode(NODE_HEARTBEAT, {
                     "NODE_STATE": state, "UPTIME_MS": int((now - self.boot_t) * 1000) % (1 << 32),
                     "SEQ": self.seq_hb}))

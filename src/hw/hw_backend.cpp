@@ -45,6 +45,10 @@ std::string summary(const HwCounters& c) {
   kv("tx_frames", c.tx_frames);
   kv("tx_failures", c.tx_failures);
   kv("reconnects", c.reconnects);
+  kv("valve_disabled", c.valve_disabled);
+  kv("setpoint_not_applied", c.setpoint_not_applied);
+  kv("node_not_running", c.node_not_running);
+  kv("implausible_strides", c.implausible_strides);
   return out;
 }
 
@@ -68,10 +72,11 @@ bool HwBackend::configure(std::string* error) {
   last_heartbeat_ns_ = mono_now_ns();  // the heartbeat timeout counts from here
   // Do not report configured before the node has spoken: the first read must have a sample.
   const std::int64_t deadline = mono_now_ns() + s_.startup_timeout_ns;
-  while (!have_sample_ && mono_now_ns() < deadline && t_->up()) {
+  while ((!have_sample_ || node_state_ == 0) && mono_now_ns() < deadline && t_->up()) {  // INIT is not running
     t_->wait_readable(10'000'000);
     drain();
   }
+  pending_ &= ~static_cast<std::uint32_t>(hal::kNodeNotRunning);  // an INIT before the wait ended is history
   // Continue the node's setpoint SEQ (its echo: the last one it accepted, maybe from a previous
   // host run): a restart at 0 could be 1..127 behind it, kSeqRestartRun − 1 setpoints sequence_old.
   if (have_sample_) tx_seq_ = static_cast<std::uint8_t>(c_.last_seq_echo + 1);
@@ -132,17 +137,34 @@ void HwBackend::drain() noexcept {
       c_.sequence_gaps += d.seq_missed > 0 ? 1u : 0u;
       c_.frames_missed += d.seq_missed;
       c_.sequence_restarts += d.seq_restart ? 1u : 0u;
-      pending_ |= hal::kSensorSequenceGap;
+      pending_ |= hal::kSensorSequenceGap | (d.seq_restart ? hal::kNodeRestart : 0u);
     }
     const std::int64_t now = rx_ns > 0 ? rx_ns : mono_now_ns();  // receive time of this frame
     if (d.kind == MessageKind::heartbeat) {
       ++c_.heartbeats;
       last_heartbeat_ns_ = now;
-      node_state_fault_ = d.heartbeat.node_state == 3;  // FAULT (latched on the node)
+      node_state_ = d.heartbeat.node_state;
+      if (c_.heartbeats > 1 && d.heartbeat.uptime_ms < last_uptime_ms_) pending_ |= hal::kNodeRestart;  // it rebooted
+      last_uptime_ms_ = d.heartbeat.uptime_ms;
+      node_state_fault_ = node_state_ == 3;  // FAULT (latched on the node)
+      // INIT is never running; READY (valve disabled) is not, once the host has commanded a while.
+      if (node_state_ == 0 || (node_state_ != 2 && commanding_since_ns_ != 0 && now - commanding_since_ns_ > s_.node_response_ns)) {
+        pending_ |= hal::kNodeNotRunning;
+        ++c_.node_not_running;
+      }
       continue;
     }
     if (d.kind != MessageKind::sensor) continue;  // a VALVE_SETPOINT echoed back: not for us
     const SensorFrame& sf = d.sensor;
+    // A stride of k frames takes ≈ k node periods; under half of that (plus two periods of jitter) the
+    // node cannot have sent them: a corrupted or foreign SEQ, not lost frames.
+    if (d.seq_missed >= 2 && last_sensor_rx_ns_ > 0 &&
+        (static_cast<std::int64_t>(d.seq_missed) + 1) * s_.node_period_ns > 2 * (now - last_sensor_rx_ns_) + 2 * s_.node_period_ns) {
+      pending_ |= hal::kSequenceImplausible;
+      ++c_.implausible_strides;
+    }
+    last_sensor_rx_ns_ = now;
+    check_node_word(sf, now);
     const Calibration& cal = s_.calibration;
     hal::SensorSample smp;
     smp.sequence = ++c_.samples;
@@ -167,6 +189,25 @@ void HwBackend::drain() noexcept {
   }
 }
 
+// The SENSOR frame's word on the host's setpoints, once the host has commanded the valve for node_response.
+void HwBackend::check_node_word(const SensorFrame& sf, std::int64_t stamp_ns) noexcept {
+  if (commanding_since_ns_ == 0 || stamp_ns - commanding_since_ns_ <= s_.node_response_ns) return;
+  if (!sf.valve_enabled) {  // the node holds its safe setpoint, whatever the host sends
+    pending_ |= hal::kValveDisabled;
+    ++c_.valve_disabled;
+  }
+  // The echo is the last setpoint the node applied: one the host sent before this sample, and the one
+  // after it (if sent) was sent at most node_response before the sample.
+  const std::int64_t echoed = sent_ns_[sf.setpoint_seq_echo];
+  const std::int64_t next = sent_ns_[static_cast<std::uint8_t>(sf.setpoint_seq_echo + 1)];
+  const bool never_sent = echoed == 0 || echoed > stamp_ns;
+  const bool not_applied = next != 0 && next > echoed && stamp_ns - next > s_.node_response_ns;
+  if (never_sent || not_applied) {
+    pending_ |= hal::kSetpointNotApplied;
+    ++c_.setpoint_not_applied;
+  }
+}
+
 // RT: a dead unix link is handed to the Relinker; a new one, once ready, replaces it (pointer swaps only).
 void HwBackend::relink(std::int64_t now_ns) noexcept {
   if (!relinker_) return;
@@ -176,6 +217,9 @@ void HwBackend::relink(std::int64_t now_ns) noexcept {
     rx_seq_.reset();               // a new node (or a restarted one): a new SEQ history
     last_heartbeat_ns_ = now_ns;   // its heartbeat timeout counts from now
     node_state_fault_ = false;
+    node_state_ = 2;
+    last_uptime_ms_ = 0;
+    last_sensor_rx_ns_ = 0;
     link_errors_seen_ = 0;
     ++c_.reconnects;
     send_safe();                   // the new node hears the safe setpoint first
@@ -228,6 +272,7 @@ bool HwBackend::send_setpoint(double pressure_Pa, bool enable) noexcept {
     return false;
   }
   c_.last_setpoint_seq = tx_seq_;
+  sent_ns_[tx_seq_] = mono_now_ns();
   ++tx_seq_;  // +1 mod 256 per frame sent (the node checks it)
   ++c_.tx_frames;
   last_sent_Pa_ = setpoint_mV_to_pressure(s_.calibration.valve, mV);
@@ -241,8 +286,11 @@ bool HwBackend::send_safe() noexcept {
 
 bool HwBackend::write(std::int64_t /*now_ns*/, const hal::ValveCommand& cmd) noexcept {
   if (!t_ || lifecycle_ == hal::Lifecycle::unconfigured || lifecycle_ == hal::Lifecycle::closed) return false;
-  if (lifecycle_ != hal::Lifecycle::active || safe_latched_ || !cmd.enable || !std::isfinite(cmd.pressure_Pa))
+  if (lifecycle_ != hal::Lifecycle::active || safe_latched_ || !cmd.enable || !std::isfinite(cmd.pressure_Pa)) {
+    commanding_since_ns_ = 0;  // the node's word is judged again node_response after commanding resumes
     return send_safe();
+  }
+  if (commanding_since_ns_ == 0) commanding_since_ns_ = mono_now_ns();
   return send_setpoint(std::clamp(cmd.pressure_Pa, s_.valve_min_Pa, s_.valve_max_Pa), true);
 }
 

@@ -16,6 +16,7 @@ std::string validate(const HwSettings& s) {
   if (s.wait_timeout_ns < 0 || s.max_sample_age_ns <= 0 || s.heartbeat_timeout_ns <= 0 || s.startup_timeout_ns <= 0)
     return "timeouts: wait_timeout ≥ 0, max_sample_age, heartbeat_timeout and startup_timeout > 0";
   if (s.max_frames_per_read == 0) return "max_frames_per_read must be ≥ 1";
+  if (s.node_response_ns <= 0 || s.node_period_ns <= 0) return "node checks: node_response_s and node_period_s must be > 0";
   return link_problem(s.transport.link);
 }
 
@@ -50,6 +51,9 @@ HwSettings parse_hw_section(const config::TableReader& t) {
       to_ns(t.number("heartbeat_timeout_s", to_s(s.heartbeat_timeout_ns), Range::open_closed(0.0, 60.0), "s"));
   s.startup_timeout_ns =
       to_ns(t.number("startup_timeout_s", to_s(s.startup_timeout_ns), Range::open_closed(0.0, 600.0), "s"));
+  s.node_response_ns =
+      to_ns(t.number("node_response_s", to_s(s.node_response_ns), Range::open_closed(0.0, 10.0), "s"));
+  s.node_period_ns = to_ns(t.number("node_period_s", to_s(s.node_period_ns), Range::open_closed(0.0, 1.0), "s"));
 
   s.valve_min_Pa = t.number("valve_min_Pa", s.valve_min_Pa, Range::closed(0.0, 1.0e6), "Pa");
   s.valve_max_Pa = t.number("valve_max_Pa", s.valve_max_Pa, Range::open_closed(0.0, 1.0e6), "Pa");

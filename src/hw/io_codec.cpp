@@ -57,7 +57,9 @@ SeqVerdict SequenceTracker::check_and_accept(MessageKind kind, std::uint8_t seq)
   if (have_[k]) {
     const auto ahead = static_cast<std::uint8_t>(seq - last_[k]);  // mod 256
     if (ahead == 0) return {Reject::sequence_repeat, 0, false};   // tracker unchanged
-    if (ahead > 128) {  // behind by 1..127: late, never the newest sample
+    if (ahead > 128 && 256 - ahead > kSeqReorderDepth) {
+      v.restart = true;  // far behind: the node's SEQ started again (a reboot), not a late frame
+    } else if (ahead > 128) {  // behind by 1..kSeqReorderDepth: late, never the newest sample
       const bool extends = run_[k] > 0 && seq == static_cast<std::uint8_t>(run_last_[k] + 1);
       run_[k] = extends ? static_cast<std::uint8_t>(run_[k] + 1) : std::uint8_t{1};
       run_last_[k] = seq;

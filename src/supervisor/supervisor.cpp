@@ -24,6 +24,11 @@ std::string_view to_string(TripReason r) noexcept {
     case TripReason::sensor_stuck: return "sensor-stuck";
     case TripReason::tracking_error: return "tracking-error";
     case TripReason::valve_not_following: return "valve-not-following";
+    case TripReason::valve_disabled: return "valve-disabled";
+    case TripReason::setpoint_not_applied: return "setpoint-not-applied";
+    case TripReason::node_not_running: return "node-not-running";
+    case TripReason::sequence_implausible: return "sequence-implausible";
+    case TripReason::node_restart: return "node-restart";
   }
   return "unknown";
 }
@@ -158,6 +163,12 @@ TripReason Supervisor::sample_problem(const hal::SensorSample& s) const noexcept
   if (!std::isfinite(s.position_m)) return TripReason::sensor_non_finite;
   if (s.position_m < cfg_.position_min_m || s.position_m > cfg_.position_max_m || (s.status & hal::kSensorOutOfRange))
     return TripReason::sensor_out_of_range;
+  // The node's own word, each with its reason (before the generic fault: a restarted node also times out).
+  if (s.status & hal::kNodeRestart) return TripReason::node_restart;
+  if (s.status & hal::kSequenceImplausible) return TripReason::sequence_implausible;
+  if (s.status & hal::kNodeNotRunning) return TripReason::node_not_running;
+  if (s.status & hal::kValveDisabled) return TripReason::valve_disabled;
+  if (s.status & hal::kSetpointNotApplied) return TripReason::setpoint_not_applied;
   if (s.status & (hal::kSensorHeartbeatLost | hal::kNodeFault | hal::kValveRejected)) return TripReason::sensor_fault;
   return TripReason::none;
 }

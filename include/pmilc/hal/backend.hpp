@@ -35,6 +35,12 @@ enum SensorStatus : std::uint32_t {
   kSensorHeartbeatLost = 1u << 4,
   kValveRejected = 1u << 5,      // the node rejected the last valve command
   kNodeFault = 1u << 6,
+  // The node's own word about applying the host's setpoints (hw backend; issue 19 item 2):
+  kValveDisabled = 1u << 7,       // VALVE_ENABLED = 0 while the host has been commanding the valve
+  kSetpointNotApplied = 1u << 8,  // SETPOINT_SEQ_ECHO lags the setpoints sent, or names one never sent
+  kNodeNotRunning = 1u << 9,      // NODE_STATE INIT, or not ACTIVE while the host commands the valve
+  kSequenceImplausible = 1u << 10,// a SEQ stride the node's rate cannot produce in the time it took
+  kNodeRestart = 1u << 11,        // the node's SEQ restarted (a reboot), recognised as such
 };
 
 struct SensorSample {

@@ -19,7 +19,7 @@ endforeach()
 # Hardware-path faults through the real processes (issue 7): setpoints rejected by the node, SENSOR
 # frames duplicated / reordered, LCM garbage on the node's channels; daemon_hw_faults.py states the
 # outcome and tick bound of each. The script enters its own network namespace (SKIP where refused).
-foreach(case reject duplicate reorder_burst reorder_long lcm_garbage)
+foreach(case reject duplicate reorder_burst reorder_long lcm_garbage valve_disable echo_stall node_init seq_skip restart)
   add_test(NAME pmilcd_hw_fault_${case}
            COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/daemon_hw_faults.py ${case} $<TARGET_FILE:pmilcd> ${PMILC_PYTHON}
                    ${CMAKE_CURRENT_LIST_DIR}/daemon-hw.toml ${CMAKE_CURRENT_BINARY_DIR}/work/hw_fault_${case})

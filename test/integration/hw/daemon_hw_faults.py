@@ -16,6 +16,10 @@ of PMILC_STATE.wake_mono_us), requires it ≥ 2 (a good trial before it) and cou
                 one-frame gap and the late one a sequence_old (never a sample, no resync): exactly
                 `pairs` old frames, no sample lost beyond them; no trip
   reorder_long  swapped for 0.5 s: the same for ~250 pairs; samples keep flowing (every 2 ms), no trip
+  valve_disable / echo_stall / node_init / seq_skip / restart (issue 19 item 2): the node reports
+                VALVE_ENABLED = 0, stops applying (SETPOINT_SEQ_ECHO frozen), says NODE_STATE INIT, strides its
+                SEQ by 50, or reboots → valve-disabled / setpoint-not-applied / node-not-running /
+                sequence-implausible / node-restart, each within NODE_WORD_BOUND ticks
   lcm_garbage   link = "lcm": ~1 garbage message / 3 ms on PMILC_IO_SENSOR and PMILC_IO_HEARTBEAT
                 (random bytes, wrong type hash, every truncation, valid type with out-of-range
                 fields) from 0.3 s to the end: each one a link error, never a sample, no trip; then
@@ -62,7 +66,17 @@ CASES = {  # emulator faults, link, expected trip reason (None: no trip), trip t
     "reorder_burst": (["reorder@1.25+0.02"], "unix", None),
     "reorder_long": (["reorder@1.25+0.5"], "unix", None),
     "lcm_garbage": (["drop@1.75"], "lcm", pmilc_event_t.REASON_SENSOR_STALE),
+    # The node's own word (issue 19 item 2): each its own reason, within the bound below.
+    "valve_disable": (["valve-disable@1.25"], "unix", pmilc_event_t.REASON_VALVE_DISABLED),
+    "echo_stall": (["echo-stall@1.25"], "unix", pmilc_event_t.REASON_SETPOINT_NOT_APPLIED),
+    "node_init": (["node-init@1.25"], "unix", pmilc_event_t.REASON_NODE_NOT_RUNNING),
+    "seq_skip": (["seq-skip@1.25:50"], "unix", pmilc_event_t.REASON_SEQUENCE_IMPLAUSIBLE),
+    "restart": (["restart@1.25"], "unix", pmilc_event_t.REASON_NODE_RESTART),
 }
+# Ticks from the onset to the trip: the node's next SENSOR frame (≤ 1 node tick) read by the next host tick
+# (≤ 1 tick) + 7 ticks of Python scheduling slack; echo_stall also waits node_response_s (20 ms); node_init the
+# next heartbeat (≤ 100 ms); restart the kSeqRestartRun = 8 frames the tracker needs to tell it from reordering.
+NODE_WORD_BOUND = {"valve_disable": 10, "echo_stall": 30, "node_init": 110, "seq_skip": 10, "restart": 20}
 FAULTS, LINK, REASON = CASES[CASE]
 check = Checks()
 cfg, sock = prepare(CONFIG, WORK, LINK)
@@ -235,7 +249,9 @@ else:
         late_s = first.wake_mono_us * 1e-6 - t_on
         print(f"info: RESULT {CASE}: reason {e.reason} {ticks} ticks ({late_s * 1e3:.1f} ms) after the fault began; "
               f"sample age then {first.sample_age_ns * 1e-6:.1f} ms")
-        if CASE == "reject":
+        if CASE in NODE_WORD_BOUND:
+            check(0 <= ticks <= NODE_WORD_BOUND[CASE], f"{CASE}: tripped within {NODE_WORD_BOUND[CASE]} ticks of the onset ({ticks})")
+        elif CASE == "reject":
             # The next setpoint after the onset (≤ 1 tick) is rejected, flagged in the node's next SENSOR frame
             # (≤ 1 node tick), read by the next host tick (≤ 1 tick): 3 ticks; + 7 ticks of Python scheduling slack.
             check(0 <= ticks <= 10, f"sensor-fault within 10 ticks of the first rejected setpoint ({ticks})")
@@ -271,7 +287,7 @@ else:
         # Python loop stalls (measured 235): ≥ 100 shows the fault was real.
         check(emu_stats.get("rejected_bad_checksum", 0) >= 100,
               f"the node rejected the setpoints of the 0.3 s fault ({emu_stats.get('rejected_bad_checksum')})")
-    if LINK == "unix" and tripped:
+    if LINK == "unix" and tripped and CASE != "echo_stall":  # echo_stall: the node applies no setpoint, not even the safe one
         # The node's own plant at the safe pressure P0 returns to x0 (equilibrium (2)) with the slow mode
         # B/K ≈ 0.41 s: from ≤ 10 mm, |x| < 10 mm·exp(−t/0.41 s) + 0.5 mm, t = time since the trip.
         t_safe = (states[-1].wake_mono_us - tripped[0].wake_mono_us) * 1e-6

@@ -60,7 +60,12 @@ def case_socket_owner():
     ino = os.stat(sock).st_ino
     t0 = time.monotonic()
     b = rig(sock)
-    out, err = b.communicate(timeout=10)
+    try:
+        out, err = b.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        b.kill()
+        out, err = b.communicate()
+        check(False, "second pmilc-rig on the same path: still running after 10 s (it took the path over)")
     lines = err.strip().splitlines()
     check(b.returncode == 2 and time.monotonic() - t0 < 5, f"second pmilc-rig on the same path: exit 2 ({b.returncode})")
     check(len(lines) == 1 and "in use" in lines[0] and f"PID {a.pid}" in lines[0], f"one line naming PID {a.pid}: {lines}")

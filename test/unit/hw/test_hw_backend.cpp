@@ -256,12 +256,13 @@ TEST_F(HwBackendTest, DuplicatedAndSwappedFramesAreCountedNeverSamples) {
   EXPECT_EQ(line.find('\n'), std::string::npos);
 }
 
-// The node reboots: its SEQ starts again at 0, behind the last accepted one. After kSeqRestartRun
-// consecutive frames the backend follows it (the run's last frame is the sample), counted once.
+// The node reboots: its SEQ starts again at 0, ≤ kSeqReorderDepth behind the last accepted one (a
+// restart further behind is accepted at once: NodeSeqRestartFarBehindIsAcceptedAtOnce). After
+// kSeqRestartRun consecutive frames the backend follows it (the run's last frame is the sample), counted once.
 TEST_F(HwBackendTest, NodeSeqRestartIsFollowedAfterTheRun) {
   start();
   hal::SensorSample out;
-  for (int i = 0; i < 40; ++i) ASSERT_TRUE(node.send(sensor(33000, seq++)));  // last accepted SEQ ≥ 40
+  while (seq != 12) ASSERT_TRUE(node.send(sensor(33000, seq++)));  // last accepted SEQ 11: 0 is 11 behind
   settle();
   ASSERT_TRUE(be->read(mono_ns(), out));
   const std::uint64_t samples0 = be->counters().samples;
@@ -274,6 +275,27 @@ TEST_F(HwBackendTest, NodeSeqRestartIsFollowedAfterTheRun) {
   EXPECT_EQ(c.samples - samples0, 3u);  // the run's last frame and the two after it
   EXPECT_EQ(out.position_m, (34000 + kSeqRestartRun + 1 - 32768) * (0.1 / 65536.0));
   EXPECT_TRUE(out.status & hal::kSensorSequenceGap);
+  EXPECT_TRUE(out.status & hal::kNodeRestart);  // its own trip reason (node-restart)
+}
+
+// Issue 19 item 2: a reboot that lands far behind (here 0 after 100) is followed at its first frame,
+// flagged kNodeRestart, no sample lost (it used to cost kSeqRestartRun − 1 = 7 frames: sensor-stale
+// against a 5 ms window).
+TEST_F(HwBackendTest, NodeSeqRestartFarBehindIsAcceptedAtOnce) {
+  start();
+  hal::SensorSample out;
+  while (seq != 101) ASSERT_TRUE(node.send(sensor(33000, seq++)));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  ASSERT_TRUE(be->read(mono_ns(), out));  // 100 frames: two reads of max_frames_per_read = 64
+  const std::uint64_t samples0 = be->counters().samples;
+  ASSERT_TRUE(node.send(sensor(34000, 0)));
+  settle();
+  ASSERT_TRUE(be->read(mono_ns(), out));
+  EXPECT_EQ(be->counters().samples - samples0, 1u);
+  EXPECT_EQ(be->counters().sequence_restarts, 1u);
+  EXPECT_EQ(be->counters().rejected[static_cast<std::size_t>(Reject::sequence_old)], 0u);
+  EXPECT_TRUE(out.status & hal::kNodeRestart);
 }
 
 // A host restart against a running node: the first setpoint continues the node's SETPOINT_SEQ_ECHO

@@ -52,8 +52,9 @@ TEST(HwCodec, VectorFileHasTheExpectedCounts) {
   EXPECT_EQ(doc.at("format").str, "pmilc-can-vectors/1");
   EXPECT_EQ(doc.at("valid").arr.size(), 23u);
   EXPECT_EQ(doc.at("malformed").arr.size(), 28u);
-  EXPECT_EQ(doc.at("sequences").arr.size(), 10u);
+  EXPECT_EQ(doc.at("sequences").arr.size(), 12u);  // + 2 for the restart far behind (issue 19 item 2)
   EXPECT_EQ(doc.at("seq_restart_run").num, kSeqRestartRun);
+  EXPECT_EQ(doc.at("seq_reorder_depth").num, kSeqReorderDepth);
   ASSERT_EQ(doc.at("retired_reasons").arr.size(), 1u);
   EXPECT_EQ(doc.at("retired_reasons").arr[0].str, to_string(Reject::sequence_gap));
   const auto& reasons = doc.at("reasons_in_check_order").arr;
@@ -176,11 +177,13 @@ TEST(HwCodec, SequenceRepeatKeepsTrackerGapAcceptedOldNeverResyncs) {
   tr.prime(MessageKind::sensor, 255);
   check(0, Reject::none);              // wraps mod 256
   check(128, Reject::none, 127);       // 128 ahead: a gap
-  check(1, Reject::sequence_old);      // 127 behind: old
-  // A restart: kSeqRestartRun consecutive frames behind, the last accepted and followed.
-  for (std::uint8_t s = 20; s < 20 + kSeqRestartRun - 1; ++s) check(s, Reject::sequence_old);
-  check(static_cast<std::uint8_t>(20 + kSeqRestartRun - 1), Reject::none, 0, true);
-  check(static_cast<std::uint8_t>(20 + kSeqRestartRun), Reject::none);
+  check(112, Reject::sequence_old);    // 16 behind: late (kSeqReorderDepth)
+  check(111, Reject::none, 0, true);   // 17 behind: a restart, accepted at once (issue 19 item 2)
+  check(112, Reject::none);            // followed
+  // A restart within the reorder depth: kSeqRestartRun consecutive frames behind, the last accepted.
+  for (std::uint8_t s = 100; s < 100 + kSeqRestartRun - 1; ++s) check(s, Reject::sequence_old);
+  check(static_cast<std::uint8_t>(100 + kSeqRestartRun - 1), Reject::none, 0, true);
+  check(static_cast<std::uint8_t>(100 + kSeqRestartRun), Reject::none);
 }
 
 TEST(HwCodec, EncodersRefuseOutOfRangeAndBoundariesRoundTrip) {

@@ -13,6 +13,13 @@
 //   kSensorOutOfRange     position counts outside the calibrated [adc_min, adc_max]
 //   kSensorHeartbeatLost  no heartbeat for heartbeat_timeout (counted from configure())
 //   kValveRejected        the node's SETPOINT_REJECTED flag
+//   kValveDisabled        VALVE_ENABLED = 0 in a sample taken node_response after the host began commanding
+//   kSetpointNotApplied   that sample's SETPOINT_SEQ_ECHO names a setpoint never sent (by its stamp), or the
+//                         setpoint after it was sent more than node_response before the sample (not applied)
+//   kNodeNotRunning       a heartbeat with NODE_STATE INIT, or not ACTIVE node_response into commanding
+//   kSequenceImplausible  a SENSOR SEQ stride of k frames within less than about k/2 node periods
+//   kNodeRestart          the node's SEQ restarted (SequenceTracker: far behind, or a run of kSeqRestartRun), or
+//                         a heartbeat's UPTIME_MS went back: a reboot, recognised as such
 //   kNodeFault            ADC_FAULT or VALVE_FAULT, or heartbeat NODE_STATE = FAULT, or the unix link went down
 //                         (then a Relinker re-opens it with back-off, relink.hpp; the new link starts a new
 //                         SEQ history and heartbeat timeout; the last sample ages meanwhile)
@@ -50,6 +57,11 @@ struct HwCounters {
   std::uint64_t tx_frames = 0;
   std::uint64_t tx_failures = 0;
   std::uint64_t reconnects = 0;         // unix link re-opened after a loss (Relinker)
+  // The node's own word while the host commands the valve (issue 19 item 2), in frames:
+  std::uint64_t valve_disabled = 0;     // SENSOR with VALVE_ENABLED = 0
+  std::uint64_t setpoint_not_applied = 0;  // SENSOR whose SETPOINT_SEQ_ECHO lags or names a setpoint never sent
+  std::uint64_t node_not_running = 0;   // heartbeats with NODE_STATE INIT, or not ACTIVE
+  std::uint64_t implausible_strides = 0;  // SENSOR SEQ strides the node period cannot produce
   std::uint8_t last_setpoint_seq = 0;   // SEQ of the last VALVE_SETPOINT sent
   std::uint8_t last_seq_echo = 0;       // SETPOINT_SEQ_ECHO of the newest sample
 };
@@ -85,6 +97,7 @@ class HwBackend final : public hal::Backend {
  private:
   void drain() noexcept;
   void relink(std::int64_t now_ns) noexcept;
+  void check_node_word(const SensorFrame& sf, std::int64_t stamp_ns) noexcept;
   bool send_setpoint(double pressure_Pa, bool enable) noexcept;
   bool send_safe() noexcept;
 
@@ -101,8 +114,13 @@ class HwBackend final : public hal::Backend {
   std::uint64_t link_errors_seen_ = 0;
   std::int64_t last_heartbeat_ns_ = 0;      // CLOCK_MONOTONIC of the last heartbeat (or configure)
   bool node_state_fault_ = false;
+  std::uint8_t node_state_ = 2;
+  std::uint32_t last_uptime_ms_ = 0;        // UPTIME_MS of the last heartbeat (going back: a reboot)             // NODE_STATE of the last heartbeat (ACTIVE until one says otherwise)
   bool safe_latched_ = false;
   std::uint8_t tx_seq_ = 0;
+  std::int64_t commanding_since_ns_ = 0;    // first live (enabled, not safe) setpoint of this stretch (0: none)
+  std::array<std::int64_t, 256> sent_ns_{};  // CLOCK_MONOTONIC send time of each setpoint SEQ (0: never)
+  std::int64_t last_sensor_rx_ns_ = 0;      // receipt of the last accepted SENSOR frame
   double last_sent_Pa_ = 0.0;
   bool last_sent_enable_ = false;
 };

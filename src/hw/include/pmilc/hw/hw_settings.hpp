@@ -37,6 +37,10 @@ struct HwSettings {
   std::int64_t heartbeat_timeout_ns = 350'000'000; // no heartbeat this long → kSensorHeartbeatLost (3.5 × 100 ms)
   std::int64_t startup_timeout_ns = 2'000'000'000; // configure(): wait this long for the first sample
   std::size_t max_frames_per_read = 64;           // bound on the work of one read()
+  // The node's own word (issue 19 item 2), judged once the host has commanded the valve this long:
+  // VALVE_ENABLED = 1, NODE_STATE ACTIVE, and each setpoint echoed in SETPOINT_SEQ_ECHO, within [ns]
+  std::int64_t node_response_ns = 20'000'000;
+  std::int64_t node_period_ns = 1'000'000;        // the node's SENSOR period (SEQ stride plausibility) [ns]
 };
 
 // Empty when usable, else one line.
@@ -51,6 +55,7 @@ struct HwSettings {
 //   link = "unix:/path" | "socketcan:can0" | "lcm";  connect_timeout_s
 //   lcm_url, lcm_setpoint_channel, lcm_sensor_channel, lcm_heartbeat_channel
 //   sync = "newest" | "wait";  wait_timeout_s;  max_sample_age_s;  heartbeat_timeout_s;  startup_timeout_s
+//   node_response_s, node_period_s (the node's own word: docs/hardware.md)
 //   valve_min_Pa, valve_max_Pa, safe_pressure_Pa, safe_output = "hold" | "disable"
 //   valve_Pa_at_0V, valve_Pa_at_10V
 //   position_zero_counts, position_m_per_count, position_direction (±1), position_adc_min, position_adc_max

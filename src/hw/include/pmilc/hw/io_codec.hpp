@@ -90,6 +90,10 @@ struct Decoded {
 // accepted and the tracker resyncs to it. Reordering never produces such a run unless a block of
 // this many frames is overtaken as a whole (at 1 kHz: 8 ms late); a restart costs 7 samples.
 inline constexpr std::uint8_t kSeqRestartRun = 8;
+// Reordering displaces a frame by a few positions; a frame more than this many behind the last accepted
+// one is not late but a node that started its SEQ again (a reboot): accepted at once as a restart
+// (issue 19 item 2: the run above cost 7 samples, 7 ms against a 5 ms stale window).
+inline constexpr std::uint8_t kSeqReorderDepth = 16;
 
 struct SeqVerdict {
   Reject reject = Reject::none;  // none, sequence_repeat or sequence_old
@@ -101,9 +105,10 @@ struct SeqVerdict {
 //   d == 0        sequence_repeat (duplicate or frozen frame), tracker unchanged;
 //   d == 1        in order, accepted;
 //   2 ≤ d ≤ 128   gap: accepted (it is the newest data), d − 1 frames missed;
-//   d ≥ 129       sequence_old (1..127 behind: a late frame), tracker NOT resynced, so an old
-//                 sample never becomes the newest; kSeqRestartRun of them in a row, SEQ +1
-//                 each, are a restart: the last one is accepted and the tracker resyncs.
+//   d ≥ 240       sequence_old (1..kSeqReorderDepth behind: a late frame), tracker NOT resynced, so
+//                 an old sample never becomes the newest; kSeqRestartRun of them in a row, SEQ +1
+//                 each, are a restart: the last one is accepted and the tracker resyncs;
+//   129 ≤ d < 240 (17..127 behind): a restart, accepted at once and the tracker resyncs.
 // The first frame of a message (or after reset()) is accepted with any SEQ.
 class SequenceTracker {
  public:

@@ -33,6 +33,12 @@ enum class TripReason : std::int16_t {
   sensor_stuck = 12,        // new samples, bit-identical position for > stuck_after while command or reference moves
   tracking_error = 13,      // |x1 − x_r1| > tracking_error_max for longer than tracking_window (e.g. stuck valve)
   valve_not_following = 14, // measured pressure ≠ last command by > valve_follow_error for longer than valve_follow_window
+  // The I/O node's own word (hw backend status bits; issue 19 item 2):
+  valve_disabled = 15,      // the node reports VALVE_ENABLED = 0 while commanded (it holds its safe setpoint)
+  setpoint_not_applied = 16,// SETPOINT_SEQ_ECHO lags the setpoints sent, or echoes one never sent
+  node_not_running = 17,    // NODE_STATE INIT, or not ACTIVE while commanded
+  sequence_implausible = 18,// a SENSOR SEQ stride the node's rate cannot produce
+  node_restart = 19,        // the node rebooted (its SEQ restarted)
 };
 [[nodiscard]] std::string_view to_string(TripReason r) noexcept;
 
