@@ -266,8 +266,10 @@ void ControlLoop::after_tick(const pipeline::TickResult& res, const runtime::Tic
   if (res.sup.newly_tripped) on_trip(r);
   if (s_.publisher) (void)s_.publisher->offer(r);
   // On the state the law saw; P0 + u as the law asked (the supervisor's clamp is counted apart).
+  // A state without a fresh sample (older than the stale window) is no measurement (issue 19 item 10).
   acc_.tick(pipeline::MetricsTick{res.law_in.x.x1, res.law_in.x.x2, res.law_in.ref, res.law.u, s_.p0_Pa + res.law.u, 0.0,
-                                  res.sup.clamped});
+                                  res.sup.clamped},
+            r.sample_age_ns <= s_.supervisor->config().stale_after_ns);
   copy_snapshot_chunk();
   trial_lateness_.record(t.lateness_ns);
   run_lateness_.record(t.lateness_ns);

@@ -45,6 +45,7 @@ std::string summary(const HwCounters& c) {
   kv("tx_frames", c.tx_frames);
   kv("tx_failures", c.tx_failures);
   kv("reconnects", c.reconnects);
+  kv("frames_too_old", c.frames_too_old);
   kv("valve_disabled", c.valve_disabled);
   kv("setpoint_not_applied", c.setpoint_not_applied);
   kv("node_not_running", c.node_not_running);
@@ -140,6 +141,12 @@ void HwBackend::drain() noexcept {
       pending_ |= hal::kSensorSequenceGap | (d.seq_restart ? hal::kNodeRestart : 0u);
     }
     const std::int64_t now = rx_ns > 0 ? rx_ns : mono_now_ns();  // receive time of this frame
+    // Received longer ago than the stale window (the host was stopped, e.g. SIGSTOP, while the node went
+    // on): no measurement of now. Dropped, never the newest sample (issue 19 item 10); its SEQ counted.
+    if (rx_ns > 0 && mono_now_ns() - rx_ns > s_.max_sample_age_ns) {
+      ++c_.frames_too_old;
+      continue;
+    }
     if (d.kind == MessageKind::heartbeat) {
       ++c_.heartbeats;
       last_heartbeat_ns_ = now;

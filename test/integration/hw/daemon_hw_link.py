@@ -12,6 +12,9 @@ Re-executes itself in a private network namespace (`unshare -n`; exit 77 where r
                 stays latched — a signed RESET_TRIP before the link is back is refused (sensor-stale /
                 sensor-fault), one after it is applied — later trials run clean and learn; exit 5 with
                 "N of M trials ran tripped".
+  sigstop       (item 10) SIGSTOP of the daemon for 2 s in trial 2, then SIGCONT: the frames the node sent
+                meanwhile are dropped (older than max_sample_age_s: frames_too_old), none becomes a sample, no
+                velocity spike, and no trial counts a tick over the constraints (the stop trips sensor-stale).
 """
 import os
 import re
@@ -163,4 +166,45 @@ def case_relink():
           f"clean trials {clean}; exit 5")
 
 
-{"socket_owner": case_socket_owner, "relink": case_relink}[CASE]()
+def case_sigstop():
+    from pmilc_lcm import pmilc_state_t
+    cfg, sock = prepare(CONFIG, WORK, "unix")
+    bus = TelemetryBus(URL, ("PMILC_STATE", "PMILC_TRIAL"))
+    a = rig(sock)
+    wait_path(sock)
+    d = subprocess.Popen([PMILCD, "--config", cfg, "--backend", "hw", "--trials", "5", "--lcm-url", URL,
+                          "--state-dir", os.path.join(WORK, "state")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, bufsize=1)
+    first = ""
+    while not ROW.match(first):  # trial 1 done; stop the daemon in trial 2
+        first = d.stdout.readline()
+        check(first != "", "the daemon runs trial 1")
+    time.sleep(0.2)
+    d.send_signal(signal.SIGSTOP)
+    stopped = time.monotonic()
+    time.sleep(2.0)  # the node goes on sending: its frames wait in the socket (or it blocks on a full one)
+    d.send_signal(signal.SIGCONT)
+    out, err = d.communicate(timeout=60)
+    a.send_signal(signal.SIGTERM)
+    a.communicate(timeout=10)
+    bus.close()
+    states = bus.states()
+    table = [ROW.match(x) for x in [first] + out.splitlines()]
+    viol = [int(m.group(4)) for m in table if m]
+    m = re.search(r"frames_too_old=(\d+)", err)
+    # Where the daemon stood still: the first tick after the 2 s hole in its wake-ups.
+    gap_at = next((i for i in range(1, len(states)) if states[i].wake_mono_us - states[i - 1].wake_mono_us > 1.5e6), None)
+    check(gap_at is not None, f"the telemetry shows the 2 s stop ({len(states)} states)")
+    after = states[gap_at:gap_at + 400]
+    new = [s for p, s in zip(states[gap_at - 1:], after) if s.sample_sequence != p.sample_sequence]
+    used_old = [s.sample_age_ns for s in new if s.sample_age_ns > 0.1e9]
+    check(not used_old, f"no frame received during the stop became a sample (ages {[a * 1e-9 for a in used_old[:5]]} s)")
+    check(all(abs(s.x2) < 0.17 for s in after), f"no estimated velocity spike after the resume (max |x2| "
+                                               f"{max(abs(s.x2) for s in after):.3f} m/s)")
+    check(len(viol) == 5 and all(v == 0 for v in viol), f"no tick counted over the constraints in any trial ({viol})")
+    check(m is not None and int(m.group(1)) > 0, f"frames older than max_sample_age_s were dropped ({m.group(0) if m else err[-300:]})")
+    check(d.returncode == 5, f"the stop tripped its trial (sensor-stale), exit 5 ({d.returncode}: {err.strip()[-200:]})")
+    print(f"RESULT sigstop: {m.group(1)} stale frames dropped, 0 used; violations {viol}")
+
+
+{"socket_owner": case_socket_owner, "relink": case_relink, "sigstop": case_sigstop}[CASE]()

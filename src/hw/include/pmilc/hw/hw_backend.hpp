@@ -57,6 +57,7 @@ struct HwCounters {
   std::uint64_t tx_frames = 0;
   std::uint64_t tx_failures = 0;
   std::uint64_t reconnects = 0;         // unix link re-opened after a loss (Relinker)
+  std::uint64_t frames_too_old = 0;     // received longer than max_sample_age before the read: dropped
   // The node's own word while the host commands the valve (issue 19 item 2), in frames:
   std::uint64_t valve_disabled = 0;     // SENSOR with VALVE_ENABLED = 0
   std::uint64_t setpoint_not_applied = 0;  // SENSOR whose SETPOINT_SEQ_ECHO lags or names a setpoint never sent

@@ -87,17 +87,21 @@ class TrialAccumulator {
       : g_(g), inv_kb1_(g.kb1_m > 0.0 ? 1.0 / g.kb1_m : std::numeric_limits<double>::quiet_NaN()),
         cef_(g.kb1_m, g.kb2_mps, g.p, g.q) {}
 
-  void tick(const MetricsTick& t) noexcept {
+  // fresh = false: no fresh sample behind this state (older than the stale window, e.g. after a SIGSTOP):
+  // it is no measurement, so it counts in no maximum, constraint violation or barrier breach (issue 19 item 10).
+  void tick(const MetricsTick& t, bool fresh = true) noexcept {
     const BarrierErrors e = barrier_errors(t.x1, t.x2, t.ref, g_.kappa1, inv_kb1_);
     const double z1 = e.z1, z1dot = e.z1dot, z2 = e.z2;
     if (!std::isfinite(t.x1) || !std::isfinite(t.x2) || !std::isfinite(t.P_cmd_Pa)) m_.non_finite = true;
-    m_.max_abs_z1 = std::max(m_.max_abs_z1, std::abs(z1));
-    m_.max_abs_z1dot = std::max(m_.max_abs_z1dot, std::abs(z1dot));
-    m_.max_abs_z2 = std::max(m_.max_abs_z2, std::abs(z2));
-    m_.max_abs_x1 = std::max(m_.max_abs_x1, std::abs(t.x1));
-    m_.max_abs_x2 = std::max(m_.max_abs_x2, std::abs(t.x2));
-    if (!(std::abs(t.x1) < g_.ks1_m) || !(std::abs(t.x2) < g_.ks2_mps)) ++m_.constraint_violations;
-    if (!(std::abs(z1) < g_.kb1_m) || !(std::abs(z2) < g_.kb2_mps)) ++m_.barrier_breaches;
+    if (fresh) {
+      m_.max_abs_z1 = std::max(m_.max_abs_z1, std::abs(z1));
+      m_.max_abs_z1dot = std::max(m_.max_abs_z1dot, std::abs(z1dot));
+      m_.max_abs_z2 = std::max(m_.max_abs_z2, std::abs(z2));
+      m_.max_abs_x1 = std::max(m_.max_abs_x1, std::abs(t.x1));
+      m_.max_abs_x2 = std::max(m_.max_abs_x2, std::abs(t.x2));
+      if (!(std::abs(t.x1) < g_.ks1_m) || !(std::abs(t.x2) < g_.ks2_mps)) ++m_.constraint_violations;
+      if (!(std::abs(z1) < g_.kb1_m) || !(std::abs(z2) < g_.kb2_mps)) ++m_.barrier_breaches;
+    }
     m_.max_abs_u = std::max(m_.max_abs_u, std::abs(t.u_Pa));
     m_.max_abs_u_applied = std::max(m_.max_abs_u_applied, std::abs(t.u_applied_Pa));
     if (t.P_cmd_Pa < g_.valve_min_Pa || t.P_cmd_Pa > g_.valve_max_Pa) ++m_.saturated;
