@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <exception>
+#include <future>
 #include <fstream>
 #include <sstream>
 #include <memory>
@@ -74,6 +76,7 @@ Built build(const RunOptions& o) {
 
   b.law = laws::make_controller(c.scenario);
   if (c.backend == BackendKind::hw) {
+    c.hw.transport.cancel = o.stop;  // the connect wait ends on a stop (issue 19 item 9)
     b.backend = std::make_unique<hw::HwBackend>(c.hw);  // opens the link in configure()
   } else {
     auto simb = std::make_unique<sim::SimBackend>(study::make_sim_settings(c.scenario));
@@ -174,12 +177,32 @@ int print_stop_summary(const RunOptions& o, const ControlLoop& loop, const telem
   return status;
 }
 
+// build() in a thread while the main thread watches the stop flag (issue 19 item 9): the set-up of a long
+// trial (rcilc's schedule at N = 600 000: ≈ 7 s) is not interruptible inside the law's constructor, so a
+// stop abandons it — nothing has touched the disk or the valve yet — and the process ends at once.
+Built build_watching_stop(const RunOptions& o) {
+  if (!o.stop) return build(o);
+  auto task = std::make_shared<std::packaged_task<Built()>>([&o] { return build(o); });
+  std::future<Built> done = task->get_future();
+  std::thread([task] { (*task)(); }).detach();
+  while (done.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) {
+    if (o.stop->load(std::memory_order_relaxed)) {
+      std::fprintf(o.err, "pmilcd: stopped during set-up (nothing was driven, nothing written)\n");
+      std::fflush(nullptr);
+      std::_Exit(0);  // the detached set-up still holds `o`: no return through its destructors
+    }
+  }
+  return done.get();
+}
+
+bool stop_requested(const RunOptions& o) { return o.stop && o.stop->load(std::memory_order_relaxed); }
+
 }  // namespace
 
 int run(const RunOptions& o) {
   Built b;
   try {
-    b = build(o);
+    b = build_watching_stop(o);
   } catch (const config::ConfigError& e) {
     std::fprintf(o.err, "%s\n", e.what());
     return 2;
@@ -234,8 +257,17 @@ int run(const RunOptions& o) {
   }
 
   std::string err;
-  // hw: configure() opens the link and waits (startup_timeout_s) for the node's first sample.
-  if (!b.backend->configure(&err) || !b.backend->activate(&err)) {
+  // hw: configure() opens the link and waits (startup_timeout_s) for the node's first sample; a stop
+  // (SIGTERM) ends that wait at once, before anything but nothing was sent (issue 19 item 9).
+  const bool configured = !stop_requested(o) && b.backend->configure(&err);
+  if (stop_requested(o)) {
+    std::fprintf(o.err, "pmilcd: stopped during set-up%s (the valve was never enabled, nothing written)\n",
+                 c.backend == BackendKind::hw ? " / the hw connect wait" : "");
+    b.backend->close();
+    state_lock.release_and_remove_if_created_empty();
+    return 0;
+  }
+  if (!configured || !b.backend->activate(&err)) {
     std::fprintf(o.err, "pmilcd: %s backend: %s\n", std::string(b.backend->name()).c_str(), err.c_str());
     b.backend->close();
     return 2;
@@ -271,6 +303,13 @@ int run(const RunOptions& o) {
   to.channel_prefix = c.telemetry.channel_prefix;
   TelemetryWorker tele(*loop, b.pub.get(), persist, to);
 
+  if (stop_requested(o)) {  // a stop during set-up: no tick runs, so no live setpoint is ever sent
+    std::fprintf(o.err, "pmilcd: stopped during set-up (the valve was never enabled, nothing written)\n");
+    b.backend->enter_safe_state();
+    b.backend->close();
+    state_lock.release_and_remove_if_created_empty();
+    return 0;
+  }
   publish_config_record(*b.pub, o.config_path, s);
   b.pub->start();
   persist.start();  // publishes the buffers the first trial reads

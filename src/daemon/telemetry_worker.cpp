@@ -11,6 +11,10 @@
 
 namespace pmilc::daemon {
 
+namespace {
+constexpr int kCommandQueueCapacity = 1000;  // messages liblcm queues for PMILC_COMMAND (its default: 30)
+}  // namespace
+
 TelemetryWorker::TelemetryWorker(ControlLoop& loop, telemetry::Publisher* pub, PersistenceWorker& persist,
                                  TelemetryWorkerOptions o)
     : loop_(loop), pub_(pub), persist_(persist), o_(std::move(o)) {
@@ -18,7 +22,10 @@ TelemetryWorker::TelemetryWorker(ControlLoop& loop, telemetry::Publisher* pub, P
     const std::string channel = o_.channel_prefix + "COMMAND";
     verifier_ = std::make_unique<CommandVerifier>(o_.token, channel, o_.max_age_us, o_.nonce_file);
     if (!verifier_->note().empty()) std::fprintf(stderr, "%s\n", verifier_->note().c_str());
-    pub_->lcm().subscribe(channel, &TelemetryWorker::on_command, this);
+    // liblcm's default queue of 30 messages dropped, silently, what a stall of this thread let pile up
+    // (pmilcd_hostile_command_burst: 30 of 150 counted); 1 000 holds any burst the socket buffer does.
+    if (lcm::Subscription* sub = pub_->lcm().subscribe(channel, &TelemetryWorker::on_command, this))
+      sub->setQueueCapacity(kCommandQueueCapacity);
   }
 }
 

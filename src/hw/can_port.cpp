@@ -70,7 +70,8 @@ std::unique_ptr<CanPort> CanPort::open_socketcan(const std::string& ifname) {
   return port;
 }
 
-std::unique_ptr<CanPort> CanPort::open_unix(const std::string& path, double connect_timeout_s) {
+std::unique_ptr<CanPort> CanPort::open_unix(const std::string& path, double connect_timeout_s,
+                                            const std::atomic<bool>* cancel) {
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   if (path.empty() || path.size() >= sizeof addr.sun_path) throw std::runtime_error("hw: unix: bad socket path \"" + path + "\"");
@@ -91,6 +92,8 @@ std::unique_ptr<CanPort> CanPort::open_unix(const std::string& path, double conn
     ::close(fd);
     if ((err != ENOENT && err != ECONNREFUSED) || std::chrono::steady_clock::now() >= deadline)
       fail("unix:" + path + ": connect (is the rig emulator listening?)", err);
+    if (cancel && cancel->load(std::memory_order_relaxed))
+      throw std::runtime_error("hw: unix:" + path + ": stopped during the connect wait");
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
 }

@@ -73,7 +73,10 @@ bool HwBackend::configure(std::string* error) {
   last_heartbeat_ns_ = mono_now_ns();  // the heartbeat timeout counts from here
   // Do not report configured before the node has spoken: the first read must have a sample.
   const std::int64_t deadline = mono_now_ns() + s_.startup_timeout_ns;
+  const std::atomic<bool>* cancel = s_.transport.cancel;
   while ((!have_sample_ || node_state_ == 0) && mono_now_ns() < deadline && t_->up()) {  // INIT is not running
+    if (cancel && cancel->load(std::memory_order_relaxed))  // a stop: nothing sent, not even the safe setpoint
+      return set_error(error, "hw: stopped during the wait for the node's first sample");
     t_->wait_readable(10'000'000);
     drain();
   }

@@ -17,8 +17,13 @@ LcmTransport::LcmTransport(const LcmChannels& ch) : ch_(ch), lcm_(std::make_uniq
     throw std::runtime_error("hw: lcm: channel names must not be empty");
   // The C API: lcm-cpp's typed handlers build a std::string of the channel name per message
   // (a heap allocation for names longer than the SSO buffer), which the RT path must not do.
-  lcm_subscribe(lcm_->getUnderlyingLCM(), ch_.sensor.c_str(), &LcmTransport::c_on_sensor, this);
-  lcm_subscribe(lcm_->getUnderlyingLCM(), ch_.heartbeat.c_str(), &LcmTransport::c_on_heartbeat, this);
+  // Queue capacity (issue 17): liblcm's default of 30 messages per subscription dropped, silently, what a
+  // stall of the receive thread longer than 30 ms let pile up; kLcmQueueCapacity is 1 s of 1 kHz samples.
+  for (lcm_subscription_t* sub :
+       {lcm_subscribe(lcm_->getUnderlyingLCM(), ch_.sensor.c_str(), &LcmTransport::c_on_sensor, this),
+        lcm_subscribe(lcm_->getUnderlyingLCM(), ch_.heartbeat.c_str(), &LcmTransport::c_on_heartbeat, this)})
+    if (!sub || lcm_subscription_set_queue_capacity(sub, kLcmQueueCapacity) != 0)
+      throw std::runtime_error("hw: lcm: cannot subscribe to the node's channels");
   rx_ = std::thread([this] {
     pthread_setname_np(pthread_self(), "pmilc-hw-rx");  // ps -L / /proc/PID/task/*/comm: which thread is which
     rx_loop();

@@ -13,7 +13,7 @@ namespace {
 std::unique_ptr<FrameTransport> open_link(const TransportSettings& s) {
   const std::string& l = s.link;
   if (l.rfind("socketcan:", 0) == 0) return CanPort::open_socketcan(l.substr(10));
-  if (l.rfind("unix:", 0) == 0) return CanPort::open_unix(l.substr(5), s.connect_timeout_s);
+  if (l.rfind("unix:", 0) == 0) return CanPort::open_unix(l.substr(5), s.connect_timeout_s, s.cancel);
   if (l == "lcm") {
 #ifdef PMILC_HW_HAVE_LCM
     return std::make_unique<LcmTransport>(s.lcm);

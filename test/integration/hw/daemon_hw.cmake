@@ -37,7 +37,7 @@ foreach(case bad run)
 endforeach()
 set_tests_properties(pmilcd_link_run PROPERTIES RUN_SERIAL TRUE)
 # The emulator link (issue 19 item 15): socket path ownership, reconnect after a link loss, exit 5.
-foreach(case socket_owner relink sigstop)
+foreach(case socket_owner relink sigstop lcm_stall)
   add_test(NAME pmilcd_hw_link_${case}
            COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/daemon_hw_link.py ${case} $<TARGET_FILE:pmilcd> ${PMILC_PYTHON}
                    ${CMAKE_CURRENT_LIST_DIR}/daemon-hw.toml ${CMAKE_CURRENT_BINARY_DIR}/work/hw_link_${case})

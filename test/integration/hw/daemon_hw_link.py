@@ -12,6 +12,8 @@ Re-executes itself in a private network namespace (`unshare -n`; exit 77 where r
                 stays latched — a signed RESET_TRIP before the link is back is refused (sensor-stale /
                 sensor-fault), one after it is applied — later trials run clean and learn; exit 5 with
                 "N of M trials ran tripped".
+  lcm_stall     (issue 17) link = lcm, the daemon stopped 0.15 s: the SENSOR messages that piled up all reach the
+                backend (liblcm's default queue of 30 per subscription dropped ≈ 120 of them silently)
   sigstop       (item 10) SIGSTOP of the daemon for 2 s in trial 2, then SIGCONT: the frames the node sent
                 meanwhile are dropped (older than max_sample_age_s: frames_too_old), none becomes a sample, no
                 velocity spike, and no trial counts a tick over the constraints (the stop trips sensor-stale).
@@ -207,4 +209,27 @@ def case_sigstop():
     print(f"RESULT sigstop: {m.group(1)} stale frames dropped, 0 used; violations {viol}")
 
 
-{"socket_owner": case_socket_owner, "relink": case_relink, "sigstop": case_sigstop}[CASE]()
+def case_lcm_stall():
+    from hw_case_common import start_emulator, stop_emulator
+    cfg, _ = prepare(CONFIG, WORK, "lcm", edits=[(r"^max_sample_age_s = .*$", "max_sample_age_s = 1.0"),
+                                                  (r"^stale_after_s = .*$", "stale_after_s = 1.0")])
+    emu = start_emulator(PY, "lcm", None, URL)
+    d = subprocess.Popen([PMILCD, "--config", cfg, "--backend", "hw", "--trials", "3", "--quiet", "--lcm-url", URL,
+                          "--state-dir", os.path.join(WORK, "state")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.0)  # inside trial 2
+    d.send_signal(signal.SIGSTOP)
+    time.sleep(0.15)  # ≈ 150 SENSOR messages wait in the socket (≈ 120 KB of its 208 KB)
+    d.send_signal(signal.SIGCONT)
+    out, err = d.communicate(timeout=60)
+    stop_emulator(emu, "lcm")
+    m = re.search(r"^pmilcd: hw link: (.*)$", err, flags=re.M)
+    c = {k: int(v) for k, v in (kv.split("=") for kv in m.group(1).split())} if m else {}
+    # With liblcm's default queue of 30 messages per subscription ≈ 120 of them were dropped silently
+    # (counted by the backend only as a SEQ gap); with kLcmQueueCapacity all reach it (1 s stale bounds
+    # here, so that none is judged too old either).
+    check(bool(c) and c.get("frames_missed", -1) <= 5, f"a 0.15 s stall loses no SENSOR message: frames_missed "
+                                                      f"{c.get('frames_missed')} (≤ 5), samples {c.get('samples')}")
+    print(f"RESULT lcm_stall: frames_missed {c.get('frames_missed')}, samples {c.get('samples')}")
+
+
+{"socket_owner": case_socket_owner, "relink": case_relink, "sigstop": case_sigstop, "lcm_stall": case_lcm_stall}[CASE]()

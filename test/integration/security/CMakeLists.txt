@@ -17,7 +17,7 @@ endforeach()
 set_tests_properties(pmilcd_security_nonroot pmilcd_security_ttl_default PROPERTIES RUN_SERIAL TRUE)
 # Issue 19 (a hostile or careless user) and issue 17 item 5: hostile_cases.py, a few seconds each.
 foreach(c state_dir_lock state_dir_unusable signals cli_decimal command_flood resume_settings config_cannot_run
-          command_auth reset_storm)
+          command_auth reset_storm setup_sigterm command_burst)
   add_test(NAME pmilcd_hostile_${c}
            COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/hostile_cases.py ${c} $<TARGET_FILE:pmilcd>
                    ${PMILC_LCM_PYTHON_DIR} ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/work/hostile)

@@ -13,6 +13,14 @@ and exits 77 (skip) where they are refused. One ctest test per CASE, each a few 
   signals             HUP, USR1, USR2, ALRM, QUIT, VTALRM, PROF, XCPU, PWR, IO, RTMIN, INT, TERM: each an
                       orderly stop (exit 0, summary, file = last trial, stopped event); stdout closed by
                       `| head -n 2` loses nothing; RLIMIT_FSIZE gives EFBIG, not a death by SIGXFSZ
+  cli_decimal, command_flood, resume_settings, config_cannot_run   items 14, 12, 8, 13
+  command_auth        item 1: a 0640 secret refused; a sniffed command replayed, its utime changed, a signed
+                      utime 0, an unknown code, another secret: each refused and counted by cause; the
+                      sniffed bytes are still refused after a restart (the nonce is kept in the state dir)
+  reset_storm         item 1: 1 000 signed resets/s against a trip that recurs: ≤ 1 applied per 2 s, only
+                      once the cause has cleared; no trip storm, no tick over the constraints; exit 5
+  setup_sigterm       item 9: SIGTERM during rcilc's set-up at N = 600 000, during the hw connect retry and
+                      the wait for the first sample: exit 0 within 1 s, nothing written, no live setpoint
 """
 import os
 import re
@@ -498,8 +506,13 @@ def case_reset_storm():
     viol = [int(v) for v in re.findall(r"^\s*\d+\s+\S+\s+\S+\s+(\d+)\s", out, re.M)]
     check(p.returncode == 5 and "trials ran tripped" in err and sent >= 2000,
           f"{sent} resets in {storm:.1f} s; the run ended, exit 5: trials ran tripped ({p.returncode}: {err.strip()[-200:]})")
-    check(1 <= applied <= storm / 2.0 + 1, f"{applied} resets applied (≥ 1: a reset works once the cause has cleared; "
-                                           f"≤ 1 per reset_min_interval_s = 2 s)")
+    resets = sorted(e.mono_us for e in bus.events() if e.reason == pmilc_event_t.REASON_RESET)
+    spacing = [(b - a) * 1e-6 for a, b in zip(resets, resets[1:])]
+    # The daemon handles the queued resets until its run ends (4.5 s), not only during the 3 s burst: the
+    # invariant is the spacing of the applied ones, which the RT thread enforces on its own clock.
+    check(applied >= 1 and len(resets) == applied and all(g >= 1.99 for g in spacing),
+          f"{applied} resets applied (≥ 1: a reset works once the cause has cleared), ≥ 2 s apart "
+          f"(reset_min_interval_s; {[round(g, 2) for g in spacing]} s)")
     check(1 <= trips <= applied + 1, f"{trips} trips for {sent} resets: no trip storm (≤ applied + 1)")
     check(blocked > 0 and "tracking-error" in " ".join(refused), f"resets refused while the cause held ({blocked}: {refused[:2]})")
     check(len(refused) <= storm + 3, f"{len(refused)} refusal summaries in {storm:.1f} s (≤ 1 per second + final)")
@@ -508,7 +521,101 @@ def case_reset_storm():
           f"{len(refused)} summaries")
 
 
-CASES = dict(command_auth=case_command_auth, reset_storm=case_reset_storm, config_cannot_run=case_config_cannot_run, resume_settings=case_resume_settings, command_flood=case_command_flood, cli_decimal=case_cli_decimal, state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable, signals=case_signals)
+# ------------------------------------------------------------------ item 9: set-up honours SIGTERM
+def case_setup_sigterm():
+    import socket
+    d = fresh_dir(WORK, "setup_sigterm")
+    default = os.path.join(SRC, "..", "..", "configs", "default.toml")  # the product rcilc
+    # N = 600 000 (T = 600 s at 1 kHz, config::kMaxTicksPerTrial): rcilc's schedule takes ≈ 7 s here.
+    big = write_config(d, [("T_s = 2.0 ", "T_s = 600.0 ")], base=default)
+
+    def stop_at(args, after_s, name):
+        p = start(args[0], args[1], args[2])
+        time.sleep(after_s)
+        p.send_signal(signal.SIGTERM)
+        t0 = time.monotonic()
+        try:
+            out, err = p.communicate(timeout=15)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            out, err = p.communicate()
+        dt = time.monotonic() - t0
+        check(p.returncode == 0 and dt < 1.0 and "stopped during set-up" in err,
+              f"{name}: SIGTERM {after_s} s into set-up → exit 0 within {dt:.2f} s (< 1 s) ({p.returncode}: {err.strip()[-200:]})")
+        check(out.strip() == "", f"{name}: no trial ran")
+        return err
+
+    state = os.path.join(d, "state")
+    stop_at((big, state, ["--trials", "1", "--fresh"]), 0.5, "rcilc, N = 600 000")
+    check(not os.path.exists(state), "… and nothing was written (no state dir)")
+    # The hw connect wait: no listener yet (connect retried up to connect_timeout_s = 5 s) …
+    hwcfg = os.path.join(SRC, "hw", "daemon-hw.toml")
+    sock = os.path.join(d, "rig.sock")
+    cfg = write_config(d, [('link = "unix:/tmp/pmilc-daemon-hw.sock"', f'link = "unix:{sock}"')], base=hwcfg)
+    stop_at((cfg, os.path.join(d, "s1"), ["--backend", "hw", "--trials", "1"]), 0.5, "hw, nobody listening")
+    # … and a node that accepts the link but never sends a sample (startup_timeout_s = 2 s): the daemon
+    # sends no live setpoint — at most its safe output at close (hold: 1.8e5 Pa = 3000 mV).
+    ls = socket.socket(socket.AF_UNIX, socket.SOCK_SEQPACKET)
+    ls.bind(sock)
+    ls.listen(1)
+    p = start(cfg, os.path.join(d, "s2"), ["--backend", "hw", "--trials", "1"])
+    ls.settimeout(5)
+    conn, _ = ls.accept()
+    time.sleep(0.5)
+    p.send_signal(signal.SIGTERM)
+    t0 = time.monotonic()
+    out, err = p.communicate(timeout=15)
+    dt = time.monotonic() - t0
+    conn.settimeout(0.2)
+    frames = []
+    try:
+        while True:
+            f = conn.recv(64)
+            if not f:
+                break
+            frames.append(f)
+    except (socket.timeout, OSError):
+        pass
+    live = [f for f in frames if int.from_bytes(f[0:4], "little") == 0x100 and f[8 + 2] & 1 and
+            int.from_bytes(f[8:10], "little") != 3000]  # VALVE_SETPOINT, ENABLE, not the safe 1.8e5 Pa (3000 mV)
+    check(p.returncode == 0 and dt < 1.0 and "valve was never enabled" in err,
+          f"hw, waiting for the first sample: exit 0 within {dt:.2f} s ({p.returncode}: {err.strip()[-200:]})")
+    safe = [f for f in frames if int.from_bytes(f[0:4], "little") == 0x100 and int.from_bytes(f[8:10], "little") == 3000]
+    check(not live and len(safe) == len(frames) <= 1,
+          f"… and no live setpoint: {len(frames)} frame(s), all the safe 1.8e5 Pa ({len(live)} live)")
+    print("RESULT setup_sigterm: rcilc set-up, hw connect retry and hw first-sample wait each stop within 1 s")
+
+
+# ------------------------------------------------------------------ #17: pmilcd's own LCM queue
+def case_command_burst():
+    import lcm
+    from driver_util import TelemetryBus
+    from pmilc_lcm import pmilc_event_t
+    d = fresh_dir(WORK, "command_burst")
+    cfg, _ = commands_config(d)
+    bus = TelemetryBus(URL, ("PMILC_EVENT",))
+    p = start(cfg, os.path.join(d, "state"), ["--trials", "4", "--quiet", "--lcm-url", URL])
+    time.sleep(0.5)
+    tx = lcm.LCM(URL)
+    # The daemon stopped (as a loaded host can stall it), a burst arrives: the datagrams wait in the
+    # socket; on resume liblcm's receive side queues them faster than the telemetry thread handles them.
+    # With liblcm's default queue of 30 messages per subscription the rest were dropped silently.
+    p.send_signal(signal.SIGSTOP)
+    sent = 150
+    for i in range(sent):
+        tx.publish("PMILC_COMMAND", bytes([i % 256]) * 49)  # 49 bytes, wrong fingerprint: rejected, counted
+    time.sleep(0.1)
+    p.send_signal(signal.SIGCONT)
+    out, err = p.communicate(timeout=30)
+    bus.close()
+    rej = [e for e in bus.events() if e.reason == pmilc_event_t.REASON_COMMAND_REJECTED]
+    total = int(re.search(r"rejected so far: (\d+)", rej[-1].text).group(1)) if rej else 0
+    check(ran(p.returncode, err), f"the run ended ({p.returncode}: {err.strip()[-200:]})")
+    check(total == sent, f"all {sent} messages of the burst reached the command handler and were counted ({total})")
+    print(f"RESULT command_burst: {total} of {sent} counted after a stall")
+
+
+CASES = dict(command_burst=case_command_burst, setup_sigterm=case_setup_sigterm, command_auth=case_command_auth, reset_storm=case_reset_storm, config_cannot_run=case_config_cannot_run, resume_settings=case_resume_settings, command_flood=case_command_flood, cli_decimal=case_cli_decimal, state_dir_lock=case_state_dir_lock, state_dir_unusable=case_state_dir_unusable, signals=case_signals)
 if __name__ == "__main__":
     if CASE not in CASES:
         fail(f"unknown case {CASE}; known: {sorted(CASES)}")

@@ -16,7 +16,9 @@ class CanPort final : public FrameTransport {
   enum class Kind { socketcan, unix_seqpacket };
   // Throw std::runtime_error with one line (e.g. the kernel has no AF_CAN, no such interface).
   [[nodiscard]] static std::unique_ptr<CanPort> open_socketcan(const std::string& ifname);
-  [[nodiscard]] static std::unique_ptr<CanPort> open_unix(const std::string& path, double connect_timeout_s);
+  // cancel: when set, the retry loop gives up (throws "stopped during the connect wait").
+  [[nodiscard]] static std::unique_ptr<CanPort> open_unix(const std::string& path, double connect_timeout_s,
+                                                          const std::atomic<bool>* cancel = nullptr);
   ~CanPort() override;
   CanPort(const CanPort&) = delete;
   CanPort& operator=(const CanPort&) = delete;

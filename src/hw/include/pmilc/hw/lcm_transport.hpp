@@ -29,6 +29,10 @@ class pmilc_io_heartbeat_t;
 
 namespace pmilc::hw {
 
+// Messages liblcm may queue per subscription before it drops (its default is 30): 1 s at 1 kHz. The
+// daemon's command subscription uses the same (daemon/telemetry_worker.cpp; docs/lcm.md, issue 17).
+inline constexpr int kLcmQueueCapacity = 1000;
+
 class LcmTransport final : public FrameTransport {
  public:
   // Throws std::runtime_error with one line if the URL cannot be opened.

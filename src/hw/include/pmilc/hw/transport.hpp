@@ -5,6 +5,7 @@
 // at most its timeout), noexcept, no allocation (CanPort; see LcmTransport for LCM).
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -46,6 +47,9 @@ struct TransportSettings {
   double connect_timeout_s = 5.0;  // unix: retry connecting this long (the emulator listens)
   LcmChannels lcm{};
   std::string capture_path;  // non-empty: every frame sent/received is logged there (candump .log, can_capture.hpp)
+  // Set (e.g. by SIGTERM): the connect wait and configure()'s wait for the first sample give up at once
+  // (issue 19 item 9: a stop during the connect wait never enables the valve). nullptr: not interruptible.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 // Opens the link; throws std::runtime_error with one line (configure time).
