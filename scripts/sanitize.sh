@@ -43,7 +43,13 @@ run_asan() {
   # The lcm-cpp cb_func "invalid vptr" reports were GCC 12's -fsanitize=vptr miscompiling a
   # pointer-to-member call; the two sources that subscribe a member function build without the
   # vptr check only (pmilc_gcc_vptr_pmf_workaround, cmake/PmilcWarnings.cmake), so every test runs.
-  (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 -E '^python_tests$')
+  # Not under ASan: the Python-only pytest entry, and the long numerical goal runs whose verdict is a
+  # tracking figure the Release pass already checks and whose code (study runner, sampled law, NOILC
+  # sweep) the shorter cases of the same suites run under ASan (BoxSweep.ThreadCountChangesNoBit,
+  # RigGoals.OneSetOf…, SampledRcilc.*, Noilc.*): together 135 CPU-s of 451 under ASan, ≈ 1 min of CI.
+  local skip='^python_tests$|^BoxSweep\..*OnTheBox$|^RigGoals\..*(mm|Drifts)'
+  skip+='|^Noilc\.ToeplitzGramEqualsTheDenseProduct$'
+  (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 -E "$skip")
   echo "sanitize: asan+ubsan build and tests took $((SECONDS - t0)) s"
 }
 
