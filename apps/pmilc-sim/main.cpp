@@ -109,6 +109,8 @@ int main(int argc, char** argv) {
       }
       std::cout << "  running an INFEASIBLE scenario (--allow-infeasible): no controller can meet the reference\n";
     }
+    // Once the run is accepted (a refusal stays one line); --quiet: errors only.
+    if (!quiet && !s.model_notice.empty()) std::fprintf(stderr, "%s\n", s.model_notice.c_str());
     std::cout << "controller " << pmilc::core::to_string(s.controller.kind) << ", dt = " << s.controller.dt_s
               << " s, N = " << s.ticks_per_trial() << " ticks per trial, " << iterations << " trials\n";
 

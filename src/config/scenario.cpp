@@ -40,6 +40,56 @@ PlantSection read_plant(const TableReader& t) {
   return p;
 }
 
+// One affine function of (1) as [slope, offset].
+core::AffineInPressure read_affine(const TableReader& t, std::string_view key, std::string_view unit) {
+  const std::vector<double> v = t.numbers(key, Range::any(), unit, 2);
+  if (v.size() != 2) t.fail(key, "exactly 2 numbers [slope per Pa, offset] (" + std::string(unit) + ")");
+  return {v[0], v[1]};
+}
+
+// [model] (issue 15): every coefficient of (1) required — a partly given model would silently mix two
+// muscles. Checked over the valve range: F rises with P, K > 0 and B > 0 on both branches.
+ModelSection read_model(const TableReader& t, const ValveSection& v, double plant_P0_Pa) {
+  ModelSection m;
+  core::PhysicalParams& p = m.params;
+  p.force = read_affine(t, "force", "F(P) = F1*P + F0: N/Pa, N");
+  p.spring_low = read_affine(t, "spring_low", "K(P) for P <= spring_switch_Pa: N/(m*Pa), N/m");
+  p.spring_high = read_affine(t, "spring_high", "K(P) for P > spring_switch_Pa: N/(m*Pa), N/m");
+  p.spring_threshold_Pa = t.number("spring_switch_Pa", Range::closed(v.min_Pa, v.max_Pa), "Pa");
+  p.damping_inflation = read_affine(t, "damping_inflation", "B(P) while P rises: N*s/(m*Pa), N*s/m");
+  p.damping_deflation = read_affine(t, "damping_deflation", "B(P) while P falls: N*s/(m*Pa), N*s/m");
+  if (t.has("load_weight_N") && t.has("load_mass_kg"))
+    t.fail("load_mass_kg", "give either load_weight_N or load_mass_kg, not both");
+  if (!t.has("load_weight_N") && !t.has("load_mass_kg"))
+    t.fail("load_mass_kg", "required: load_mass_kg [kg] or load_weight_N [N], the load the model was identified with");
+  if (t.has("load_weight_N"))
+    p = core::with_load_weight(p, t.number("load_weight_N", Range::positive(), "N"));
+  else
+    p = core::with_load_mass(p, t.number("load_mass_kg", Range::positive(), "kg"));
+  m.valve_lag_s = t.number("valve_lag_s", Range::closed(0.0, 10.0), "s");
+  m.P0_Pa = t.number("P0_Pa", plant_P0_Pa, Range::closed(v.min_Pa, v.max_Pa), "Pa");
+  const TableReader f = t.table("friction");
+  m.friction_m_mps2 = f.number("m", 0.0, Range::non_negative(), "m/s^2");
+  m.friction_n_per_s = f.number("n", 0.0, Range::non_negative(), "1/s");
+  if (!(p.force.slope > 0.0)) t.fail("force", "F1 > 0: the muscle's force rises with pressure (1)");
+  for (const double P : {v.min_Pa, p.spring_threshold_Pa, v.max_Pa}) {
+    if (P <= p.spring_threshold_Pa && !(p.spring_low.at(P) > 0.0))
+      t.fail("spring_low", "K(P) > 0 on [valve.min_Pa, spring_switch_Pa]; K(" + format_number(P) + " Pa) = " +
+                               format_number(p.spring_low.at(P)) + " N/m");
+    if (P >= p.spring_threshold_Pa && !(p.spring_high.at(P) > 0.0))
+      t.fail("spring_high", "K(P) > 0 on [spring_switch_Pa, valve.max_Pa]; K(" + format_number(P) + " Pa) = " +
+                                format_number(p.spring_high.at(P)) + " N/m");
+    if (P == p.spring_threshold_Pa) continue;
+    if (!(p.damping_inflation.at(P) > 0.0))
+      t.fail("damping_inflation", "B(P) > 0 over the valve range; B(" + format_number(P) + " Pa) = " +
+                                      format_number(p.damping_inflation.at(P)) + " N*s/m");
+    if (!(p.damping_deflation.at(P) > 0.0))
+      t.fail("damping_deflation", "B(P) > 0 over the valve range; B(" + format_number(P) + " Pa) = " +
+                                      format_number(p.damping_deflation.at(P)) + " N*s/m");
+  }
+  return m;
+}
+
 ValveSection read_valve(const TableReader& t) {
   ValveSection v;
   v.min_Pa = t.number("min_Pa", v.min_Pa, kPressure, "Pa");
@@ -280,6 +330,18 @@ core::ReferenceTrajectory Scenario::sampled_reference(double dt_s) const {
   return core::sampled_reference(reference.positions_m, reference.T_s, dt_s);
 }
 
+ModelSection Scenario::controller_model() const {
+  if (has_model) return model;
+  ModelSection m;
+  m.params = plant.params;
+  m.P0_Pa = plant.P0_Pa;
+  m.valve_lag_s = controller.sampled.model_valve_lag_s >= 0.0 ? controller.sampled.model_valve_lag_s : valve.lag_s;
+  m.friction_m_mps2 = plant.friction_m_mps2;
+  m.friction_n_per_s = plant.friction_n_per_s;
+  m.friction_sign = plant.friction_sign;
+  return m;
+}
+
 Scenario read_scenario(const Document& doc) {
   const TableReader root = doc.root();
   Scenario s;
@@ -296,6 +358,29 @@ Scenario read_scenario(const Document& doc) {
   s.reference = read_reference(ref_t, doc.base_dir());
   const TableReader ctl_t = root.table("controller");
   s.controller = read_controller(ctl_t, s.source_file, s.notices);
+
+  // [model]: the controller's model apart from the sim's truth (issue 15). τ̂ has one home: model.valve_lag_s;
+  // controller.sampled.model_valve_lag_s (its old place) is read only without [model], with a notice.
+  const TableReader sampled_t = ctl_t.table("sampled");
+  s.has_model = root.has("model");
+  if (s.has_model) {
+    const TableReader mt = root.table("model");
+    s.model = read_model(mt, s.valve, s.plant.P0_Pa);
+    if (mt.has("P0_Pa") && root.table("plant").has("P0_Pa") && s.model.P0_Pa != s.plant.P0_Pa)
+      mt.fail("P0_Pa", "equal to plant.P0_Pa = " + format_number(s.plant.P0_Pa) +
+                           " Pa (one operating point (2) for the sim and the controller), or give it in one place");
+    s.plant.P0_Pa = s.model.P0_Pa;  // the sim runs at the controller's operating point
+    if (sampled_t.has("model_valve_lag_s"))
+      sampled_t.fail("model_valve_lag_s", "left out: with a [model] section, τ̂ is model.valve_lag_s");
+  } else {
+    s.model_notice = "config notice: " + s.source_file +
+                     ": no [model] section: the controller's model is [plant]'s (sim truth before [plant.model_error]; "
+                     "pmilc-identify writes a [model] for a real muscle)";
+    if (sampled_t.has("model_valve_lag_s"))
+      s.notices.push_back("config notice: " + s.source_file +
+                          ": controller.sampled.model_valve_lag_s has moved to model.valve_lag_s (read from the old place; "
+                          "< 0 there: valve.lag_s)");
+  }
 
   // N·dt = T (the loop wraps the phase at N).
   try {

@@ -204,6 +204,7 @@ int run(const RunOptions& o) {
     return 2;
   }
   for (const std::string& n : s.notices) std::fprintf(o.err, "%s\n", n.c_str());
+  if (!o.quiet && !s.model_notice.empty()) std::fprintf(o.err, "%s\n", s.model_notice.c_str());  // --quiet: errors only
   for (const std::string& n : mem.notes) std::fprintf(o.err, "%s\n", n.c_str());
 
   // --realtime: this thread, and so every thread it starts from here on (they inherit its policy:

@@ -37,6 +37,15 @@ std::array<std::uint64_t, kSections.size()> section_hashes(const config::Scenari
                    p.initial_x2_mps})
     plant.d(v);
   plant.i(p.substeps);
+  if (s.has_model) {  // [model] (issue 15): the controller's model apart; without it the hash is as before
+    const config::ModelSection& m = s.model;
+    for (const auto* a : {&m.params.damping_inflation, &m.params.damping_deflation, &m.params.force,
+                          &m.params.spring_low, &m.params.spring_high})
+      plant.affine(*a);
+    for (double v : {m.params.spring_threshold_Pa, m.params.mass_kg, m.params.gravity_mps2, m.P0_Pa, m.valve_lag_s,
+                     m.friction_m_mps2, m.friction_n_per_s, m.friction_sign})
+      plant.d(v);
+  }
   Hasher& valve = h[2];
   for (double v : {s.valve.min_Pa, s.valve.max_Pa, s.valve.lag_s, s.valve.rate_limit_Pa_per_s}) valve.d(v);
   valve.i(s.valve.dead_time_ticks);

@@ -101,11 +101,12 @@ void warm_start_model_inverse(const config::Scenario& s, core::Controller& law) 
     throw StartupError("pmilcd: persistence.warm_start = \"model-inverse\": controller " +
                        std::string(core::to_string(law.kind())) + " has no u_ilc channel to warm-start");
   const core::ReferenceTrajectory ref = s.sampled_reference();
-  const core::InverseTrace tr = core::invert_along_reference(s.plant.params, s.plant.P0_Pa, ref);
+  const config::ModelSection m = s.controller_model();  // what the controller believes ([model])
+  const core::InverseTrace tr = core::invert_along_reference(m.params, m.P0_Pa, ref);
   const double bound = s.controller.rcilc.u_ilc_bar_Pa;
   Eigen::MatrixXd& prev = law.memory().previous_trial_mutable();
   for (std::size_t k = 0; k < ref.size(); ++k) {
-    const double u = tr.P_Pa[k] - s.plant.P0_Pa;
+    const double u = tr.P_Pa[k] - m.P0_Pa;
     prev(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(ch)) =
         std::isfinite(u) ? std::clamp(u, -bound, bound) : 0.0;  // (18): |u_ilc| ≤ ū_ilc
   }

@@ -13,8 +13,8 @@ namespace pmilc::laws {
 
 namespace detail {
 core::DiscreteStateSpace<2> nominal_model(const config::Scenario& s) {
-  return core::nominal_discrete_model(s.plant.params, s.plant.P0_Pa, core::DampingBranch::inflation,
-                                      s.controller.dt_s);
+  const config::ModelSection m = s.controller_model();  // what the controller believes ([model])
+  return core::nominal_discrete_model(m.params, m.P0_Pa, core::DampingBranch::inflation, s.controller.dt_s);
 }
 }  // namespace detail
 

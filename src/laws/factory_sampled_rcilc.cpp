@@ -13,6 +13,7 @@ std::unique_ptr<core::Controller> make_sampled_rcilc(const config::Scenario& s) 
   const auto& c = s.controller;
   const auto& g = c.sampled;
   const bool measured = s.estimator.kind != config::EstimatorKind::plant_state;
+  const config::ModelSection model = s.controller_model();  // what the controller believes ([model])
   core::SampledRcilcSettings o;
   o.kb1 = c.barrier.kb1_m;
   o.kb2 = c.barrier.kb2_mps;
@@ -26,13 +27,13 @@ std::unique_ptr<core::Controller> make_sampled_rcilc(const config::Scenario& s) 
   o.q_sigma_s = g.q_sigma_s;
   o.lead_ticks = g.lead_ticks;
   o.measurement_delay_ticks = measured ? s.sensor.delay_ticks : 0;
-  o.model_valve_lag_s = g.model_valve_lag_s >= 0.0 ? g.model_valve_lag_s : s.valve.lag_s;
+  o.model_valve_lag_s = model.valve_lag_s;
   o.warm_start = g.warm_start;
   o.learning_gain_window_s = g.learning_gain_window_s;
   o.switch_guard_s = g.switch_guard_s;
   o.switch_side_margin_Pa = g.switch_side_margin_Pa;
   o.q_grid_ticks = g.q_grid_ticks;
-  o.P0_Pa = s.plant.P0_Pa;
+  o.P0_Pa = model.P0_Pa;
   o.valve_min_Pa = s.valve.min_Pa;
   o.valve_max_Pa = s.valve.max_Pa;
   const core::LoopTiming timing{c.dt_s, o.model_valve_lag_s, o.measurement_delay_ticks};
@@ -50,7 +51,7 @@ std::unique_ptr<core::Controller> make_sampled_rcilc(const config::Scenario& s) 
     le.B = m.B;
     le.K = core::SteadyStateKalman(m, n).gain();
   }
-  return std::make_unique<core::SampledRcilc>(o, s.plant.params, s.sampled_reference(), timing, le);
+  return std::make_unique<core::SampledRcilc>(o, model.params, s.sampled_reference(), timing, le);
 }
 
 }  // namespace pmilc::laws::detail

@@ -20,8 +20,10 @@ double static_contraction(const core::PhysicalParams& p, double P_Pa) {
 
 FeasibilityReport assess(const config::Scenario& s) {
   FeasibilityReport r;
-  const core::PhysicalParams& p = s.plant.params;
-  r.x0_m = p.equilibrium_contraction(s.plant.P0_Pa);
+  // Against the model the controller believes ([model]; without it [plant]'s, as before issue 15).
+  const config::ModelSection m = s.controller_model();
+  const core::PhysicalParams& p = m.params;
+  r.x0_m = p.equilibrium_contraction(m.P0_Pa);
   // Finer than 1 ms is pointless for the pressure profile; use the controller tick up to 1 ms.
   const double dt = std::min(s.controller.dt_s, 1e-3);
   core::ReferenceTrajectory ref;
@@ -30,8 +32,12 @@ FeasibilityReport assess(const config::Scenario& s) {
   } catch (const std::invalid_argument&) {
     ref = s.sampled_reference();
   }
-  const sim::SimSettings ss = make_sim_settings(s);
-  const sim::FeedforwardTrace tr = sim::exact_tracking_pressures(p, r.x0_m, ref.samples(), ss.plant.friction);
+  sim::FrictionSettings friction;  // the model's d(x), as make_sim_settings maps [plant.friction]
+  friction.enabled = m.friction_m_mps2 > 0.0 || m.friction_n_per_s > 0.0;
+  friction.coulomb_mps2 = m.friction_m_mps2;
+  friction.viscous_per_s = m.friction_n_per_s;
+  friction.sign = m.friction_sign < 0 ? sim::FrictionSign::physical : sim::FrictionSign::paper;
+  const sim::FeedforwardTrace tr = sim::exact_tracking_pressures(p, r.x0_m, ref.samples(), friction);
   r.P_needed_min_Pa = tr.min_Pa;
   r.P_needed_max_Pa = tr.max_Pa;
   r.t_at_min_s = static_cast<double>(tr.argmin) * ref.dt_s();
@@ -75,8 +81,8 @@ FeasibilityReport assess(const config::Scenario& s) {
 void print(std::ostream& os, const config::Scenario& s, const FeasibilityReport& r) {
   char b[512];
   os << "feasibility of " << s.name << " (" << s.source_file << "):\n";
-  std::snprintf(b, sizeof b, "  x0 = %.5f m at P0 = %.4g Pa (2); load M = %.4g kg\n", r.x0_m, s.plant.P0_Pa,
-                s.plant.params.mass_kg);
+  const config::ModelSection m = s.controller_model();
+  std::snprintf(b, sizeof b, "  x0 = %.5f m at P0 = %.4g Pa (2); load M = %.4g kg\n", r.x0_m, m.P0_Pa, m.params.mass_kg);
   os << b;
   std::snprintf(b, sizeof b,
                 "  exact tracking needs P in [%.4g, %.4g] Pa (min at t = %.3f s, max at t = %.3f s); valve [%.4g, "

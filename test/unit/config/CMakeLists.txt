@@ -5,6 +5,9 @@ pmilc_add_gtest(test_config SOURCES test_config.cpp LIBS pmilc::config)
 if(TARGET pmilc::study)
   pmilc_add_gtest(test_study SOURCES test_study.cpp LIBS pmilc::study)
   target_compile_definitions(test_study PRIVATE PMILC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
+  # [model] (issue 15): parsing, errors, and bit-identity of a [model] equal to [plant].
+  pmilc_add_gtest(test_model_section SOURCES test_model_section.cpp LIBS pmilc::study)
+  target_compile_definitions(test_model_section PRIVATE PMILC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
 endif()
 if(TARGET pmilc-sim)
   # The CLI: a bad flag → exactly one line on stderr and exit 2; a bad config → exit 2;

@@ -41,6 +41,20 @@ struct PlantSection {
   double initial_x2_mps = 0.0;
 };
 
+// [model]: what the controller believes (issue 15) — the three-element model (1) every law, the gain
+// limits, the estimators' models, the warm start and the feasibility check use; [plant] is only the
+// sim's truth. Read it with Scenario::controller_model(): without a [model] section the model is
+// [plant]'s (params, P0, friction) with τ̂ = controller.sampled.model_valve_lag_s or valve.lag_s, as
+// before issue 15. pmilc-identify writes this section.
+struct ModelSection {
+  core::PhysicalParams params{};  // F(P), K(P) per branch + switch pressure, B(P) per branch, load mass
+  double P0_Pa = 1.8e5;           // nominal pressure of (2), the operating point u = P − P0 [Pa]
+  double valve_lag_s = 0.0;       // τ̂: the valve's first-order lag the inverse and the gain limits compensate [s]
+  double friction_m_mps2 = 0.0;   // the model's friction d(x) (feasibility's exact input), physical sign
+  double friction_n_per_s = 0.0;
+  double friction_sign = -1.0;
+};
+
 struct ValveSection {
   double min_Pa = 0.0;            // VPPM-6L range 0–6 bar
   double max_Pa = 6e5;
@@ -121,7 +135,7 @@ struct SampledRcilcGains {        // [controller.sampled]: the product's "rcilc"
   double q_sigma_s = 0.05;        // Gaussian Q-filter σ [s]
   int lead_ticks = 0;
   bool warm_start = true;         // start from the model inverse
-  double model_valve_lag_s = -1.0;  // τ̂ the law compensates [s]; < 0 = valve.lag_s
+  double model_valve_lag_s = -1.0;  // τ̂ [s] of a config without [model] (its old place); < 0 = valve.lag_s
   double learning_gain_window_s = 0.0;  // c̃_k = max c over ±window [s]; 0 = local c_k, < 0 = whole trial
   double switch_guard_s = 0.05;     // no learning within ±guard of a spring-branch switch [s]
   double switch_side_margin_Pa = -1.0;  // ≥ 0: learn by the switches, P_ff kept on the warm start's side of P_th [Pa]
@@ -162,6 +176,8 @@ struct Scenario {
   std::string name;
   std::string source_file;
   PlantSection plant;
+  ModelSection model;             // valid only when has_model; use controller_model()
+  bool has_model = false;         // the file has a [model] section
   ValveSection valve;
   SensorSection sensor;
   ReferenceSection reference;
@@ -172,6 +188,9 @@ struct Scenario {
   // One line each, for the user (stderr): old keys read from their former place (e.g.
   // "config notice: f.toml: controller.rcilc.kb1 has moved to controller.barrier.kb1 (read from the old place)").
   std::vector<std::string> notices;
+  // "config notice: f.toml: no [model] section: …" when the file has none (printed by the mains beside
+  // notices; kept apart so that notices stays the list of moved keys).
+  std::string model_notice;
 
   [[nodiscard]] std::size_t ticks_per_trial() const { return core::ticks_per_trial(reference.T_s, controller.dt_s); }
   // The controller tick in whole ns: one rounding for the daemon, the study runner, pmilc-latency and
@@ -180,6 +199,10 @@ struct Scenario {
   // The reference sampled at the controller tick.
   [[nodiscard]] core::ReferenceTrajectory sampled_reference() const;
   [[nodiscard]] core::ReferenceTrajectory sampled_reference(double dt_s) const;
+  // THE model the controller believes (issue 15): [model] if given, else [plant]'s values with τ̂ =
+  // controller.sampled.model_valve_lag_s (≥ 0) or valve.lag_s. Computed on each call, so a caller that
+  // edits plant/valve/sampled fields of a scenario without [model] (pmilc-sweep, replay's what-if) moves it.
+  [[nodiscard]] ModelSection controller_model() const;
 };
 
 // Reads the study's sections from a document (does not call finish(): the caller
