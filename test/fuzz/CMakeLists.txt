@@ -55,12 +55,13 @@ foreach(t IN LISTS fuzz_targets)
   target_link_libraries(${exe} PRIVATE ${fuzz_libs_${t}} pmilc_warnings)
 endforeach()
 
-# lcm_decode checks the daemon's own command decoder (src/daemon/command_auth.cpp,
+# lcm_decode checks the daemon's own command decoder (src/daemon/command_auth.cpp + hmac_sha256.cpp,
 # compiled in directly so that the fuzz build need not build the whole daemon).
 foreach(exe fuzz_lcm_decode fuzz_replay_lcm_decode)
   if(TARGET ${exe})
     add_dependencies(${exe} pmilc_lcmtypes_gen pmilc_io_lcmtypes_gen)
-    target_sources(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon/command_auth.cpp)
+    target_sources(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon/command_auth.cpp
+                                  ${PROJECT_SOURCE_DIR}/src/daemon/hmac_sha256.cpp)
     # The daemon's full include path (its headers pull in config, hw, runtime, …), without
     # building the daemon library itself.
     target_include_directories(${exe} PRIVATE $<TARGET_PROPERTY:pmilc_daemon,INCLUDE_DIRECTORIES>)

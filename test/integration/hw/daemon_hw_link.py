@@ -109,7 +109,7 @@ def case_relink():
     from pmilc_lcm import pmilc_command_t as C, pmilc_event_t
     tok = os.path.join(WORK, "..", os.path.basename(WORK) + ".secret")
     cfg, sock = prepare(CONFIG, WORK, "unix", edits=[
-        (r"^# token_file = .*$", f'token_file = "{tok}"\nreset_min_interval_s = 0.5'),
+        (r"^# token_file = .*$", f'token_file = "{tok}"'),  # reset_min_interval_s 2 s: the first reset is free
         (r"^enabled = false .*$", "enabled = true")])
     if os.path.exists(tok):
         os.unlink(tok)
