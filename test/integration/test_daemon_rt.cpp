@@ -166,6 +166,18 @@ TEST(DaemonCommands, VerifierRejectsForgedReplayedStaleAndUnknown) {
     auto later = make(now + 40, 1);
     EXPECT_EQ(v.verify(later.data(), later.size(), now, c), CommandVerdict::accepted);
   }
+  // The Python sender signs the same bytes (python/pmilc_tools/command_sender.py, computed there:
+  // signed_command(key, "PMILC_COMMAND", 2, 1 800 000 000 000 000 µs)): the two implementations agree.
+  {
+    auto m = make(now, 2);
+    std::string mac;
+    char b[3];
+    for (std::size_t i = 17; i < m.size(); ++i) {
+      std::snprintf(b, sizeof b, "%02x", m[i]);
+      mac += b;
+    }
+    EXPECT_EQ(mac, "92ecf95d5e820110d5949743f01f3cfb536776431682f3be86d147304f4954c9");
+  }
   // A restart reads the kept nonce: the bytes accepted before stay refused.
   pmilc::daemon::CommandVerifier again(key, "PMILC_COMMAND", 5'000'000, nonce);
   EXPECT_EQ(again.last_nonce(), now + 40);
