@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <exception>
+#include <future>
 #include <fstream>
 #include <sstream>
 #include <memory>
@@ -75,6 +77,7 @@ Built build(const RunOptions& o) {
 
   b.law = laws::make_controller(c.scenario);
   if (c.backend == BackendKind::hw) {
+    c.hw.transport.cancel = o.stop;  // the connect wait ends on a stop (issue 19 item 9)
     b.backend = std::make_unique<hw::HwBackend>(c.hw);  // opens the link in configure()
   } else {
     auto simb = std::make_unique<sim::SimBackend>(study::make_sim_settings(c.scenario));
@@ -142,7 +145,8 @@ int report_realtime(const RunOptions& o, const runtime::RealtimeReport& rt) {
 }
 
 // The final summary line (stdout) and, never silent, failed saves and skipped snapshots (stderr).
-// Returns the exit status: 4 if a state save failed (the run learned, but the disk did not keep all of it).
+// Returns the exit status: 4 if a state save failed (the run learned, but the disk did not keep all of it),
+// else 5 if a trial ran tripped (issue 19 item 15), else 0.
 int print_stop_summary(const RunOptions& o, const ControlLoop& loop, const telemetry::Publisher& pub,
                         const PersistenceWorker& persist, std::int64_t learned_at_start) {
   const runtime::LatencyHistogram& h = loop.run_lateness();
@@ -160,6 +164,12 @@ int print_stop_summary(const RunOptions& o, const ControlLoop& loop, const telem
     std::fprintf(o.err, "pmilcd: %llu state saves failed (exit 4)\n", static_cast<unsigned long long>(persist.save_failures()));
     status = 4;
   }
+  if (loop.tripped_trials() > 0) {  // exit 5 (issue 19 item 15): the run did not do its job in every trial
+    std::fprintf(o.err, "pmilcd: %lld of %lld trials ran tripped (safe pressure, not learned)%s\n",
+                 static_cast<long long>(loop.tripped_trials()), static_cast<long long>(loop.trials_done()),
+                 status == 0 ? " (exit 5)" : "");
+    if (status == 0) status = 5;
+  }
   if (loop.skipped_snapshots() > 0)  // never silent: these trials were learned but not written
     std::fprintf(o.err,
                  "pmilcd: %llu trial snapshots not saved (the persistence worker still held the one before); "
@@ -168,12 +178,32 @@ int print_stop_summary(const RunOptions& o, const ControlLoop& loop, const telem
   return status;
 }
 
+// build() in a thread while the main thread watches the stop flag (issue 19 item 9): the set-up of a long
+// trial (rcilc's schedule at N = 600 000: ≈ 7 s) is not interruptible inside the law's constructor, so a
+// stop abandons it — nothing has touched the disk or the valve yet — and the process ends at once.
+Built build_watching_stop(const RunOptions& o) {
+  if (!o.stop) return build(o);
+  auto task = std::make_shared<std::packaged_task<Built()>>([&o] { return build(o); });
+  std::future<Built> done = task->get_future();
+  std::thread([task] { (*task)(); }).detach();
+  while (done.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) {
+    if (o.stop->load(std::memory_order_relaxed)) {
+      std::fprintf(o.err, "pmilcd: stopped during set-up (nothing was driven, nothing written)\n");
+      std::fflush(nullptr);
+      std::_Exit(0);  // the detached set-up still holds `o`: no return through its destructors
+    }
+  }
+  return done.get();
+}
+
+bool stop_requested(const RunOptions& o) { return o.stop && o.stop->load(std::memory_order_relaxed); }
+
 }  // namespace
 
 int run(const RunOptions& o) {
   Built b;
   try {
-    b = build(o);
+    b = build_watching_stop(o);
   } catch (const config::ConfigError& e) {
     std::fprintf(o.err, "%s\n", e.what());
     return 2;
@@ -205,6 +235,7 @@ int run(const RunOptions& o) {
     return 2;
   }
   for (const std::string& n : s.notices) std::fprintf(o.err, "%s\n", n.c_str());
+  if (!o.quiet && !s.model_notice.empty()) std::fprintf(o.err, "%s\n", s.model_notice.c_str());  // --quiet: errors only
   for (const std::string& n : mem.notes) std::fprintf(o.err, "%s\n", n.c_str());
 
   // --realtime: this thread, and so every thread it starts from here on (they inherit its policy:
@@ -228,8 +259,17 @@ int run(const RunOptions& o) {
   }
 
   std::string err;
-  // hw: configure() opens the link and waits (startup_timeout_s) for the node's first sample.
-  if (!b.backend->configure(&err) || !b.backend->activate(&err)) {
+  // hw: configure() opens the link and waits (startup_timeout_s) for the node's first sample; a stop
+  // (SIGTERM) ends that wait at once, before anything but nothing was sent (issue 19 item 9).
+  const bool configured = !stop_requested(o) && b.backend->configure(&err);
+  if (stop_requested(o)) {
+    std::fprintf(o.err, "pmilcd: stopped during set-up%s (the valve was never enabled, nothing written)\n",
+                 c.backend == BackendKind::hw ? " / the hw connect wait" : "");
+    b.backend->close();
+    state_lock.release_and_remove_if_created_empty();
+    return 0;
+  }
+  if (!configured || !b.backend->activate(&err)) {
     std::fprintf(o.err, "pmilcd: %s backend: %s\n", std::string(b.backend->name()).c_str(), err.c_str());
     b.backend->close();
     return 2;
@@ -239,14 +279,14 @@ int run(const RunOptions& o) {
   // (its learned memory kept), and the worker that fits each trial off the RT thread (src/theta).
   std::unique_ptr<theta::ThetaAdapter> theta_fit;
   if (s.controller.theta.enabled) {
-    const theta::Theta configured = theta::initial_theta(s);
-    theta::Theta start = configured;
+    const theta::Theta configured_theta = theta::initial_theta(s);
+    theta::Theta start = configured_theta;
     if (mem.theta)
       start = theta::Theta{mem.theta->spring_scale, mem.theta->damping_scale, mem.theta->lag_s, mem.theta->fitted_trial,
                            mem.theta->applied_trial};
     try {
-      if (start.spring_scale != configured.spring_scale || start.damping_scale != configured.damping_scale ||
-          start.lag_s != configured.lag_s) {
+      if (start.spring_scale != configured_theta.spring_scale || start.damping_scale != configured_theta.damping_scale ||
+          start.lag_s != configured_theta.lag_s) {
         const std::unique_ptr<core::Controller> built = theta::make_theta_law(s, start);
         dynamic_cast<core::SampledRcilc&>(*b.law).exchange_model(dynamic_cast<core::SampledRcilc&>(*built));
       }
@@ -286,9 +326,18 @@ int run(const RunOptions& o) {
   to.out = o.out;
   to.commands_enabled = c.commands.enabled;
   to.token = b.token;
+  to.max_age_us = c.commands.max_age_us;
+  to.nonce_file = b.state_dir / "command.nonce";  // under the state dir's lock: one daemon's
   to.channel_prefix = c.telemetry.channel_prefix;
   TelemetryWorker tele(*loop, b.pub.get(), persist, to);
 
+  if (stop_requested(o)) {  // a stop during set-up: no tick runs, so no live setpoint is ever sent
+    std::fprintf(o.err, "pmilcd: stopped during set-up (the valve was never enabled, nothing written)\n");
+    b.backend->enter_safe_state();
+    b.backend->close();
+    state_lock.release_and_remove_if_created_empty();
+    return 0;
+  }
   publish_config_record(*b.pub, o.config_path, s);
   b.pub->start();
   persist.start();  // publishes the buffers the first trial reads

@@ -11,8 +11,7 @@ namespace pmilc::theta {
 
 Theta initial_theta(const config::Scenario& s) {
   Theta t;
-  const double lag = s.controller.sampled.model_valve_lag_s;
-  t.lag_s = lag >= 0.0 ? lag : s.valve.lag_s;
+  t.lag_s = s.controller_model().valve_lag_s;
   return t;
 }
 
@@ -32,7 +31,9 @@ std::string outside_box(const Theta& t, const config::ThetaSection& b) {
 
 config::Scenario believed_scenario(const config::Scenario& s, const Theta& t) {
   config::Scenario b = s;
-  core::PhysicalParams& p = b.plant.params;  // the model the laws build from (issue 15's [model] re-points this line)
+  b.model = s.controller_model();  // what the controller believes (issue 15): [model], or [plant]'s values
+  b.has_model = true;
+  core::PhysicalParams& p = b.model.params;
   for (core::AffineInPressure* a : {&p.spring_low, &p.spring_high}) {
     a->slope *= t.spring_scale;
     a->offset *= t.spring_scale;
@@ -41,7 +42,7 @@ config::Scenario believed_scenario(const config::Scenario& s, const Theta& t) {
     a->slope *= t.damping_scale;
     a->offset *= t.damping_scale;
   }
-  b.controller.sampled.model_valve_lag_s = t.lag_s;
+  b.model.valve_lag_s = t.lag_s;
   return b;
 }
 
@@ -73,6 +74,7 @@ double step_toward(double cur, double fit, double max_step, double lo, double hi
 
 ThetaUpdate update_theta(const config::Scenario& s, const Theta& current, const TrialData& d, std::int64_t fitted_trial) {
   const config::ThetaSection& box = s.controller.theta;
+  const config::ModelSection model = s.controller_model();  // θ̂ scales what the controller believes
   ThetaUpdate u;
   u.theta = current;
   core::ModelFitData fd;
@@ -80,12 +82,12 @@ ThetaUpdate update_theta(const config::Scenario& s, const Theta& current, const 
   fd.command_Pa = d.command_Pa;
   fd.valid = d.valid;
   fd.dt_s = s.controller.dt_s;
-  fd.mass_kg = s.plant.params.mass_kg;
-  fd.gravity_mps2 = s.plant.params.gravity_mps2;
+  fd.mass_kg = model.params.mass_kg;
+  fd.gravity_mps2 = model.params.gravity_mps2;
   fd.measurement_delay_ticks = s.sensor.delay_ticks;
   fd.initial_pressure_Pa = d.initial_pressure_Pa;
   fd.valve = {s.valve.min_Pa, s.valve.max_Pa, s.valve.dead_time_ticks, s.valve.rate_limit_Pa_per_s};
-  if (s.plant.friction_sign < 0) fd.friction = {s.plant.friction_m_mps2, s.plant.friction_n_per_s};
+  if (model.friction_sign < 0) fd.friction = {model.friction_m_mps2, model.friction_n_per_s};
   core::ModelFitOptions o;
   o.holdout_every = 0;  // one trial: all of it for the fit
   o.min_branch_windows = box.min_windows;
@@ -93,7 +95,7 @@ ThetaUpdate update_theta(const config::Scenario& s, const Theta& current, const 
   o.lag_min_s = 0.0;
   o.lag_max_s = 0.05;
   const double prior[3] = {1.0, current.spring_scale, current.damping_scale};  // F held at the model's
-  u.fit = core::fit_scales(fd, s.plant.params, s.plant.P0_Pa, o, prior, core::kScaleK | core::kScaleB);
+  u.fit = core::fit_scales(fd, model.params, model.P0_Pa, o, prior, core::kScaleK | core::kScaleB);
   if (u.fit.spring.identified) {
     u.theta.spring_scale = step_toward(current.spring_scale, u.fit.spring.value, box.max_step_scale,
                                        box.spring_scale_min, box.spring_scale_max);

@@ -32,6 +32,7 @@ if os.environ.get("PMILC_FAULTS_NS") != "1":
 for cmd in ("ip link set lo up", "ip link set lo multicast on", "ip route add 224.0.0.0/4 dev lo"):
     subprocess.run(cmd.split(), check=True)
 sys.path.insert(0, PYDIR)
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "python"))  # pmilc_tools
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from driver_util import TelemetryBus, check, fail  # noqa: E402
@@ -225,7 +226,10 @@ def fault_case(name):
     n = spec.get("n", N)  # ticks per trial of the base config
     state = os.path.join(d, "state")
     r, bus = run_daemon(cfg, state, 4)
-    check(r.returncode == 0, f"daemon ran all 4 trials and exited 0 (got {r.returncode}: {r.stderr.strip()[-300:]})")
+    # Exit 5 when a trial ran tripped (issue 19 item 15: it used to be 0, as if every trial had done its job).
+    want = 0 if spec["reason"] in (None, "bridged") else 5
+    check(r.returncode == want and (want == 0 or "trials ran tripped" in r.stderr),
+          f"daemon ran all 4 trials and exited {want} (got {r.returncode}: {r.stderr.strip()[-300:]})")
     if spec["reason"] is None:
         return gap_case(name, spec, r, bus, state)
     if spec["reason"] == "bridged":
@@ -276,7 +280,8 @@ def case_overrun_burst():
                                 ("overrun_run_limit = 1000", "overrun_run_limit = 5")])
     state = os.path.join(d, "state")
     r, bus = run_daemon(cfg, state, 1, rt=False)
-    check(r.returncode == 0, f"exit 0 after the trial ({r.returncode}: {r.stderr.strip()[-300:]})")
+    # Exit 5: the trial ran tripped (issue 19 item 15; it was 0).
+    check(r.returncode == 5, f"exit 5 after the tripped trial ({r.returncode}: {r.stderr.strip()[-300:]})")
     trips = [e for e in bus.events() if e.severity == pmilc_event_t.SEVERITY_TRIP]
     check(len(trips) == 1 and trips[0].reason == pmilc_event_t.REASON_OVERRUN_RUN,
           f"one overrun-run trip event ({[(e.reason, e.k) for e in trips]})")
@@ -322,7 +327,9 @@ def case_overrun_cpu_load():
             b.kill()
             b.wait()
     bus.close()
-    check(p.returncode == 0, f"under load: ran 4 trials, exit 0 ({p.returncode}: {err.strip()[-300:]})")
+    # 0, or 5 if a trial ran tripped (issue 19 item 15): whether the load trips is not guaranteed.
+    check(p.returncode in (0, 5) and (p.returncode == 0) == ("trials ran tripped" not in err),
+          f"under load: ran 4 trials, exit 0 (5 if one tripped) ({p.returncode}: {err.strip()[-300:]})")
     tr = sorted(bus.trials(), key=lambda t: t.trial)
     check([t.trial for t in tr] == [1, 2, 3, 4], f"4 trial summaries ({[t.trial for t in tr]})")
     m = re.search(r"overruns (\d+)", out)
@@ -361,19 +368,19 @@ def case_trip_reset_not_learned():
     state = os.path.join(d, "state")
     bus = Bus()
     p = start_daemon(cfg, state, ["--trials", "5", "--quiet"])
-    tx = lcm.LCM(URL)
+    from pmilc_tools.command_sender import Sender
+    tx = Sender(token.encode(), URL)  # signed (issue 19 item 1: docs/lcm.md "Commands")
     deadline, sent = time.monotonic() + 20, False
     while time.monotonic() < deadline and not sent:
         if any(pmilc_event_t.decode(x).severity == pmilc_event_t.SEVERITY_TRIP for x in list(bus.raw["PMILC_EVENT"])):
-            c = pmilc_command_t()
-            c.utime, c.command, c.token = 1, pmilc_command_t.COMMAND_RESET_TRIP, token
-            tx.publish("PMILC_COMMAND", c.encode())
+            tx.send(pmilc_command_t.COMMAND_RESET_TRIP)
             sent = True
         time.sleep(0.005)
     out, err = p.communicate(timeout=30)
     bus.close()
     check(sent, "saw the trip event and sent a reset")
-    check(p.returncode == 0, f"exit 0 after 5 trials ({p.returncode}: {err.strip()[-200:]})")
+    # Exit 5: trial 3 ran tripped (issue 19 item 15), although it was reset inside the trial.
+    check(p.returncode == 5 and "1 of 5 trials ran tripped" in err, f"exit 5 after 5 trials ({p.returncode}: {err.strip()[-200:]})")
     trips = [e for e in bus.events() if e.severity == pmilc_event_t.SEVERITY_TRIP]
     check(len(trips) == 1 and trips[0].trial == 3 and trips[0].reason == 4, f"one NaN trip in trial 3 "
           f"({[(e.reason, e.trial, e.k) for e in trips]})")
@@ -594,10 +601,10 @@ def case_clock_jump():
 
 # ------------------------------------------------------------------ LCM garbage
 def case_lcm_garbage():
-    # Commands enabled (token file 0600); PMILC_COMMAND (the only channel the sim daemon
+    # Commands enabled (secret file 0600); PMILC_COMMAND (the only channel the sim daemon
     # subscribes to) gets random bytes, wrong type hashes, every truncation of a valid
-    # message, hostile token lengths, a wrong token and an unknown code; then one valid
-    # "save now". Sent 3 ms apart: loopback in the namespace loses nothing at that rate.
+    # message, the old token-length attacks (now MAC failures), a wrong secret and unknown codes; then
+    # one valid "save now". Sent 3 ms apart: loopback in the namespace loses nothing at that rate.
     cfg, d, token = commands_config("garbage")
     state = os.path.join(d, "state")
     bus = Bus()
@@ -605,13 +612,9 @@ def case_lcm_garbage():
     time.sleep(0.4)
     tx = lcm.LCM(URL)
     rng = random.Random(11)
-
-    def cmd(code, tok):
-        c = pmilc_command_t()
-        c.utime, c.command, c.token = 1, code, tok
-        return c.encode()
-
-    good = cmd(pmilc_command_t.COMMAND_SAVE_NOW, token)
+    from pmilc_tools.command_sender import Sender
+    signer, wrong = Sender(token.encode(), URL), Sender(token[:-1].encode() + b"x", URL)
+    good = signer.message(pmilc_command_t.COMMAND_SAVE_NOW)
     bad = []
     for n in (0, 1, 7, 8, 9, 16, 64, 300, 1000):
         bad += [bytes(rng.getrandbits(8) for _ in range(n)) for _ in range(4)]
@@ -624,8 +627,7 @@ def case_lcm_garbage():
         h = bytearray(good)
         h[17:21] = length.to_bytes(4, "big", signed=True)  # hash 8 + utime 8 + command 1
         bad.append(bytes(h))
-    bad += [cmd(pmilc_command_t.COMMAND_SAVE_NOW, token[:-1] + "x"), cmd(pmilc_command_t.COMMAND_SAVE_NOW, ""),
-            cmd(42, token), cmd(-1, token)]
+    bad += [wrong.message(pmilc_command_t.COMMAND_SAVE_NOW), signer.message(42), signer.message(-1), signer.message(0)]
     for b in bad:
         tx.publish("PMILC_COMMAND", b)
         time.sleep(0.003)

@@ -29,14 +29,14 @@ struct Theta {
   friend bool operator==(const Theta&, const Theta&) = default;
 };
 
-// θ̂ at start-up: factors 1, τ̂ = the configured model lag ([controller.sampled] model_valve_lag_s, or valve.lag_s).
+// θ̂ at start-up: factors 1, τ̂ = the model's lag (Scenario::controller_model().valve_lag_s).
 [[nodiscard]] Theta initial_theta(const config::Scenario& s);
 // "" if θ̂ lies in the configured box, else one phrase saying which value is outside (state-file load).
 [[nodiscard]] std::string outside_box(const Theta& t, const config::ThetaSection& box);
 
-// THE one place θ̂ enters the model: the scenario the laws factory builds the law from, its model
-// scaled by θ̂ (K, B slope and offset alike, as [plant.model_error] scales the sim's plant) and its
-// model lag τ̂. Only the law's model changes; the sim plant is built from the unscaled scenario.
+// THE one place θ̂ enters the model: the scenario the laws factory builds the law from, with a [model]
+// (issue 15: Scenario::controller_model()) scaled by θ̂ (K, B slope and offset alike, as
+// [plant.model_error] scales the sim's plant) and its lag τ̂. The sim plant ([plant]) is untouched.
 [[nodiscard]] config::Scenario believed_scenario(const config::Scenario& s, const Theta& t);
 // The law of believed_scenario (laws::make_controller), with the configured model's switch guard (no
 // learning where the law of the configured model does not learn: the learned feed-forward crosses P_th
