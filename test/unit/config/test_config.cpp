@@ -246,6 +246,14 @@ TEST(ConfigBad, EachErrorIsOneLineNamingTheKey) {
        "controller.sampled.gain_margin"},
       {"sampled: learning gain 2 (divergent)", kGood + "\n[controller.sampled]\nlearning_gain = 2.0\n",
        "controller.sampled.learning_gain"},
+      // The trial-domain θ̂ ([controller.theta], issue 14).
+      {"theta: unknown key", kGood + "\n[controller.theta]\nenable = true\n", "controller.theta.enable"},
+      {"theta: box upside down", kGood + "\n[controller.theta]\nspring_scale_min = 1.2\nspring_scale_max = 1.1\n",
+       "controller.theta.spring_scale_max"},
+      {"theta: applied the next trial (no time for the fit)", kGood + "\n[controller.theta]\napply_delay_trials = 1\n",
+       "controller.theta.apply_delay_trials"},
+      {"theta: on for another law", patched("kind = \"rcilc\"", "kind = \"pd-ilc\"") + "\n[controller.theta]\nenabled = true\n",
+       "controller.theta.enabled"},
   };
   EXPECT_GE(cases.size(), 40u) << "issue 7 asks for a table of at least 40 bad configs";
   int n = 0;
