@@ -86,6 +86,7 @@ void apply_set(pmilc::config::SampledRcilcGains& g, const std::string& kv) {
       {"model_valve_lag_s", [&](double v) { g.model_valve_lag_s = v; }},
       {"learning_gain_window_s", [&](double v) { g.learning_gain_window_s = v; }},
       {"switch_guard_s", [&](double v) { g.switch_guard_s = v; }},
+      {"switch_guard_after_s", [&](double v) { g.switch_guard_after_s = v; }},
       {"switch_side_margin_Pa", [&](double v) { g.switch_side_margin_Pa = v; }},
       {"q_grid_ticks", [&](double v) { g.q_grid_ticks = static_cast<int>(v); }},
   };

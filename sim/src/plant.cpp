@@ -77,6 +77,7 @@ Plant::Plant(const PlantSettings& s, double tick_s)
   require(finite(P0_Pa_) && P0_Pa_ > 0.0, "nominal_pressure_Pa must be > 0 Pa, got " + std::to_string(P0_Pa_));
   require(params_.spring(P0_Pa_) > 0.0, "K(P0) must be > 0 N/m for an equilibrium (2) to exist");
   x0_m_ = params_.equilibrium_contraction(P0_Pa_);  // (2)
+  built_params_ = params_;
   require(finite(x0_m_), "x0 from (2) is not finite");
   require(finite(friction_.coulomb_mps2) && friction_.coulomb_mps2 >= 0.0 && finite(friction_.viscous_per_s) &&
               friction_.viscous_per_s >= 0.0,
@@ -189,6 +190,15 @@ Plant::TickCoefficients Plant::tick_coefficients(double P, DampingBranch br) con
   return c;
 }
 
+
+void Plant::scale_parameters(double force, double spring, double damping) noexcept {
+  auto scaled = [](core::AffineInPressure a, double f) { return core::AffineInPressure{a.slope * f, a.offset * f}; };
+  params_.force = scaled(built_params_.force, force);
+  params_.spring_low = scaled(built_params_.spring_low, spring);
+  params_.spring_high = scaled(built_params_.spring_high, spring);
+  params_.damping_inflation = scaled(built_params_.damping_inflation, damping);
+  params_.damping_deflation = scaled(built_params_.damping_deflation, damping);
+}
 
 void Plant::step(double P) noexcept {
   // Piecewise B of (1): inflation while the pressure rises, deflation while it falls;

@@ -1,5 +1,6 @@
 #include "pmilc/sim/sim_backend.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -27,6 +28,11 @@ bool SimBackend::configure(std::string* error) {
     if (!(s.safe_pressure_Pa >= s.valve.min_pressure_Pa && s.safe_pressure_Pa <= s.valve.max_pressure_Pa))
       throw std::invalid_argument("sim: safe_pressure_Pa = " + std::to_string(s.safe_pressure_Pa) +
                                   " Pa lies outside the valve range");
+    if (s.drift.active()) {
+      if (s.plant.model != PlantModel::physical) throw std::invalid_argument("sim: plant drift needs the physical plant (1)/(44)");
+      for (double r : {s.drift.force_per_trial, s.drift.spring_per_trial, s.drift.damping_per_trial})
+        if (!(std::abs(r) <= 0.01)) throw std::invalid_argument("sim: plant drift must be within ±0.01 per trial");
+    }
     plant_.emplace(s.plant, s.tick_s);
     valve_.emplace(s.valve, s.tick_s, plant_->state().pressure_Pa);
     sensor_.emplace(s.sensor, plant_->x0_m(), max_added_delay_ticks(s.faults), plant_->state().x_s_m,
@@ -97,6 +103,14 @@ bool SimBackend::write(std::int64_t now_ns, const hal::ValveCommand& cmd) noexce
   const double applied = valve_->step(commanded_Pa_, f.valve_stuck);
   const bool rejected = valve_->last_command_rejected();
   valve_rejected_ = valve_rejected_ || rejected;
+  if (settings_.drift.active() && plant_->state().ticks % settings_.drift.ticks_per_trial == 0) {
+    const PlantDrift& d = settings_.drift;
+    std::uint64_t n = plant_->state().ticks / d.ticks_per_trial;
+    if (d.until_trial > 0) n = std::min(n, d.until_trial);
+    const double t = static_cast<double>(n);
+    auto factor = [t](double r) { return std::clamp(1.0 + r * t, 0.5, 1.5); };  // the range [plant.model_error] allows
+    plant_->scale_parameters(factor(d.force_per_trial), factor(d.spring_per_trial), factor(d.damping_per_trial));
+  }
   plant_->step(applied);
   const Measurement m = sensor_->sample(plant_->state().x_s_m, applied, f.added_delay_ticks);
 

@@ -35,6 +35,11 @@ PlantSection read_plant(const TableReader& t) {
   p.force_scale = me.number("force_scale", 1.0, Range::closed(0.5, 1.5), "");
   p.spring_scale = me.number("spring_scale", 1.0, Range::closed(0.5, 1.5), "");
   p.damping_scale = me.number("damping_scale", 1.0, Range::closed(0.5, 1.5), "");
+  const TableReader dr = t.table("drift");
+  p.drift_force_per_trial = dr.number("force_per_trial", 0.0, Range::closed(-0.01, 0.01), "");
+  p.drift_spring_per_trial = dr.number("spring_per_trial", 0.0, Range::closed(-0.01, 0.01), "");
+  p.drift_damping_per_trial = dr.number("damping_per_trial", 0.0, Range::closed(-0.01, 0.01), "");
+  p.drift_until_trial = static_cast<int>(dr.integer("until_trial", 0, 0, 1000000));
   p.initial_x1_m = t.number("initial_x1_m", 0.0, Range::closed(-0.5, 0.5), "m");
   p.initial_x2_mps = t.number("initial_x2_mps", 0.0, Range::closed(-10.0, 10.0), "m/s");
   return p;
@@ -184,6 +189,7 @@ ControllerSection read_controller(const TableReader& t, const std::string& sourc
   g.learning_gain_window_s =
       sm.number("learning_gain_window_s", g.learning_gain_window_s, Range::closed(-1.0, 1e4), "s");
   g.switch_guard_s = sm.number("switch_guard_s", g.switch_guard_s, Range::closed(0.0, 1e4), "s");
+  g.switch_guard_after_s = sm.number("switch_guard_after_s", g.switch_guard_after_s, Range::closed(-1.0, 1e4), "s");
   g.switch_side_margin_Pa = sm.number("switch_side_margin_Pa", g.switch_side_margin_Pa, Range::closed(-1.0, 1e5), "Pa");
   g.q_grid_ticks = static_cast<int>(sm.integer("q_grid_ticks", g.q_grid_ticks, 0, 1000));
   const TableReader pd = t.table("pd_ilc");

@@ -36,6 +36,10 @@ std::array<std::uint64_t, kSections.size()> section_hashes(const config::Scenari
                    p.friction_n_per_s, p.friction_sign, p.force_scale, p.spring_scale, p.damping_scale, p.initial_x1_m,
                    p.initial_x2_mps})
     plant.d(v);
+  if (p.drift_force_per_trial != 0.0 || p.drift_spring_per_trial != 0.0 || p.drift_damping_per_trial != 0.0) {
+    for (double v : {p.drift_force_per_trial, p.drift_spring_per_trial, p.drift_damping_per_trial}) plant.d(v);  // [plant.drift], when set
+    plant.i(p.drift_until_trial);
+  }
   plant.i(p.substeps);
   Hasher& valve = h[2];
   for (double v : {s.valve.min_Pa, s.valve.max_Pa, s.valve.lag_s, s.valve.rate_limit_Pa_per_s}) valve.d(v);
@@ -61,6 +65,9 @@ std::array<std::uint64_t, kSections.size()> section_hashes(const config::Scenari
       ctl.i(q.lead_ticks);
       ctl.i(q.warm_start ? 1 : 0);
       ctl.i(q.q_grid_ticks);
+      // Options added later enter only when set, so the shipped settings keep their hashes (state files resume).
+      if (q.switch_side_margin_Pa >= 0.0) ctl.d(q.switch_side_margin_Pa);
+      if (q.switch_guard_after_s >= 0.0) ctl.d(q.switch_guard_after_s);
       break;
     }
     case core::ControllerKind::rcilc_paper:

@@ -30,6 +30,7 @@ std::unique_ptr<core::Controller> make_sampled_rcilc(const config::Scenario& s) 
   o.warm_start = g.warm_start;
   o.learning_gain_window_s = g.learning_gain_window_s;
   o.switch_guard_s = g.switch_guard_s;
+  o.switch_guard_after_s = g.switch_guard_after_s;
   o.switch_side_margin_Pa = g.switch_side_margin_Pa;
   o.q_grid_ticks = g.q_grid_ticks;
   o.P0_Pa = s.plant.P0_Pa;

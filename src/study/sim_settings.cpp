@@ -20,6 +20,11 @@ sim::SimSettings make_sim_settings(const config::Scenario& s) {
     a->slope *= s.plant.damping_scale;
     a->offset *= s.plant.damping_scale;
   }
+  o.drift.force_per_trial = s.plant.drift_force_per_trial;  // [plant.drift]: on top of the model error
+  o.drift.spring_per_trial = s.plant.drift_spring_per_trial;
+  o.drift.damping_per_trial = s.plant.drift_damping_per_trial;
+  o.drift.until_trial = static_cast<std::uint64_t>(s.plant.drift_until_trial);
+  o.drift.ticks_per_trial = static_cast<std::uint64_t>(s.ticks_per_trial());
   o.plant.load_weight_N = s.plant.params.load_weight_N();
   o.plant.mass_override_kg = s.plant.params.mass_kg;
   o.plant.nominal_pressure_Pa = s.plant.P0_Pa;

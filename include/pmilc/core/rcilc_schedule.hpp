@@ -51,6 +51,9 @@ struct SampledRcilcSettings {
   // the switch (44) is discontinuous and lowering P raises the contraction (the local gain's sign flips).
   double learning_gain_window_s = 0.0;  // [s]
   double switch_guard_s = 0.05;          // [s]
+  // The guard's width after each switch (the side the pressure has crossed to) [s]; < 0: switch_guard_s.
+  // Before a switch, learning moves the crossing (the wrong-sign mode); after it, it does not.
+  double switch_guard_after_s = -1.0;
   // ≥ 0: learn next to the switches too, keeping the learned feed-forward P0 + u_ilc on the side of
   // P_th the warm start is on at each phase, by this margin [Pa] (branch_side.hpp); the guard above
   // then sits on the warm start's crossings. < 0: off (the guard on the exact input's switches).
@@ -75,7 +78,8 @@ inline const SampledRcilcSettings& checked_settings(const SampledRcilcSettings& 
   if (s.measurement_delay_ticks < 0 || s.gain_limit_stride_ticks < 1) bad("delay >= 0 and stride >= 1 tick");
   if (s.q_grid_ticks < 0) bad("q_grid_ticks must be >= 0 (0 = auto, 1 = every row exact)");
   if (!(s.model_valve_lag_s >= 0.0)) bad("model valve lag must be >= 0 s");
-  if (!(s.switch_guard_s >= 0.0) || std::isnan(s.learning_gain_window_s)) bad("switch_guard must be >= 0 s");
+  if (!(s.switch_guard_s >= 0.0) || std::isnan(s.learning_gain_window_s) || std::isnan(s.switch_guard_after_s))
+    bad("switch_guard must be >= 0 s (switch_guard_after: < 0 = the same)");
   if (std::isnan(s.switch_side_margin_Pa)) bad("switch_side_margin must be a number (< 0: off)");
   if (!(s.valve_max_Pa > s.valve_min_Pa) || !(s.P0_Pa >= s.valve_min_Pa && s.P0_Pa <= s.valve_max_Pa))
     bad("need valve_min < valve_max and P0 inside the valve range");
@@ -166,14 +170,22 @@ inline void schedule_learning(SampledRcilcSchedule& sc, const SampledRcilcSettin
   else
     for (std::size_t k = 0; k < N; ++k)
       if (model.spring_branch(tr.P_Pa[k]) != model.spring_branch(tr.P_Pa[(k + N - 1) % N])) switches.push_back(k);
-  const double G = s.switch_guard_s / dt_s;  // [ticks]
+  const double Gb = s.switch_guard_s / dt_s;  // [ticks] before a switch
+  const double Ga = (s.switch_guard_after_s < 0.0 ? s.switch_guard_s : s.switch_guard_after_s) / dt_s;  // after
   sc.gamma.assign(N, s.learning_gain);
-  if (!(G > 0.0)) return;
+  if (!(Gb > 0.0) && !(Ga > 0.0)) return;
+  // w = 0 within the guard, back to 1 along a raised cosine over the next guard width.
+  auto ramp = [](double d, double G) {
+    if (!(G > 0.0)) return 1.0;
+    const double x = (d - G) / G;  // < 0 inside the guard, 0…1 on the ramp
+    return x <= 0.0 ? 0.0 : x >= 1.0 ? 1.0 : 0.5 - 0.5 * std::cos(std::numbers::pi * x);
+  };
   for (std::size_t k = 0; k < N; ++k) {
-    std::size_t d = N;
-    for (const std::size_t sw : switches) d = std::min({d, (k + N - sw) % N, (sw + N - k) % N});
-    const double x = (static_cast<double>(d) - G) / G;  // < 0 inside the guard, 0…1 on the ramp
-    const double w = x <= 0.0 ? 0.0 : x >= 1.0 ? 1.0 : 0.5 - 0.5 * std::cos(std::numbers::pi * x);
+    double w = 1.0;
+    for (const std::size_t sw : switches) {
+      const std::size_t before = (sw + N - k) % N, after = (k + N - sw) % N;  // ticks to / since the switch
+      w = std::min(w, before <= after ? ramp(static_cast<double>(before), Gb) : ramp(static_cast<double>(after), Ga));
+    }
     sc.gamma[k] = s.learning_gain * w;
   }
 }

@@ -242,6 +242,8 @@ TEST(ConfigBad, EachErrorIsOneLineNamingTheKey) {
        "controller.sampled.q_grid_ticks"},
       {"sampled: negative switch guard", kGood + "\n[controller.sampled]\nswitch_guard_s = -0.05\n",
        "controller.sampled.switch_guard_s"},
+      {"sampled: switch guard after below -1", kGood + "\n[controller.sampled]\nswitch_guard_after_s = -2\n",
+       "controller.sampled.switch_guard_after_s"},
       {"sampled: gain margin of 1 (no margin)", kGood + "\n[controller.sampled]\ngain_margin = 1.0\n",
        "controller.sampled.gain_margin"},
       {"sampled: learning gain 2 (divergent)", kGood + "\n[controller.sampled]\nlearning_gain = 2.0\n",

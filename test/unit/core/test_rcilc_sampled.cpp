@@ -116,6 +116,18 @@ TEST(SampledRcilc, LearningScheduleWindowMaxAndSwitchGuard) {
     EXPECT_EQ(law.learning_gain(k + 100), s.learning_gain);
     EXPECT_EQ(law.learning_gain((k + N - 100) % N), s.learning_gain);
   }
+  // switch_guard_after_s: the guard's own width on the side the pressure has crossed to (here 10
+  // ticks, ramp over the next 10), the 50 ticks before each switch unchanged.
+  s.switch_guard_after_s = 0.01;
+  const pc::SampledRcilc after = make_law(s);
+  for (const std::size_t k : sw) {
+    EXPECT_EQ(after.learning_gain((k + N - 50) % N), 0.0);
+    EXPECT_NEAR(after.learning_gain((k + N - 75) % N), 0.5 * s.learning_gain, 1e-12);
+    EXPECT_EQ(after.learning_gain(k + 10), 0.0);
+    EXPECT_NEAR(after.learning_gain(k + 15), 0.5 * s.learning_gain, 1e-12);
+    EXPECT_EQ(after.learning_gain(k + 20), s.learning_gain);
+  }
+  s.switch_guard_after_s = -1.0;
   s.learning_gain_window_s = -1.0;
   s.switch_guard_s = 0.0;
   const pc::SampledRcilc flat = make_law(s);
@@ -223,6 +235,9 @@ TEST(SampledRcilc, RefusesBadSettings) {
   EXPECT_THROW((void)make_law(s), std::invalid_argument);
   s = settings();
   s.switch_guard_s = -0.01;
+  EXPECT_THROW((void)make_law(s), std::invalid_argument);
+  s = settings();
+  s.switch_guard_after_s = std::nan("");
   EXPECT_THROW((void)make_law(s), std::invalid_argument);
   s = settings();
   s.q_sigma_s = 0.001;  // passes ω near Nyquist, where the ZOH's half tick turns the phase past 90°

@@ -1,6 +1,7 @@
 // The sim backend behind the HAL: lifecycle, sample protocol, alignment, determinism, faults.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -258,4 +259,35 @@ TEST(SimBackend, PressureSensorReportsTheAppliedPressure) {
   b.read(kTickNs, s);
   EXPECT_TRUE(s.has_pressure);
   EXPECT_EQ(s.pressure_Pa, 2.5e5);
+}
+
+// [plant.drift]: F, K, B of (44) are × (1 + rate·n) from the first tick of trial n + 1 on, capped at
+// until_trial, and unchanged within a trial; x0 (the origin of x) keeps its construction value.
+// Exact: the scaled coefficient is one product of the built one and the factor.
+TEST(SimBackend, PlantDriftScalesTheParametersAtTrialStarts) {
+  sim::SimSettings s;
+  s.drift.ticks_per_trial = 10;
+  s.drift.force_per_trial = 4e-4;
+  s.drift.spring_per_trial = -4e-4;
+  s.drift.damping_per_trial = 1e-3;
+  s.drift.until_trial = 3;
+  sim::SimBackend b = configured_active(s);
+  const core::PhysicalParams p0 = b.plant()->params();
+  const double x0 = b.x0_m();
+  for (std::uint64_t k = 0; k < 60; ++k) {
+    b.write(static_cast<std::int64_t>(k) * kTickNs, cmd(sine_cmd(k)));
+    const double n = static_cast<double>(std::min<std::uint64_t>(k / 10, 3));
+    const core::PhysicalParams& p = b.plant()->params();
+    ASSERT_EQ(p.force.slope, p0.force.slope * (1.0 + 4e-4 * n)) << "tick " << k;
+    ASSERT_EQ(p.spring_high.offset, p0.spring_high.offset * (1.0 - 4e-4 * n)) << "tick " << k;
+    ASSERT_EQ(p.spring_low.slope, p0.spring_low.slope * (1.0 - 4e-4 * n)) << "tick " << k;
+    ASSERT_EQ(p.damping_deflation.offset, p0.damping_deflation.offset * (1.0 + 1e-3 * n)) << "tick " << k;
+    ASSERT_EQ(p.spring_threshold_Pa, p0.spring_threshold_Pa);
+  }
+  EXPECT_EQ(b.x0_m(), x0);
+  s.drift.force_per_trial = 0.02;  // 2 % per trial: beyond what the config accepts
+  sim::SimBackend bad(s);
+  std::string err;
+  EXPECT_FALSE(bad.configure(&err));
+  EXPECT_NE(err.find("drift"), std::string::npos) << err;
 }

@@ -107,6 +107,10 @@ class Plant {
   [[nodiscard]] double x0_m() const noexcept { return x0_m_; }
   [[nodiscard]] double nominal_pressure_Pa() const noexcept { return P0_Pa_; }
   [[nodiscard]] const core::PhysicalParams& params() const noexcept { return params_; }
+  // The plant's F, K, B of (44) (slope and offset) set to these multiples of those it was built
+  // with (a drifting muscle, [plant.drift]); x0, the substep count and the reduced model keep
+  // their construction values (x stays measured from the same origin). Physical model only.
+  void scale_parameters(double force, double spring, double damping) noexcept;
   [[nodiscard]] int substeps_per_tick() const noexcept { return substeps_; }
   [[nodiscard]] double tick_s() const noexcept { return tick_s_; }
   // ẍ_s [m/s²] of the selected model (with friction) at a state, pressure and branch, written
@@ -126,6 +130,7 @@ class Plant {
   [[nodiscard]] TickCoefficients tick_coefficients(double pressure_Pa, core::DampingBranch branch) const noexcept;
 
   core::PhysicalParams params_;
+  core::PhysicalParams built_params_;  // params_ as constructed (scale_parameters' base)
   core::ReducedModel reduced_inflation_{}, reduced_deflation_{};
   PlantModel model_;
   FrictionSettings friction_;

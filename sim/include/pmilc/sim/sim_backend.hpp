@@ -26,6 +26,19 @@
 
 namespace pmilc::sim {
 
+// A slowly drifting plant (a warming muscle): F, K, B of (44) scaled by 1 + rate·n at the start of
+// trial n = tick / ticks_per_trial (n = 0 first), n capped at until_trial (0: never capped).
+struct PlantDrift {
+  double force_per_trial = 0.0;    // fractional change per trial [1]
+  double spring_per_trial = 0.0;
+  double damping_per_trial = 0.0;
+  std::uint64_t ticks_per_trial = 0;  // 0: no drift
+  std::uint64_t until_trial = 0;
+  [[nodiscard]] bool active() const noexcept {
+    return ticks_per_trial > 0 && (force_per_trial != 0.0 || spring_per_trial != 0.0 || damping_per_trial != 0.0);
+  }
+};
+
 struct SimSettings {
   double tick_s = 1e-3;               // plant step per write() [s]
   PlantSettings plant{};
@@ -33,6 +46,7 @@ struct SimSettings {
   SensorSettings sensor{};
   std::vector<FaultEvent> faults{};   // validated at configure(); read-only afterwards
   double safe_pressure_Pa = 1.8e5;    // held while not active (holds the load near x0 at P0)
+  PlantDrift drift{};                 // physical plant only
 };
 
 // Ground truth for metrics (never seen by the controller).

@@ -37,6 +37,12 @@ struct PlantSection {
   double force_scale = 1.0;
   double spring_scale = 1.0;
   double damping_scale = 1.0;
+  // [plant.drift]: the SIMULATED plant's F, K, B drift on top of that, × (1 + rate·n) from trial n + 1
+  // on (n capped at until_trial; 0 = not capped): a warming muscle. 0 = none.
+  double drift_force_per_trial = 0.0;
+  double drift_spring_per_trial = 0.0;
+  double drift_damping_per_trial = 0.0;
+  int drift_until_trial = 0;
   double initial_x1_m = 0.0;      // x(0) = x_s(0) − x0 of the first trial
   double initial_x2_mps = 0.0;
 };
@@ -124,6 +130,7 @@ struct SampledRcilcGains {        // [controller.sampled]: the product's "rcilc"
   double model_valve_lag_s = -1.0;  // τ̂ the law compensates [s]; < 0 = valve.lag_s
   double learning_gain_window_s = 0.0;  // c̃_k = max c over ±window [s]; 0 = local c_k, < 0 = whole trial
   double switch_guard_s = 0.05;     // no learning within ±guard of a spring-branch switch [s]
+  double switch_guard_after_s = -1.0;  // the guard's width after a switch [s]; < 0 = switch_guard_s
   double switch_side_margin_Pa = -1.0;  // ≥ 0: learn by the switches, P_ff kept on the warm start's side of P_th [Pa]
   int q_grid_ticks = 0;             // learning row exact every M ticks, cubic between; 0 = auto (σ/10), 1 = every row
 };
