@@ -4,7 +4,7 @@
 // through apps/pmilc-sweep's run_sweep (the same code as the tool), measured on the TRUE plant
 // state. The shipped law does not yet meet the issue's goals on the whole box (docs/control.md,
 // "Robustness box"); these properties are what it holds today, with the margins stated, so a
-// change that makes the law less robust fails here. 84 plant runs: 8.8 s at load 20, ≈ 2 s CPU.
+// change that makes the law less robust fails here. 126 plant runs + one 60-trial drift run: 2.1 s at load 8.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -25,13 +25,16 @@ struct BoxRun {
   std::vector<sw::SweepRow> rows;
 };
 
-// side = false: the shipped settings; true: the gated switch-side option (switch_guard_s = 20 ms,
-// switch_side_margin_Pa = 2 kPa: docs/control.md, "Learning next to the switches").
-BoxRun run_box(bool side) {
+// shipped: the shipped settings; side: the gated switch-side option (switch_guard_s = 20 ms,
+// switch_side_margin_Pa = 2 kPa: docs/control.md, "Learning next to the switches"); side_after: the
+// side clamp at 0.5 kPa with the guard 20 ms before and 10 ms after each switch (switch_guard_after_s).
+enum class Settings { shipped, side, side_after };
+BoxRun run_box(Settings which_settings) {
   pmilc::config::Scenario s = pmilc::config::load_scenario(std::string(PMILC_CONFIGS_DIR) + "/rig-realistic.toml");
-  if (side) {
+  if (which_settings != Settings::shipped) {
     s.controller.sampled.switch_guard_s = 0.02;
-    s.controller.sampled.switch_side_margin_Pa = 2000.0;
+    s.controller.sampled.switch_side_margin_Pa = which_settings == Settings::side ? 2000.0 : 500.0;
+    if (which_settings == Settings::side_after) s.controller.sampled.switch_guard_after_s = 0.01;
   }
   sw::PointSet which;  // nominal, edges, corners
   std::vector<sw::SweepRun> runs;
@@ -44,11 +47,15 @@ BoxRun run_box(bool side) {
   return BoxRun{sw::run_sweep({s}, runs, o)};
 }
 const BoxRun& shipped_box() {
-  static const BoxRun r = run_box(false);
+  static const BoxRun r = run_box(Settings::shipped);
   return r;
 }
 const BoxRun& side_box() {
-  static const BoxRun r = run_box(true);
+  static const BoxRun r = run_box(Settings::side);
+  return r;
+}
+const BoxRun& side_after_box() {
+  static const BoxRun r = run_box(Settings::side_after);
   return r;
 }
 
@@ -151,6 +158,37 @@ TEST(BoxSweep, ShippedLawOnTheBox) { check_box(shipped_box(), {1.0e-3, 1.8e-3, 0
 // The switch-side option, measured: edges 0 violations, worst 0.407 mm; corners worst 0.913 mm,
 // 25 violation ticks on 3 corners (F+ K− B+); trial 30 ≤ 0.787 × trial 1 (edges), ≤ 0.2 (corners).
 TEST(BoxSweep, SwitchSideOptionOnTheBox) { check_box(side_box(), {0.45e-3, 1.0e-3, 0.85, 40}); }
+
+// Side clamp 0.5 kPa, guard 20 ms before / 10 ms after each switch, measured: edges 0 violations, worst
+// 0.318 mm (B+); corners worst 0.753 mm, 28 violation ticks on 3 corners; trial 30 ≤ 0.753 × trial 1
+// (edges). Stricter than the option above where it is measured better (edges 0.35 against 0.45 mm,
+// corners 0.85 against 1.0 mm), so losing the after-switch learning fails here.
+TEST(BoxSweep, GuardAfterSwitchOptionOnTheBox) { check_box(side_after_box(), {0.35e-3, 0.85e-3, 0.8, 40}); }
+
+// [plant.drift] (issue 14's slow-drift goal, shortened): F, K, B of the nominal plant drifting by
+// +0.04 % per trial (8 % over 200 trials) for 60 trials; the shipped law stays ≤ 0.2 mm from trial 20
+// with 0 violations and 0 breaches (measured 0.068 mm worst, trials 20–60, seed 1: 0.049 mm at trial 20,
+// 0.068 at 60; 0.135 mm over the full 220-trial run in docs/control.md).
+TEST(BoxSweep, ShippedLawFollowsADriftingPlant) {
+  pmilc::config::Scenario s = pmilc::config::load_scenario(std::string(PMILC_CONFIGS_DIR) + "/rig-realistic.toml");
+  s.plant.drift_force_per_trial = s.plant.drift_spring_per_trial = s.plant.drift_damping_per_trial = 4e-4;
+  s.plant.drift_until_trial = 200;
+  sw::PointSet which;
+  which.edges = which.corners = false;
+  std::vector<sw::SweepRun> runs;
+  for (const sw::PlantPoint& p : sw::box_points(sw::Box{}, which, 0.01, s.sensor.noise_std_m)) runs.push_back({s.name, p, 1});
+  ASSERT_EQ(runs.size(), 1u);
+  sw::SweepOptions o;
+  o.trials = 60;
+  o.threads = 1;
+  const std::vector<sw::SweepRow> rows = sw::run_sweep({s}, runs, o);
+  ASSERT_TRUE(rows[0].error.empty()) << rows[0].error;
+  EXPECT_EQ(rows[0].violations, 0);
+  EXPECT_EQ(rows[0].breaches_from_2, 0);
+  EXPECT_LE(rows[0].worst_from_20_m, 0.2e-3);
+  // The drift is real: the error grows with it (no learning law cancels a moving plant entirely).
+  EXPECT_GT(rows[0].z1_at(60), rows[0].z1_at(20));
+}
 
 // The rows do not depend on the thread count (each plant's study is independent and deterministic).
 TEST(BoxSweep, ThreadCountChangesNoBit) {
