@@ -7,10 +7,17 @@
 // caused was never learned. Instead the learned feed-forward P_ff = P0 + u_ilc may change
 // everywhere but stays on the side of P_th the warm start (the model inverse + τ̂·dP/dt) is on at
 // that phase, by a margin: the crossings stay where the model puts them and the wrong-sign mode is
-// never excited, while the pressure level on each side is learned.
+// never excited, while the pressure level on each side is learned. The margin at a phase is at most
+// the warm start's own distance from P_th there, so the clamp never moves the warm start itself: with
+// 10 kg it hovers 2 kPa above P_th for ~40 ms before the high→low switch, and a fixed 2 kPa margin
+// pushed it off the model's exact input there (0.10 mm on the nominal plant; 0.019 mm with this rule,
+// guard 20 ms before / 10 ms after the switches).
+// (Keeping the full margin on the half of a side's stretch that follows a switch was measured worse:
+// 10 kg nominal 0.195 mm — the exact input stays within 2 kPa of P_th for ~30 ms after it.)
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -23,13 +30,19 @@ class BranchSideClamp {
   // P_ff: the warm-start feed-forward pressure per tick [Pa]; threshold: P_th of (44) [Pa];
   // margin ≥ 0: how far from P_th the learned feed-forward stays on its side [Pa].
   BranchSideClamp(const std::vector<double>& P_ff_Pa, double threshold_Pa, double margin_Pa)
-      : high_(P_ff_Pa.size()), lo_(threshold_Pa - margin_Pa), hi_(threshold_Pa + margin_Pa) {
-    for (std::size_t k = 0; k < P_ff_Pa.size(); ++k) high_[k] = P_ff_Pa[k] > threshold_Pa ? 1 : 0;
+      : high_(P_ff_Pa.size()), bound_(P_ff_Pa.size()) {
+    for (std::size_t k = 0; k < P_ff_Pa.size(); ++k) {
+      high_[k] = P_ff_Pa[k] > threshold_Pa ? 1 : 0;
+      const double m = std::min(margin_Pa, std::abs(P_ff_Pa[k] - threshold_Pa));  // ≤ the warm start's distance
+      bound_[k] = high_[k] ? threshold_Pa + m : threshold_Pa - m;
+    }
   }
   // The feed-forward pressure of phase k kept on its side [Pa] (the same value if it already is).
   [[nodiscard]] double clamp(std::size_t k, double P_ff_Pa) const noexcept {
-    return high_[k] ? std::max(P_ff_Pa, hi_) : std::min(P_ff_Pa, lo_);
+    return high_[k] ? std::max(P_ff_Pa, bound_[k]) : std::min(P_ff_Pa, bound_[k]);
   }
+  // The bound of phase k: P_th ± min(margin, |P_ff,0 − P_th|) [Pa].
+  [[nodiscard]] double bound(std::size_t k) const noexcept { return bound_[k]; }
   // Ticks k where the side differs from that of tick k − 1 (periodic): the crossings it keeps.
   [[nodiscard]] std::vector<std::size_t> switches() const {
     std::vector<std::size_t> out;
@@ -42,7 +55,7 @@ class BranchSideClamp {
 
  private:
   std::vector<std::uint8_t> high_;
-  double lo_ = 0.0, hi_ = 0.0;  // P_th − margin, P_th + margin [Pa]
+  std::vector<double> bound_;  // per phase [Pa]
 };
 
 }  // namespace pmilc::core

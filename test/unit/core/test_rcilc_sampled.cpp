@@ -399,3 +399,24 @@ TEST(SampledRcilc, GainLimitsConservativeAgainstTheExactEveryTickComputation) {
   }
   std::printf("limit/exact, worst tick: kv* %.9f, gamma* %.9f\n", worst_kv, worst_gamma);
 }
+
+// branch_side.hpp: each phase keeps the side of P_th its warm start is on, by the margin or by the
+// warm start's own distance from P_th where that is smaller — so the warm start itself passes
+// unchanged (exact compares: no rounding when a value already is on its side), a value on the
+// other side comes back to the bound, and the switches are where the side changes (periodic).
+TEST(SampledRcilc, SideClampKeepsTheWarmStartsSideAndNeverMovesIt) {
+  const double th = 1.75528e5, margin = 2000.0;
+  const std::vector<double> ws{1.9e5, th + 500.0, th, th - 300.0, 1.6e5, th + 4000.0};
+  const pc::BranchSideClamp c(ws, th, margin);
+  for (std::size_t k = 0; k < ws.size(); ++k) EXPECT_EQ(c.clamp(k, ws[k]), ws[k]) << "k = " << k;
+  EXPECT_EQ(c.bound(0), th + margin);
+  EXPECT_EQ(c.bound(1), th + 500.0);  // the warm start is nearer P_th than the margin
+  EXPECT_EQ(c.bound(2), th);          // exactly on P_th: the low side, bound P_th
+  EXPECT_EQ(c.bound(3), th - 300.0);
+  EXPECT_EQ(c.bound(4), th - margin);
+  EXPECT_EQ(c.clamp(0, th - 10.0), th + margin);  // pushed back to its side
+  EXPECT_EQ(c.clamp(1, th), th + 500.0);
+  EXPECT_EQ(c.clamp(4, th + 1.0), th - margin);
+  EXPECT_EQ(c.clamp(4, 1.0e5), 1.0e5);  // on its side: unchanged
+  EXPECT_EQ(c.switches(), (std::vector<std::size_t>{2, 5}));  // high→low at 2, low→high at 5; 5 → 0 stays high
+}

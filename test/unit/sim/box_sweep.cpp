@@ -155,13 +155,15 @@ TEST(BoxSweep, PerturbedPlantKeepsTheModel) {
 // (the goals are not met there: docs/control.md); trial 30 ≤ 0.738 × trial 1.
 TEST(BoxSweep, ShippedLawOnTheBox) { check_box(shipped_box(), {1.0e-3, 1.8e-3, 0.8, 600}); }
 
-// The switch-side option, measured: edges 0 violations, worst 0.407 mm; corners worst 0.913 mm,
-// 25 violation ticks on 3 corners (F+ K− B+); trial 30 ≤ 0.787 × trial 1 (edges), ≤ 0.2 (corners).
+// The switch-side option, measured (the margin limited to the warm start's distance from P_th, this
+// session; the fixed margin measured the same within 0.001 mm here, 25 violation ticks): edges 0
+// violations, worst 0.407 mm; corners worst 0.912 mm, 28 violation ticks on 3 corners (F+ K− B+);
+// trial 30 ≤ 0.786 × trial 1 (edges), ≤ 0.2 (corners).
 TEST(BoxSweep, SwitchSideOptionOnTheBox) { check_box(side_box(), {0.45e-3, 1.0e-3, 0.85, 40}); }
 
 // Side clamp 0.5 kPa, guard 20 ms before / 10 ms after each switch, measured: edges 0 violations, worst
-// 0.318 mm (B+); corners worst 0.753 mm, 28 violation ticks on 3 corners; trial 30 ≤ 0.753 × trial 1
-// (edges). Stricter than the option above where it is measured better (edges 0.35 against 0.45 mm,
+// 0.317 mm (B+); corners worst 0.753 mm, 28 violation ticks on 3 corners (F+ K− B+); trial 30 ≤ 0.748 ×
+// trial 1 (edges). Stricter than the option above where it is measured better (edges 0.35 against 0.45 mm,
 // corners 0.85 against 1.0 mm), so losing the after-switch learning fails here.
 TEST(BoxSweep, GuardAfterSwitchOptionOnTheBox) { check_box(side_after_box(), {0.35e-3, 0.85e-3, 0.8, 40}); }
 
