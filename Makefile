@@ -24,7 +24,7 @@ help:
 	@echo "make fuzz   - libFuzzer targets (clang), 12 s each (5 targets) from test/fuzz/corpus, in build-fuzz/"
 	@echo "make results - build pmilc-sim, regenerate docs/results/ and the tables of docs/results.md"
 	@echo "make soak   - 60 min of pmilcd --realtime (sim) with a subscriber and lcm-logger; RSS/fds flat, replay bit-exact (SOAK_S=…)"
-	@echo "make robust-box - issue 14's robustness box (pmilc-sweep, 3 loads x 62 plants x 3 seeds) + 500-trial drift check"
+	@echo "make robust-box - issue 14's robustness box, shipped law and option (pmilc-sweep, 3 loads x 62 plants x 3 seeds), 500-trial drift check, docs/results-robust.md + heat map"
 
 setup:
 	@scripts/setup.sh

@@ -497,7 +497,9 @@ def write_doc(doc: Path, runs: Runs, figures: dict[str, list[Path]], notes: dict
          "every scenario — zero violations in every trial; rig-realistic — zero breaches from trial 2, max|z1| ≤ 0.5 mm",
          "in trials 5–100 and ≤ 0.15 mm in trials 20–100, TV ratio ≤ 2.5; 10 kg / no load — ≤ 0.3 mm in trials",
          "10–100; model error — ≤ 0.3 mm in trials 20–100. The tracking figures show rcilc",
-         "against the best baseline (fewest violations, then smallest max|z1| over trials 20–100) on the CSV seed.", ""]
+         "against the best baseline (fewest violations, then smallest max|z1| over trials 20–100) on the CSV seed.", "",
+         "Issue 14's robustness box (plant off from the model: rcilc, shipped and the gated option, as a table and a",
+         "heat map) is in [results-robust.md](results-robust.md) (scripts/robust-box.sh).", ""]
     if command:
         L += ["Produced by:", "", "```", command, "```", ""]
     if manifest:
