@@ -34,6 +34,12 @@ def _num(v: str) -> float:
     return float(v) if v not in ("", "nan") else math.nan
 
 
+def _max(values) -> float:
+    """The largest value, NaN (a trial the run does not have) ignored; NaN if there is none."""
+    vals = [v for v in values if not math.isnan(v)]
+    return max(vals) if vals else math.nan
+
+
 def summary_table(runs: "OrderedDict[str, list[dict]]") -> list[str]:
     names = list(runs)
     head = "| load | points | " + " | ".join(
@@ -49,8 +55,8 @@ def summary_table(runs: "OrderedDict[str, list[dict]]") -> list[str]:
                     cells.append("—")
                     continue
                 count = len(rs)
-                t10 = max((_num(r["z1_t10_m"]) for r in rs), default=math.nan) * 1e3
-                w = max((_num(r["worst_20_m"]) for r in rs), default=math.nan) * 1e3
+                t10 = _max(_num(r["z1_t10_m"]) for r in rs) * 1e3
+                w = _max(_num(r["worst_20_m"]) for r in rs) * 1e3
                 cells.append(f"{sum(int(r['violations']) > 0 for r in rs)} / {sum(int(r['breaches_from_2']) > 0 for r in rs)}"
                              f" / {t10:.3f} / {w:.3f} mm / {sum(r['goals'] != 'ok' for r in rs)}")
             if count:
@@ -77,7 +83,7 @@ def heatmap(runs: "OrderedDict[str, list[dict]]", out: Path) -> Path:
             rs = [r for r in runs[n] if r["scenario"] == sc and r["label"] == lab]
             if not rs:
                 continue
-            val[i, j] = max(_num(r["worst_20_m"]) for r in rs) * 1e3
+            val[i, j] = _max(_num(r["worst_20_m"]) for r in rs) * 1e3
             if any(int(r["violations"]) > 0 for r in rs):
                 mark[i][j] = "V"
             elif any(int(r["breaches_from_2"]) > 0 for r in rs):
