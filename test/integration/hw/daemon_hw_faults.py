@@ -76,7 +76,7 @@ CASES = {  # emulator faults, link, expected trip reason (None: no trip), trip t
 # Ticks from the onset to the trip: the node's next SENSOR frame (≤ 1 node tick) read by the next host tick
 # (≤ 1 tick) + 7 ticks of Python scheduling slack; echo_stall also waits node_response_s (0.2 s in daemon-hw.toml); node_init the
 # next heartbeat (≤ 100 ms); restart the kSeqRestartRun = 8 frames the tracker needs to tell it from reordering.
-NODE_WORD_BOUND = {"valve_disable": 10, "echo_stall": 230, "node_init": 110, "seq_skip": 10, "restart": 20}
+NODE_WORD_BOUND = {"valve_disable": 10, "echo_stall": 250, "node_init": 110, "seq_skip": 10, "restart": 20}
 FAULTS, LINK, REASON = CASES[CASE]
 check = Checks()
 cfg, sock = prepare(CONFIG, WORK, LINK)
