@@ -60,6 +60,9 @@ int main(int argc, char** argv) {
   app.add_option("--cpu", cpu, "pin the RT thread to this CPU (with --realtime)")->check(kDecimal)->check(CLI::Range(-1, 1023));
   app.add_option("--priority", priority, "SCHED_FIFO priority 1..90 (with --realtime)")->check(kDecimal)->check(CLI::Range(1, 90));
   app.add_flag("--quiet", o.quiet, "no live table (the final summary line stays)");
+  app.add_flag("--identify", o.identify, "run the identification experiment (<= 90 s, docs/hardware.md) instead of "
+               "learning; the state file is neither read nor written; pmilc-identify fits the LCM log");
+  app.add_flag("--allow-infeasible", o.allow_infeasible, "run although the reference is infeasible for [model]");
   app.set_version_flag("--version", std::string("pmilcd ") + PMILC_VERSION_STRING);
   if (const auto rc = pmilc::apps::parse_cli(app, argc, argv, "pmilcd")) return *rc;
   if (!backend.empty()) o.backend = backend;

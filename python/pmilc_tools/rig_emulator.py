@@ -399,6 +399,10 @@ examples:
     p.add_argument("--node-safe-pressure", type=float, default=1.8e5, metavar="PA", help="node safe setpoint [Pa] (default P0)")
     p.add_argument("--load-N", type=float, default=49.0, help="load weight [N] (default 49, the paper's)")
     p.add_argument("--valve-tau-ms", type=float, default=0.0, help="first-order valve lag τ [ms] (default 0)")
+    p.add_argument("--force-scale", type=float, default=1.0, help="F(P) of (44) × this (slope and offset): a muscle "
+                   "that is not the paper's, for identification (issue 15; default 1)")
+    p.add_argument("--spring-scale", type=float, default=1.0, help="K(P) of (44) × this, both branches (default 1)")
+    p.add_argument("--damping-scale", type=float, default=1.0, help="B(P) of (44) × this, both branches (default 1)")
     p.add_argument("--valve-min", type=float, default=0.0, metavar="PA")
     p.add_argument("--valve-max", type=float, default=6.0e5, metavar="PA")
     p.add_argument("--substeps", type=int, default=10, help="RK4 substeps per node tick (default 10)")
@@ -430,8 +434,12 @@ examples:
 
 
 def make_node(a: argparse.Namespace) -> IoNode:
+    d = PmParams()
+    scaled = lambda ab, c: (ab[0] * c, ab[1] * c)  # noqa: E731 — (slope, offset) × c
     params = PmParams(mass_kg=a.load_N / 9.81, valve_min_Pa=a.valve_min, valve_max_Pa=a.valve_max,
-                      valve_tau_s=a.valve_tau_ms * 1e-3)
+                      valve_tau_s=a.valve_tau_ms * 1e-3, F=scaled(d.F, a.force_scale),
+                      K_low=scaled(d.K_low, a.spring_scale), K_high=scaled(d.K_high, a.spring_scale),
+                      B_inflation=scaled(d.B_inflation, a.damping_scale), B_deflation=scaled(d.B_deflation, a.damping_scale))
     plant = PmPlant(params, dt_s=1.0 / a.rate_hz, substeps=a.substeps)
     cal = Calibration(position_zero_counts=a.position_zero_counts, position_m_per_count=a.position_m_per_count,
                       position_direction=a.position_direction, pressure_fitted=a.pressure_sensor)

@@ -99,6 +99,8 @@ ValveSection read_valve(const TableReader& t) {
   v.rate_limit_Pa_per_s = t.number("rate_limit_Pa_per_s", v.rate_limit_Pa_per_s, Range::non_negative(), "Pa/s");
   v.dead_time_ticks = static_cast<int>(t.integer("dead_time_ticks", 0, 0, 10000));
   v.rate_headroom = t.number("rate_headroom", v.rate_headroom, Range::open_closed(0.0, 1.0), "");
+  v.feasibility_margin_Pa =
+      t.number("feasibility_margin_Pa", v.feasibility_margin_Pa, Range::closed(0.0, 0.25 * (v.max_Pa - v.min_Pa)), "Pa");
   return v;
 }
 
@@ -246,6 +248,17 @@ ControllerSection read_controller(const TableReader& t, const std::string& sourc
   c.noilc.lambda = no.number("lambda", c.noilc.lambda, Range::non_negative(), "m^2/Pa^2");
   if (!(c.noilc.rho + c.noilc.lambda > 0.0)) no.fail("lambda", "rho + lambda > 0 (the NOILC step must be bounded)");
   return c;
+}
+
+IdentifySection read_identify(const TableReader& t) {
+  IdentifySection i;
+  i.max_total_s = t.number("max_total_s", i.max_total_s, Range::closed(5.0, 90.0), "s");
+  i.segment_s = t.number("segment_s", i.segment_s, Range::closed(1.0, 30.0), "s");
+  i.low_ramps = static_cast<int>(t.integer("low_ramps", i.low_ramps, 1, 10));
+  i.ramp_rate_Pa_per_s = t.number("ramp_rate_Pa_per_s", i.ramp_rate_Pa_per_s, Range::closed(1e3, 1e6), "Pa/s");
+  i.low_ramp_rate_Pa_per_s = t.number("low_ramp_rate_Pa_per_s", i.low_ramp_rate_Pa_per_s, Range::closed(1e3, 1e6), "Pa/s");
+  i.amplitude_Pa = t.number("amplitude_Pa", i.amplitude_Pa, Range::closed(1e3, 2e5), "Pa");
+  return i;
 }
 
 EstimatorSection read_estimator(const TableReader& t) {
@@ -430,6 +443,7 @@ Scenario read_scenario(const Document& doc) {
       barrier_table(ctl_t, "kb2").fail("kb2", "kb2 <= ks2 - kc2 - kappa1*kb1 = " + format_number(c15.kb2_max) + " m/s (15)");
   }
   s.estimator = read_estimator(root.table("estimator"));
+  s.identify = read_identify(root.table("identify"));
   s.faults = read_faults(root);
   return s;
 }

@@ -14,11 +14,12 @@ add_library(pmilc_daemon STATIC
   persistence_worker.cpp
   telemetry_worker.cpp
   trip_note.cpp
+  identify_mode.cpp
   daemon.cpp)
 add_library(pmilc::daemon ALIAS pmilc_daemon)
 pmilc_gcc_vptr_pmf_workaround(telemetry_worker.cpp)  # lcm-cpp member subscribe (cmake/PmilcWarnings.cmake)
 target_include_directories(pmilc_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pmilc_daemon PUBLIC pmilc::config pmilc::laws pmilc_pipeline pmilc::study pmilc::sim pmilc_runtime pmilc_supervisor
-                      pmilc_persistence pmilc_telemetry
+                      pmilc_persistence pmilc_telemetry pmilc::identify
                       pmilc_hw  # by name: src/hw is added after src/daemon
                       PRIVATE pmilc_warnings)

@@ -11,6 +11,7 @@
 
 #include "pmilc/daemon/command_auth.hpp"
 #include "pmilc/daemon/daemon_config.hpp"
+#include "pmilc/daemon/identify_mode.hpp"
 #include "pmilc/daemon/loop_setup.hpp"
 #include "pmilc/daemon/persistence_worker.hpp"
 #include "pmilc/daemon/state_store.hpp"
@@ -72,7 +73,13 @@ Built build(const RunOptions& o) {
   }
   if (c.commands.enabled) b.token = read_token_file(c.commands.token_file);
 
-  b.law = laws::make_controller(c.scenario);
+  if (o.identify) {
+    prepare_identification(c);
+  } else if (!o.allow_infeasible) {  // issue 15 item 4: against [model], before anything runs
+    if (const std::string r = feasibility_refusal(c.scenario); !r.empty())
+      throw StartupError("pmilcd: " + r + " (--allow-infeasible runs it anyway)");
+  }
+  b.law = o.identify ? make_identification_law(c) : laws::make_controller(c.scenario);
   if (c.backend == BackendKind::hw) {
     b.backend = std::make_unique<hw::HwBackend>(c.hw);  // opens the link in configure()
   } else {
@@ -189,19 +196,20 @@ int run(const RunOptions& o) {
   // The state directory: usable (a probe file of the state file's size) and ours alone for the
   // daemon's life, checked before the state file is even read (issue 19 items 3, 7, 11).
   persistence::StateDirLock state_lock;
-  if (const std::string why = persistence::open_state_dir(b.state_dir, c.persistence.file,
+  MemoryStart mem;  // --identify: no state directory, no state file read or written (the learned buffers untouched)
+  if (o.identify) {
+  } else if (const std::string why = persistence::open_state_dir(b.state_dir, c.persistence.file,
                                                           state_file_bytes(*b.law), state_lock);
       !why.empty()) {
     std::fprintf(o.err, "pmilcd: %s\n", why.c_str());
     return 2;
-  }
-
-  MemoryStart mem;
-  try {
-    mem = prepare_memory(c, b.state_dir, o.fresh, *b.law, o.carry_buffers);
-  } catch (const StartupError& e) {
-    std::fprintf(o.err, "%s\n", e.what());
-    return 2;
+  } else {
+    try {
+      mem = prepare_memory(c, b.state_dir, o.fresh, *b.law, o.carry_buffers);
+    } catch (const StartupError& e) {
+      std::fprintf(o.err, "%s\n", e.what());
+      return 2;
+    }
   }
   for (const std::string& n : s.notices) std::fprintf(o.err, "%s\n", n.c_str());
   if (!o.quiet && !s.model_notice.empty()) std::fprintf(o.err, "%s\n", s.model_notice.c_str());  // --quiet: errors only
@@ -265,7 +273,7 @@ int run(const RunOptions& o) {
 
   publish_config_record(*b.pub, o.config_path, s);
   b.pub->start();
-  persist.start();  // publishes the buffers the first trial reads
+  if (!o.identify) persist.start();  // publishes the buffers the first trial reads
   tele.info_event(pmilc_lcm::pmilc_event_t::REASON_STARTED, pmilc_lcm::pmilc_event_t::SEVERITY_INFO,
                   "pmilcd started: " + std::string(core::to_string(b.law->kind())) + ", N = " +
                       std::to_string(loop->setup().reference.size()) + ", first trial " +
@@ -282,7 +290,8 @@ int run(const RunOptions& o) {
                  c.daemon.trials > 0 ? (std::to_string(c.daemon.trials) + " trials").c_str() : "until SIGINT/SIGTERM",
                  c.telemetry.url.c_str());
   }
-  while (code == 0 && !loop->finished() && !(o.stop && o.stop->load(std::memory_order_relaxed)))
+  while (code == 0 && !loop->finished() && !(o.stop && o.stop->load(std::memory_order_relaxed)) &&
+         !(o.identify && (identification_done(*b.law) || loop->trip_count() > 0)))
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   loop->request_stop();
   loop->join();
@@ -290,8 +299,12 @@ int run(const RunOptions& o) {
   b.backend->enter_safe_state();
   (void)b.backend->deactivate(nullptr);
   tele.stop_and_flush();
-  if (code == 0) persist.stop_and_flush();  // a refused start (exit 3) ran no trial: it writes no state file
-  else state_lock.release_and_remove_if_created_empty();  // … and leaves no directory it made
+  if (o.identify) {
+  } else if (code == 0) {
+    persist.stop_and_flush();  // a refused start (exit 3) ran no trial: it writes no state file
+  } else {
+    state_lock.release_and_remove_if_created_empty();  // … and leaves no directory it made
+  }
   std::string stopped = "pmilcd stopped";
   if (const auto* hwb = dynamic_cast<const hw::HwBackend*>(b.backend.get())) {  // link counters (issue 7)
     stopped += "; " + hw::summary(hwb->counters());
@@ -301,6 +314,7 @@ int run(const RunOptions& o) {
   b.pub->stop();
   b.backend->close();
   if (code != 0) return code;
+  if (o.identify) return print_identification_summary(o.out, o.err, *b.law, loop->trip_count(), loop->ticks());
 
   return print_stop_summary(o, *loop, *b.pub, persist, mem.learned_trial);
 }

@@ -44,7 +44,8 @@ FeasibilityReport assess(const config::Scenario& s) {
   r.t_at_max_s = static_cast<double>(tr.argmax) * ref.dt_s();
   r.valve_min_Pa = s.valve.min_Pa;
   r.valve_max_Pa = s.valve.max_Pa;
-  r.pressure_ok = tr.min_Pa >= s.valve.min_Pa && tr.max_Pa <= s.valve.max_Pa;
+  r.pressure_ok = tr.min_Pa >= s.valve.min_Pa + s.valve.feasibility_margin_Pa &&
+                  tr.max_Pa <= s.valve.max_Pa - s.valve.feasibility_margin_Pa;
   r.reach_lo_m = static_contraction(p, s.valve.min_Pa) - r.x0_m;
   r.reach_hi_m = static_contraction(p, s.valve.max_Pa) - r.x0_m;
   r.ref_lo_m = 1e300;
@@ -78,6 +79,41 @@ FeasibilityReport assess(const config::Scenario& s) {
   return r;
 }
 
+std::string reach_line(const config::Scenario& s, const FeasibilityReport& r) {
+  // What this muscle reaches, against what the reference asks.
+  const double f = s.reference.kind == config::ReferenceKind::sine ? s.reference.sine.frequency_Hz : 1.0 / s.reference.T_s;
+  const double amp = r.rate_ok ? 0.5 * (r.ref_hi_m - r.ref_lo_m) : r.amplitude_at_rate_m;
+  char b[512];
+  std::snprintf(b, sizeof b,
+                "this muscle reaches %.1f to %.1f mm (static, within %.3g to %.3g bar)%s; at %.3g Hz within the valve's "
+                "rate it follows about %.1f mm peak to peak; the reference asks %.1f to %.1f mm",
+                1e3 * r.reach_lo_m, 1e3 * r.reach_hi_m, 1e-5 * r.valve_min_Pa, 1e-5 * r.valve_max_Pa,
+                r.pressure_ok ? "" : " (its exact input leaves the valve range)", f, 2e3 * amp, 1e3 * r.ref_lo_m,
+                1e3 * r.ref_hi_m);
+  return b;
+}
+
+std::string refusal(const config::Scenario& s, const FeasibilityReport& r) {
+  if (r.trackable()) return "";
+  std::string why;
+  auto add = [&](const char* w) { why += (why.empty() ? "" : ", ") + std::string(w); };
+  if (!r.pressure_ok) {
+    char b[200];
+    std::snprintf(b, sizeof b, "exact input %.4g to %.4g Pa outside the valve's %.4g to %.4g Pa (margin %.4g Pa)",
+                  r.P_needed_min_Pa, r.P_needed_max_Pa, s.valve.min_Pa, s.valve.max_Pa, s.valve.feasibility_margin_Pa);
+    add(b);
+  }
+  if (!r.reach_ok) add("reference outside the static reach");
+  if (!r.rate_ok) {
+    char b[200];
+    std::snprintf(b, sizeof b, "exact input needs %.3g Pa/s, the valve grants %.3g Pa/s", r.rate_needed_Pa_per_s,
+                  r.rate_allowed_Pa_per_s);
+    add(b);
+  }
+  return "the reference is infeasible for " + std::string(s.has_model ? "[model]" : "the model ([plant]; no [model])") +
+         " (" + why + "): " + reach_line(s, r);
+}
+
 void print(std::ostream& os, const config::Scenario& s, const FeasibilityReport& r) {
   char b[512];
   os << "feasibility of " << s.name << " (" << s.source_file << "):\n";
@@ -101,18 +137,7 @@ void print(std::ostream& os, const config::Scenario& s, const FeasibilityReport&
                   r.rate_allowed_Pa_per_s, r.rate_ok ? "ok" : "TOO FAST");
     os << b;
   }
-  if (!r.reach_ok || !r.pressure_ok || !r.rate_ok) {
-    // The one line a user needs: what this muscle reaches, against what the reference asks.
-    const double f = s.reference.kind == config::ReferenceKind::sine ? s.reference.sine.frequency_Hz : 1.0 / s.reference.T_s;
-    const double amp = r.rate_ok ? 0.5 * (r.ref_hi_m - r.ref_lo_m) : r.amplitude_at_rate_m;
-    std::snprintf(b, sizeof b,
-                  "  this muscle reaches %.1f to %.1f mm (static, within %.3g to %.3g bar)%s; at %.3g Hz within the valve's "
-                  "rate it follows about %.1f mm peak to peak; the reference asks %.1f to %.1f mm\n",
-                  1e3 * r.reach_lo_m, 1e3 * r.reach_hi_m, 1e-5 * r.valve_min_Pa, 1e-5 * r.valve_max_Pa,
-                  r.pressure_ok ? "" : " (its exact input leaves the valve range)", f, 2e3 * amp, 1e3 * r.ref_lo_m,
-                  1e3 * r.ref_hi_m);
-    os << b;
-  }
+  if (!r.trackable()) os << "  " << reach_line(s, r) << "\n";
   std::snprintf(b, sizeof b,
                 "  (15): kb1 = %.4g <= ks1 - kc1 = %.4g: %s; kb2 = %.4g <= ks2 - kc2 - kappa1*kb1 = %.4g: %s\n",
                 s.controller.barrier.kb1_m, r.c15.kb1_max, r.c15.kb1_ok ? "yes" : "NO", s.controller.barrier.kb2_mps,

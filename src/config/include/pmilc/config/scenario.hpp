@@ -55,6 +55,17 @@ struct ModelSection {
   double friction_sign = -1.0;
 };
 
+// [identify]: the identification experiment of pmilcd --identify (core/excitation.hpp); the defaults are
+// the ≤ 90 s experiment the fit's accuracy was measured with (docs/results-identify.md).
+struct IdentifySection {
+  double max_total_s = 88.0;             // the run ends by then (issue 15: ≤ 90 s) [s]
+  double segment_s = 15.0;               // each of the 3 dynamic segments (steps + multisine) [s]
+  int low_ramps = 3;                     // slow ramps on the low spring branch
+  double ramp_rate_Pa_per_s = 5e4;
+  double low_ramp_rate_Pa_per_s = 1e4;
+  double amplitude_Pa = 4e4;             // peak of the steps + multisine [Pa]
+};
+
 struct ValveSection {
   double min_Pa = 0.0;            // VPPM-6L range 0–6 bar
   double max_Pa = 6e5;
@@ -62,6 +73,7 @@ struct ValveSection {
   double rate_limit_Pa_per_s = 0.0;  // 0 = none
   int dead_time_ticks = 0;
   double rate_headroom = 0.5;     // feasibility: the share of the rate limit the exact input may use
+  double feasibility_margin_Pa = 0.0;  // feasibility: the exact input must stay this far inside [min_Pa, max_Pa]
 };
 
 struct SensorSection {
@@ -184,6 +196,7 @@ struct Scenario {
   ConstraintsSection constraints;
   ControllerSection controller;
   EstimatorSection estimator;
+  IdentifySection identify;
   std::vector<FaultSpec> faults;
   // One line each, for the user (stderr): old keys read from their former place (e.g.
   // "config notice: f.toml: controller.rcilc.kb1 has moved to controller.barrier.kb1 (read from the old place)").

@@ -4,7 +4,7 @@
 // Exit codes: 0 clean stop (trial limit or SIGINT/SIGTERM: safe state, buffers
 // persisted, summary line); 1 internal failure; 2 bad command line, config, token file
 // or state file, unusable or locked state directory (one line on stderr, nothing started,
-// nothing on disk changed); 3 --realtime with policy enforce and something was refused;
+// nothing on disk changed; also a reference the [model] cannot follow, before the first trial); 3 --realtime with policy enforce and something was refused;
 // 4 the run ended but at least one state save failed (the file may hold an older trial).
 #pragma once
 
@@ -32,6 +32,8 @@ struct RunOptions {
   std::optional<int> cpu;
   std::optional<int> priority;
   bool quiet = false;
+  bool identify = false;                // --identify: the identification experiment instead of the law (identify_mode.hpp)
+  bool allow_infeasible = false;        // run a reference the [model] cannot follow (else exit 2 before the first trial)
   std::FILE* out = stdout;              // the live table and the summary line
   std::FILE* err = stderr;              // one-line diagnostics
   const std::atomic<bool>* stop = nullptr;  // set by the signal handler (or a test)

@@ -1,4 +1,6 @@
-// Can this plant follow this reference at all? Printed before every study run.
+// Can this muscle follow this reference at all? Checked against the model the controller believes
+// (Scenario::controller_model(): [model], or [plant] without it). Printed before every study run;
+// pmilcd refuses (exit 2) a reference that is not trackable() before the first trial.
 //  - the pressure exact tracking needs along x_r (inverse of (1) with (44), friction
 //    included), against the valve range;
 //  - the static reach of x: equilibrium (2) at the valve's min and max pressure, minus x0;
@@ -34,10 +36,18 @@ struct FeasibilityReport {
   bool pressure_ok = false;
   bool reach_ok = false;
   bool rate_ok = true;
-  [[nodiscard]] bool feasible() const noexcept { return pressure_ok && reach_ok && rate_ok && c15.holds(); }
+  [[nodiscard]] bool feasible() const noexcept { return trackable() && c15.holds(); }
+  // The muscle can follow the reference (valve range with valve.feasibility_margin_Pa, static reach, valve rate):
+  // what pmilcd checks before the first trial ((15) has its own switch, controller.rcilc.allow_violating_15).
+  [[nodiscard]] bool trackable() const noexcept { return pressure_ok && reach_ok && rate_ok; }
 };
 
 [[nodiscard]] FeasibilityReport assess(const config::Scenario& s);
 void print(std::ostream& os, const config::Scenario& s, const FeasibilityReport& r);
+// "this muscle reaches a to b mm (static, within … bar); at f Hz within the valve's rate it follows about
+// c mm peak to peak; the reference asks d to e mm" (no newline).
+[[nodiscard]] std::string reach_line(const config::Scenario& s, const FeasibilityReport& r);
+// One line for a refusal (pmilcd exits 2 with it), "" if trackable(): which check failed, then reach_line.
+[[nodiscard]] std::string refusal(const config::Scenario& s, const FeasibilityReport& r);
 
 }  // namespace pmilc::study
