@@ -36,3 +36,14 @@ foreach(case bad run)
     ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
 endforeach()
 set_tests_properties(pmilcd_link_run PROPERTIES RUN_SERIAL TRUE)
+# Issue 15: pmilcd --identify against pmilc-rig (a muscle off from (44)) over the unix CAN link, recorded by
+# lcm-logger, then pmilc-identify on the log identifies the emulator's muscle (a 40 s experiment; the 88 s one:
+# `make identify-e2e`). The longest ctest case of the hw set (≈ 45 s).
+if(TARGET pmilc-identify)
+  add_test(NAME pmilcd_identify_e2e
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/netns-run.sh ${PMILC_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/identify_e2e.py
+                   $<TARGET_FILE:pmilcd> $<TARGET_FILE:pmilc-identify> ${PMILC_PYTHON}
+                   ${PROJECT_SOURCE_DIR}/configs/rig-hw.toml ${CMAKE_CURRENT_BINARY_DIR}/work/identify_e2e)
+  set_tests_properties(pmilcd_identify_e2e PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+    ENVIRONMENT "PYTHONPATH=${PROJECT_SOURCE_DIR}/python:${PMILC_LCM_PYTHON_DIR}:${PMILC_IO_LCM_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1")
+endif()

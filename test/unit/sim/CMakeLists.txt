@@ -11,6 +11,12 @@ if(TARGET pmilc::study)
   target_compile_definitions(sim_rig_goals PRIVATE PMILC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
 endif()
 
+# Issue 15's goals: identify random muscles off from (44), then the product law on the identified [model].
+if(TARGET pmilc::study AND TARGET pmilc::identify)
+  pmilc_add_gtest(sim_identify_goals SOURCES identify_goals.cpp LIBS pmilc::study pmilc::identify pmilc::sim pmilc_test_support)
+  target_compile_definitions(sim_identify_goals PRIVATE PMILC_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/configs")
+endif()
+
 # Issue 14's robustness box at 30 trials (corners and edges, apps/pmilc-sweep's run_sweep).
 if(TARGET pmilc::study AND TARGET pmilc_sweep)
   pmilc_add_gtest(sim_box_sweep SOURCES box_sweep.cpp LIBS pmilc_sweep pmilc::study pmilc::sim)
