@@ -36,7 +36,10 @@ IdentificationLog read_identification_log(const std::string& path) {
     last_seq = m.sample_sequence;
     L.tripped_ticks += tripped ? 1 : 0;
     L.repeated_samples += repeat ? 1 : 0;
-    L.valid[t] = !tripped && !repeat && std::isfinite(m.x1_measured) && std::isfinite(m.valve_pressure) ? 1 : 0;
+    // A repeated sample (the hw link's newest sample was the last tick's) is the position one tick late: within
+    // noise at these speeds (≤ 0.09 mm at 0.09 m/s, mostly far less), kept — on the unix link at 1 kHz 12 % of the
+    // ticks repeat, and dropping them emptied every 100 ms window of the fit.
+    L.valid[t] = !tripped && std::isfinite(m.x1_measured) && std::isfinite(m.valve_pressure) ? 1 : 0;
     end = std::max(end, t + 1);
     return true;
   });
@@ -44,13 +47,31 @@ IdentificationLog read_identification_log(const std::string& path) {
   L.x_m.resize(end);
   L.command_Pa.resize(end);
   L.valid.resize(end);
+  // Ticks without a STATE (telemetry dropped it): a gap of ≤ kBridge ticks between two valid ones is bridged
+  // linearly in x and in the command (the excitation is smooth at that scale but for its steps, rare); a longer
+  // one stays invalid, its command held.
+  constexpr std::size_t kBridge = 10;
   double hold = L.scenario.controller_model().P0_Pa;
   for (std::size_t t = 0; t < end; ++t) {
-    if (std::isnan(L.command_Pa[t])) {
-      L.command_Pa[t] = hold;
-      ++L.missing_ticks;
+    if (!std::isnan(L.command_Pa[t])) {
+      hold = L.command_Pa[t];
+      continue;
     }
-    hold = L.command_Pa[t];
+    std::size_t e = t;
+    while (e < end && std::isnan(L.command_Pa[e])) ++e;
+    L.missing_ticks += static_cast<std::int64_t>(e - t);
+    const bool bridge = t > 0 && e < end && e - t <= kBridge && L.valid[t - 1] && L.valid[e];
+    for (std::size_t j = t; j < e; ++j) {
+      if (bridge) {
+        const double w = static_cast<double>(j - t + 1) / static_cast<double>(e - t + 1);
+        L.x_m[j] = (1 - w) * L.x_m[t - 1] + w * L.x_m[e];
+        L.command_Pa[j] = (1 - w) * L.command_Pa[t - 1] + w * L.command_Pa[e];
+        L.valid[j] = 1;
+      } else {
+        L.command_Pa[j] = hold;
+      }
+    }
+    t = e - 1;
   }
   return L;
 }

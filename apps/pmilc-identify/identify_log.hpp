@@ -15,11 +15,11 @@ struct IdentificationLog {
   config::Scenario scenario;        // from the log's CONFIG record
   std::vector<double> x_m;          // x1_measured per tick (NaN: no STATE for that tick)
   std::vector<double> command_Pa;   // valve_pressure (after the supervisor) per tick
-  std::vector<std::uint8_t> valid;  // 0: no STATE, a repeated sample (link gap), or the supervisor tripped
+  std::vector<std::uint8_t> valid;  // 0: no STATE (beyond a short bridged gap) or the supervisor tripped
   std::int64_t states = 0;          // STATE messages read
-  std::int64_t missing_ticks = 0;   // ticks of the grid without a STATE (telemetry drops)
+  std::int64_t missing_ticks = 0;   // ticks of the grid without a STATE (telemetry drops; ≤ 10 in a row bridged)
   std::int64_t tripped_ticks = 0;
-  std::int64_t repeated_samples = 0;
+  std::int64_t repeated_samples = 0;  // the same sensor sample as the tick before (kept: one tick late)
   [[nodiscard]] double duration_s() const { return static_cast<double>(x_m.size()) * scenario.controller.dt_s; }
 };
 

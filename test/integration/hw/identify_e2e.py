@@ -4,7 +4,7 @@ load — and the [model] pmilc-identify writes must be that muscle.
 
 usage: identify_e2e.py PMILCD PMILC_IDENTIFY PYTHON CONFIG WORK [full]   (inside a network namespace)
 CONFIG is configs/rig-hw.toml; the script sets the unix link, the emulator's load, the loaded-machine supervisor
-timing of the other hw tests (stale 0.2 s; 1000 overruns in a row: the shared machine stalls), a private state dir, and (unless "full") a 40 s experiment.
+timing of the other hw tests (stale 0.2 s; 1000 overruns in a row: the shared machine stalls), a private state dir, and (unless "full") a 45 s experiment (ramps twice as fast, shorter segments).
 Checks (tolerances: the short experiment's, measured with margin; the full 88 s one is docs/results-identify.md):
   - pmilcd exits 0, "experiment complete", 0 trips, |x1| < ks1 and |x2| < ks2 in every STATE of the log;
   - no state file is written (the learned buffers untouched);
@@ -35,7 +35,7 @@ edits = [(r"^load_weight_N = .*$", f"load_weight_N = {LOAD_N}"),
 cfg, sock = prepare(CONFIG, WORK, "unix", edits)
 if not FULL:
     with open(cfg, "a") as f:
-        f.write("\n[identify]\nmax_total_s = 40.0\nsegment_s = 6.0\nlow_ramps = 2\n")
+        f.write("\n[identify]\nmax_total_s = 45.0\nsegment_s = 5.0\nlow_ramps = 2\nramp_rate_Pa_per_s = 1e5\nlow_ramp_rate_Pa_per_s = 2e4\n")
 
 log = os.path.join(WORK, "identify.lcmlog")
 logger = subprocess.Popen([os.path.join(os.path.dirname(PY), "lcm-logger"), f"--lcm-url={URL}", log],

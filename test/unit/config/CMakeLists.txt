@@ -26,3 +26,12 @@ if(TARGET pmilc-sim)
   add_test(NAME pmilc_sim_cli_infeasible_refused COMMAND sh ${_chk} 3 1 ${_sim} --config ${PROJECT_SOURCE_DIR}/configs/paper-sim.toml --quiet)
   add_test(NAME pmilc_sim_cli_help COMMAND sh ${_chk} 0 0 ${_sim} --help)
 endif()
+if(TARGET pmilcd)
+  # Issue 15 item 4: pmilcd checks the reference against [model] before the first trial: paper-sim's 0–40 mm
+  # at 1 Hz leaves the valve range → exit 2, one line with the reachable range, nothing started.
+  add_test(NAME pmilcd_infeasible_refused COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.sh 2 1 $<TARGET_FILE:pmilcd>
+           --config ${PROJECT_SOURCE_DIR}/configs/paper-sim.toml --lcm-url memq:// --state-dir ${CMAKE_CURRENT_BINARY_DIR}/no-state)
+  set_tests_properties(pmilcd_infeasible_refused PROPERTIES
+    PASS_REGULAR_EXPRESSION "exit 2, stderr \\(1 lines\\): pmilcd: the reference is infeasible .*this muscle reaches .* the reference asks"
+    FAIL_REGULAR_EXPRESSION "FAIL:")
+endif()
