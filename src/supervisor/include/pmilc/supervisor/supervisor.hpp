@@ -33,6 +33,12 @@ enum class TripReason : std::int16_t {
   sensor_stuck = 12,        // new samples, bit-identical position for > stuck_after while command or reference moves
   tracking_error = 13,      // |x1 − x_r1| > tracking_error_max for longer than tracking_window (e.g. stuck valve)
   valve_not_following = 14, // measured pressure ≠ last command by > valve_follow_error for longer than valve_follow_window
+  // The I/O node's own word (hw backend status bits; issue 19 item 2):
+  valve_disabled = 15,      // the node reports VALVE_ENABLED = 0 while commanded (it holds its safe setpoint)
+  setpoint_not_applied = 16,// SETPOINT_SEQ_ECHO lags the setpoints sent, or echoes one never sent
+  node_not_running = 17,    // NODE_STATE INIT, or not ACTIVE while commanded
+  sequence_implausible = 18,// a SENSOR SEQ stride the node's rate cannot produce
+  node_restart = 19,        // the node rebooted (its SEQ restarted)
 };
 [[nodiscard]] std::string_view to_string(TripReason r) noexcept;
 
@@ -108,6 +114,11 @@ class Supervisor {
   void trip(TripReason r) noexcept;
   // Clears the latch; the stale-sample timer restarts from the next sample.
   void reset() noexcept;
+  // Why a reset now would not hold (none: the trip's cause has cleared; issue 19 item 1): a bad or
+  // stale sample (age > stale_after: a dead link), the state at the constraints (9) with margin, or
+  // the tracking error over its bound. On the last tick's sample, estimate and reference.
+  [[nodiscard]] TripReason reset_blocker(const hal::SensorSample& s, const core::MeasuredState& x,
+                                         const core::RefSample& ref) const noexcept;
 
   [[nodiscard]] bool tripped() const noexcept { return state_ == SupervisorState::tripped; }
   [[nodiscard]] TripReason reason() const noexcept { return reason_; }
