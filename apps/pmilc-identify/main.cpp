@@ -40,7 +40,8 @@ int main(int argc, char** argv) {
   const pmilc::core::ModelFitResult r = pmilc::core::fit_model(fit_data(log), fit_options(log));
   const double fit_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!r.complete()) {
-    std::fprintf(stderr, "pmilc-identify: %s: not identified: %s\n", log_path.c_str(), r.error().c_str());
+    std::fprintf(stderr, "pmilc-identify: %s: not identified: %s (the search ended at τ̂ = %.2f ms, switch %.0f Pa, x0 = %.2f mm)\n",
+                 log_path.c_str(), r.error().c_str(), 1e3 * r.lag_s.value, r.switch_pressure_Pa.value, 1e3 * r.x0_m.value);
     return 2;
   }
   print_fit(stdout, log, r);
