@@ -31,6 +31,9 @@ edits = [(r"^load_weight_N = .*$", f"load_weight_N = {LOAD_N}"),
          (r"^stale_after_s = .*$", "stale_after_s = 0.2"),
          (r"^overrun_run_limit = .*$", "overrun_run_limit = 1000"),
          (r"^max_sample_age_s = .*$", "max_sample_age_s = 0.1"),
+         # the Python node can be descheduled between a setpoint and its sample (daemon-hw.toml: 0.2 s; 0.2 tripped
+         # setpoint-not-applied 3.8 s into this run on the loaded machine)
+         (r"^heartbeat_timeout_s = (.*)$", r"heartbeat_timeout_s = \1\nnode_response_s = 1.0"),
          (r'^dir = "build/state".*$', f'dir = "{WORK}/state"')]
 cfg, sock = prepare(CONFIG, WORK, "unix", edits)
 if not FULL:
@@ -38,7 +41,10 @@ if not FULL:
         f.write("\n[identify]\nmax_total_s = 45.0\nsegment_s = 5.0\nlow_ramps = 2\nramp_rate_Pa_per_s = 1e5\nlow_ramp_rate_Pa_per_s = 2e4\n")
 
 log = os.path.join(WORK, "identify.lcmlog")
-logger = subprocess.Popen([os.path.join(os.path.dirname(PY), "lcm-logger"), f"--lcm-url={URL}", log],
+# The logger binary itself (the venv's bin/lcm-logger is a wrapper whose child outlives a terminate()).
+import lcm as _lcm_pkg  # noqa: E402
+logger_bin = os.path.realpath(os.path.join(os.path.dirname(_lcm_pkg.__file__), "..", "bin", "lcm-logger"))
+logger = subprocess.Popen([logger_bin, f"--lcm-url={URL}", log],
                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 emu = subprocess.Popen([PY, "-m", "pmilc_tools.rig_emulator", "--rate-hz", "1000", "--duration", "200",
                         "--can", f"pmilc_unix:{sock}", "--exit-when-host-leaves", "--load-N", str(LOAD_N),
