@@ -71,7 +71,10 @@ Outcome run(const pt::Muscle& m, std::uint64_t seed, int trials) {
   const pc::ModelFitResult f = pc::fit_model(d, fo);
   o.complete = f.complete();
   if (!o.complete) {
-    o.why = f.error();
+    char at[128];
+    std::snprintf(at, sizeof at, " (search ended at lag %.2f ms, switch %.0f Pa, x0 %.2f mm)", 1e3 * f.lag_s.value,
+                  f.switch_pressure_Pa.value, 1e3 * f.x0_m.value);
+    o.why = f.error() + at;
     return o;
   }
   const pc::PhysicalParams tr = pt::muscle_params(m);
