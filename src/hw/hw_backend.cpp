@@ -277,12 +277,16 @@ bool HwBackend::send_setpoint(double pressure_Pa, bool enable) noexcept {
   const std::uint16_t mV = pressure_to_setpoint_mV(s_.calibration.valve, pressure_Pa);
   Frame f;
   if (!encode(ValveSetpoint{mV, enable, tx_seq_}, f)) return false;  // cannot happen: mV is clamped
+  // Stamped BEFORE the send: the node may receive it, echo it and its sample be kernel-stamped on
+  // arrival before send() returns here (a host thread preempted after the syscall: measured, 1 false
+  // setpoint-not-applied trip in 4 pmilcd_link_run runs on a loaded host with the stamp taken after).
+  const std::int64_t sent_ns = mono_now_ns();
   if (!t_->send(f)) {
     ++c_.tx_failures;  // the node's watchdog drives its safe setpoint if this persists
     return false;
   }
   c_.last_setpoint_seq = tx_seq_;
-  sent_ns_[tx_seq_] = mono_now_ns();
+  sent_ns_[tx_seq_] = sent_ns;
   ++tx_seq_;  // +1 mod 256 per frame sent (the node checks it)
   ++c_.tx_frames;
   last_sent_Pa_ = setpoint_mV_to_pressure(s_.calibration.valve, mV);
