@@ -48,7 +48,7 @@ run_asan() {
   # sweep) the shorter cases of the same suites run under ASan (BoxSweep.ThreadCountChangesNoBit,
   # RigGoals.OneSetOf…, SampledRcilc.*, Noilc.*): together 135 CPU-s of 451 under ASan, ≈ 1 min of CI.
   local skip='^python_tests$|^BoxSweep\..*OnTheBox$|^RigGoals\..*(mm|Drifts)'
-  skip+='|^Noilc\.ToeplitzGramEqualsTheDenseProduct$'
+  skip+='|^Noilc\.ToeplitzGramEqualsTheDenseProduct$|^IdentifyGoals\.'
   (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 -E "$skip")
   echo "sanitize: asan+ubsan build and tests took $((SECONDS - t0)) s"
 }

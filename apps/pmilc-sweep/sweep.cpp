@@ -34,9 +34,11 @@ std::string fmt(const char* f, double v) {
   return b;
 }
 
-// TV over one trial of the exact input of the model, P_k − P0 along the reference [Pa].
+// TV over one trial of the exact input of the model the controller believes ([model], or [plant]'s
+// values without it), P_k − P0 along the reference [Pa].
 double exact_tv(const config::Scenario& s) {
-  const std::vector<double> P = core::invert_along_reference(s.plant.params, s.plant.P0_Pa, s.sampled_reference()).P_Pa;
+  const config::ModelSection m = s.controller_model();
+  const std::vector<double> P = core::invert_along_reference(m.params, m.P0_Pa, s.sampled_reference()).P_Pa;
   double tv = 0.0;
   for (std::size_t k = 1; k < P.size(); ++k) tv += std::abs(P[k] - P[k - 1]);
   return tv;
