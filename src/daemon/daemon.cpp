@@ -230,7 +230,7 @@ int run(const RunOptions& o) {
   MemoryStart mem;  // --identify: no state directory, no state file read or written (the learned buffers untouched)
   if (o.identify) {
   } else if (const std::string why = persistence::open_state_dir(b.state_dir, c.persistence.file,
-                                                          state_file_bytes(*b.law), state_lock);
+                                                          state_file_bytes(*b.law, s.controller.theta.enabled), state_lock);
       !why.empty()) {
     std::fprintf(o.err, "pmilcd: %s\n", why.c_str());
     return 2;

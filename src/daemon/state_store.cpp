@@ -70,8 +70,9 @@ std::string what_changed(std::uint32_t file, std::uint32_t now) {
   return c.empty() ? "changed: a setting whose 4-bit section digest did not catch it" : "changed: " + c;
 }
 
-std::uint64_t state_file_bytes(const core::Controller& law) {
-  return persistence::kStateHeaderBytes + law.memory().trial_length() * law.memory().channels() * sizeof(double);
+std::uint64_t state_file_bytes(const core::Controller& law, bool theta_on) {
+  const std::size_t header = theta_on ? persistence::kStateHeaderBytesTheta : persistence::kStateHeaderBytes;
+  return header + law.memory().trial_length() * law.memory().channels() * sizeof(double);
 }
 
 namespace {

@@ -38,8 +38,9 @@ struct MemoryStart {
 [[nodiscard]] std::vector<persistence::ChannelBound> channel_bounds(const config::Scenario& s,
                                                                     const core::Controller& law);
 
-// Size of the state file of this law [bytes] (the start-up write probe writes as many).
-[[nodiscard]] std::uint64_t state_file_bytes(const core::Controller& law);
+// Size of the state file of this law [bytes] (the start-up write probe writes as many): the version 2
+// header with its θ̂ section when [controller.theta] is on, else version 1's.
+[[nodiscard]] std::uint64_t state_file_bytes(const core::Controller& law, bool theta_on);
 
 // Prepares law.memory() before the loop starts. Throws StartupError on refusal.
 // carry_buffers (--carry-buffers): a file written under other settings of the same N, C, dt
