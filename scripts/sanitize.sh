@@ -49,7 +49,23 @@ run_asan() {
   # RigGoals.OneSetOf…, SampledRcilc.*, Noilc.*): together 135 CPU-s of 451 under ASan, ≈ 1 min of CI.
   local skip='^python_tests$|^BoxSweep\..*OnTheBox$|^RigGoals\..*(mm|Drifts)'
   skip+='|^Noilc\.ToeplitzGramEqualsTheDenseProduct$|^IdentifyGoals\.'
-  (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 -E "$skip")
+  # And pmilcd_fault_sigkill_random (RUN_SERIAL, 44 s wall under ASan): SIGKILL at random moments tests the
+  # state file's durability, which no sanitizer observes (a killed process runs no code); Release runs it.
+  skip+='|^pmilcd_fault_sigkill_random$'
+  if [ "$what" = ci ]; then
+    # CI (make test): every C++ test (gtests, fuzz_replay, …) under ASan, but of the 96 process-level
+    # drivers (a real pmilcd/pmilc-rig at 1 kHz in real time, mostly RUN_SERIAL: 330 of 379 CPU-s under
+    # ASan at session 6) only one per daemon subsystem — state file, commands + HMAC, LCM garbage, both hw
+    # links, corrupt frames, relink, replay with θ̂ swaps; the others are behaviour/timing checks the
+    # Release pass runs. `make sanitize` (what=all) runs every driver under ASan.
+    local drivers='^(pmilcd_|hw_e2e|replay_|stress_|telemetry_|ecosystem_|pmilc_|lcm_|can_|java|bench)'
+    local core='^(pmilcd_(sigkill|corrupt|mismatch|bad_input|resume|hostile_command_auth|hostile_command_flood'
+    core+='|fault_lcm_garbage|hw_unix_learn|hw_lcm_learn|hw_link_relink)|hw_e2e_unix_corrupt|replay_netns_theta)$'
+    (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 -E "$skip|$drivers") || return 1
+    (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 -R "$core")
+  else
+    (cd "$b" && ctest --output-on-failure -j "$jobs" --timeout 900 -E "$skip")
+  fi
   echo "sanitize: asan+ubsan build and tests took $((SECONDS - t0)) s"
 }
 
