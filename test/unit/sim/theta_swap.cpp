@@ -122,5 +122,10 @@ TEST(ThetaSwap, ExchangeModelIsConstantTime) {
   EXPECT_EQ(la.settings().model_valve_lag_s, lag_a) << "an even number of swaps gives the model back";
   std::printf("exchange_model: median %.0f ns, p99 %.0f ns, max %.0f ns (loaded shared machine)\n", percentile(ns, 0.5),
               percentile(ns, 0.99), *std::max_element(ns.begin(), ns.end()));
-  EXPECT_LT(percentile(ns, 0.5), 5000.0);
+  // The 5 µs bound is the product's (uninstrumented) figure, with a 25× margin over the 0.2 µs measured
+  // beside four building sessions; under a sanitizer (counts_malloc() false) every access is
+  // instrumented and the median measured 6 µs in the CI ASan pass, which measures the sanitizer, not the swap.
+  if (pmilc::test::counts_malloc()) {
+    EXPECT_LT(percentile(ns, 0.5), 5000.0);
+  }
 }
