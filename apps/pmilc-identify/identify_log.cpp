@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "pmilc/identify/fit_knowns.hpp"
 #include "pmilc/replay/log_index.hpp"
 
 namespace pmilc::identify_app {
@@ -77,19 +78,11 @@ IdentificationLog read_identification_log(const std::string& path) {
 }
 
 core::ModelFitData fit_data(const IdentificationLog& L) {
-  const config::Scenario& s = L.scenario;
-  const config::ModelSection m = s.controller_model();
-  core::ModelFitData d;
+  core::ModelFitData d = identify::fit_knowns(L.scenario);
   d.x_m = L.x_m;
   d.command_Pa = L.command_Pa;
   d.valid = L.valid;
-  d.dt_s = s.controller.dt_s;
-  d.mass_kg = m.params.mass_kg;  // the known load
-  d.gravity_mps2 = m.params.gravity_mps2;
-  d.measurement_delay_ticks = s.sensor.delay_ticks;
-  d.initial_pressure_Pa = m.P0_Pa;
-  d.valve = {s.valve.min_Pa, s.valve.max_Pa, s.valve.dead_time_ticks, s.valve.rate_limit_Pa_per_s};
-  d.friction = {m.friction_m_mps2, m.friction_n_per_s};
+  d.initial_pressure_Pa = L.scenario.controller_model().P0_Pa;  // the experiment starts from P0
   return d;
 }
 

@@ -4,4 +4,4 @@
 add_library(pmilc_theta STATIC theta.cpp theta_adapter.cpp)
 add_library(pmilc::theta ALIAS pmilc_theta)
 target_include_directories(pmilc_theta PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pmilc_theta PUBLIC pmilc::config pmilc::laws pmilc_pipeline pmilc::core PRIVATE pmilc_warnings)
+target_link_libraries(pmilc_theta PUBLIC pmilc::config pmilc::laws pmilc_pipeline pmilc::core PRIVATE pmilc::identify pmilc_warnings)

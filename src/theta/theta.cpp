@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "pmilc/core/rcilc_sampled.hpp"
+#include "pmilc/identify/fit_knowns.hpp"
 #include "pmilc/laws/factory.hpp"
 
 namespace pmilc::theta {
@@ -77,17 +78,11 @@ ThetaUpdate update_theta(const config::Scenario& s, const Theta& current, const 
   const config::ModelSection model = s.controller_model();  // θ̂ scales what the controller believes
   ThetaUpdate u;
   u.theta = current;
-  core::ModelFitData fd;
+  core::ModelFitData fd = identify::fit_knowns(s);  // the same knowns as pmilc-identify's batch fit
   fd.x_m = d.x_m;
   fd.command_Pa = d.command_Pa;
   fd.valid = d.valid;
-  fd.dt_s = s.controller.dt_s;
-  fd.mass_kg = model.params.mass_kg;
-  fd.gravity_mps2 = model.params.gravity_mps2;
-  fd.measurement_delay_ticks = s.sensor.delay_ticks;
   fd.initial_pressure_Pa = d.initial_pressure_Pa;
-  fd.valve = {s.valve.min_Pa, s.valve.max_Pa, s.valve.dead_time_ticks, s.valve.rate_limit_Pa_per_s};
-  if (model.friction_sign < 0) fd.friction = {model.friction_m_mps2, model.friction_n_per_s};
   core::ModelFitOptions o;
   o.holdout_every = 0;  // one trial: all of it for the fit
   o.min_branch_windows = box.min_windows;
