@@ -123,6 +123,23 @@ struct ScaleFitResult {
 
 namespace model_fit_detail {
 
+inline constexpr double kPs = 1e5;
+enum FreeCol : int { fKl1, fKl0, fKh1, fKh0, fGl1, fGl0, fGh1, fGh0, fBi1, fBi0, fBd1, fBd0, kFreeCols };
+enum Col : int { F1, Kl1, Kl0, Kh1, Kh0, Bi1, Bi0, Bd1, Bd0, kCols };
+enum Branch : int { kLow, kHigh, kInfl, kDefl };
+
+// Every window's free row and known side M Δv + friction, for one (τ̂, switch); the branches it touches.
+struct FreeRows {
+  double lag = kNaN, thr = kNaN;
+  Eigen::MatrixXd A;                // windows × kFreeCols
+  Eigen::VectorXd known;
+  std::vector<std::uint8_t> touch;  // bit b: the window's ticks touch branch b
+  double span[4][2];                // per branch: min/max applied P over the fit windows
+  std::size_t n[4] = {};            // fit windows touching each branch
+  bool on[4] = {};                  // seen in ≥ min_branch_windows fit windows
+  std::uint8_t allowed = 0;         // bits of the branches that are on
+};
+
 struct Problem {
   const ModelFitData& d;
   const ModelFitOptions& o;
@@ -132,6 +149,7 @@ struct Problem {
   std::vector<double> P;
   std::vector<DampingBranch> branch;
   double cached_lag = kNaN;
+  FreeRows rows;  // cache of free_rows()
 
   Problem(const ModelFitData& data, const ModelFitOptions& opt) : d(data), o(opt) {
     W = static_cast<std::size_t>(std::max(2.0, std::round(o.window_s / d.dt_s)));
@@ -166,9 +184,86 @@ struct Problem {
   }
 };
 
-// Column layout of the full model: F1 (F0 = −F1·P_zero), K per spring branch, B per damping branch.
-enum Col : int { F1, Kl1, Kl0, Kh1, Kh0, Bi1, Bi0, Bd1, Bd0, kCols };
-inline constexpr double kPs = 1e5;  // pressure unit inside the regression (conditioning)
+// The regression of (1) over the windows, in two forms built from the same window sums
+// (pressure in units of kPs inside the regression, for its conditioning):
+//  free:  K_s on x per spring branch, G_s(P) = F(P) − M g − K_s(P)·x0 per spring branch, B per
+//         damping branch — linear, without x0 and P_zero. The searches for τ̂ and the switch run on it:
+//         x0 is no search variable there, so no x0 basin can trap them (on the full form, a search
+//         started at a τ̂ 8 ms off preferred x0 at its bound to the narrow true basin: light loads).
+//  full:  F1 (F0 = −F1·P_zero), K_s on x_s = x + x0, B per damping branch, for a given x0 — the free
+//         row mapped: K_s (x + x0) = K_s x + x0 K_s, F − M g = F1 (P − P_zero) − M g.
+inline const FreeRows& free_rows(Problem& pr, double lag_s, double thr_Pa) {
+  FreeRows& R = pr.rows;
+  if (R.lag == lag_s && R.thr == thr_Pa) return R;
+  pr.pressures(lag_s);
+  const double dt = pr.d.dt_s;
+  const auto nw = static_cast<Eigen::Index>(pr.windows.size());
+  R.A.setZero(nw, kFreeCols);
+  R.known.resize(nw);
+  R.touch.assign(pr.windows.size(), 0);
+  for (auto& s : R.span) { s[0] = 1e300; s[1] = -1e300; }
+  for (std::size_t& c : R.n) c = 0;
+  for (std::size_t i = 0; i < pr.windows.size(); ++i) {
+    const Window& w = pr.windows[i];
+    double acc[kFreeCols] = {};
+    std::uint8_t t = 0;
+    for (std::size_t k = w.first; k < w.first + pr.W; ++k) {
+      const double P = pr.P[k], p = P / kPs, xm = 0.5 * (pr.a.x[k] + pr.a.x[k + 1]), dx = pr.a.x[k + 1] - pr.a.x[k];
+      const int sb = P <= thr_Pa ? kLow : kHigh, db = pr.branch[k] == DampingBranch::inflation ? kInfl : kDefl;
+      const int g = 2 * sb, bb = 2 * (db - kInfl);
+      acc[fKl1 + g] -= dt * p * xm;
+      acc[fKl0 + g] -= dt * xm;
+      acc[fGl1 + g] += dt * p;
+      acc[fGl0 + g] += dt;
+      acc[fBi1 + bb] -= p * dx;
+      acc[fBi0 + bb] -= dx;
+      t |= static_cast<std::uint8_t>((1u << sb) | (1u << db));
+      if (!w.held_back)
+        for (int b : {sb, db}) { R.span[b][0] = std::min(R.span[b][0], P); R.span[b][1] = std::max(R.span[b][1], P); }
+    }
+    const auto r = static_cast<Eigen::Index>(i);
+    for (int c = 0; c < kFreeCols; ++c) R.A(r, c) = acc[c];
+    R.known(r) = pr.known_lhs(w.first);
+    R.touch[i] = t;
+    if (!w.held_back)
+      for (int b = 0; b < 4; ++b) R.n[b] += (t >> b) & 1u;
+  }
+  R.allowed = 0;
+  for (int b = 0; b < 4; ++b) {
+    R.on[b] = R.n[b] >= static_cast<std::size_t>(pr.o.min_branch_windows);
+    R.allowed |= static_cast<std::uint8_t>(R.on[b] ? (1u << b) : 0u);
+  }
+  R.lag = lag_s;
+  R.thr = thr_Pa;
+  return R;
+}
+
+// Windows (fit or held back) whose ticks touch only branches that are on.
+inline std::vector<std::size_t> usable_windows(const Problem& pr, const FreeRows& R, bool held_back) {
+  std::vector<std::size_t> u;
+  for (std::size_t i = 0; i < pr.windows.size(); ++i)
+    if (pr.windows[i].held_back == held_back && (R.touch[i] & ~R.allowed) == 0) u.push_back(i);
+  return u;
+}
+
+// The full form's rows (and known sides, + M g T_w) of windows `which`, for x0 and P_zero.
+inline void full_rows(const Problem& pr, const FreeRows& R, const std::vector<std::size_t>& which, double x0_m,
+                      double P_zero_Pa, Eigen::MatrixXd& A, Eigen::VectorXd& b) {
+  const auto n = static_cast<Eigen::Index>(which.size());
+  A.resize(n, kCols);
+  b.resize(n);
+  const double Mg = pr.d.mass_kg * pr.d.gravity_mps2, pz = P_zero_Pa / kPs;
+  for (Eigen::Index r = 0; r < n; ++r) {
+    const auto f = R.A.row(static_cast<Eigen::Index>(which[static_cast<std::size_t>(r)]));
+    A(r, F1) = f(fGl1) + f(fGh1) - pz * (f(fGl0) + f(fGh0));
+    A(r, Kl1) = f(fKl1) - x0_m * f(fGl1);
+    A(r, Kl0) = f(fKl0) - x0_m * f(fGl0);
+    A(r, Kh1) = f(fKh1) - x0_m * f(fGh1);
+    A(r, Kh0) = f(fKh0) - x0_m * f(fGh0);
+    for (int c = 0; c < 4; ++c) A(r, Bi1 + c) = f(fBi1 + c);
+    b(r) = R.known(static_cast<Eigen::Index>(which[static_cast<std::size_t>(r)])) + Mg * (f(fGl0) + f(fGh0));
+  }
+}
 
 struct FullEval {
   LsSolution ls;
@@ -177,97 +272,88 @@ struct FullEval {
   double span[4][2];  // per branch (low, high, infl, defl): min/max P of the fit windows
 };
 
-// Which branches a window's ticks touch (bits: low, high, inflation, deflation).
-inline std::uint8_t touched(const Problem& pr, std::size_t first, double thr_Pa) {
-  std::uint8_t t = 0;
-  for (std::size_t k = first; k < first + pr.W; ++k)
-    t |= static_cast<std::uint8_t>((1u << (pr.P[k] <= thr_Pa ? 0 : 1)) |
-                                   (1u << (pr.branch[k] == DampingBranch::inflation ? 2 : 3)));
-  return t;
+inline FullEval counts(const FreeRows& R, int cols) {
+  FullEval e;
+  std::copy(&R.span[0][0], &R.span[0][0] + 8, &e.span[0][0]);
+  e.n_low = R.n[kLow]; e.n_high = R.n[kHigh]; e.n_infl = R.n[kInfl]; e.n_defl = R.n[kDefl];
+  e.active.assign(static_cast<std::size_t>(cols), false);
+  return e;
 }
 
-// One window's row of the full model for rest position x0 [m]; returns the known side.
-inline double full_row(const Problem& pr, std::size_t s0, double thr_Pa, double x0_m, double P_zero_Pa,
-                       double (&acc)[kCols]) {
-  const double dt = pr.d.dt_s;
-  for (double& a : acc) a = 0.0;
-  for (std::size_t k = s0; k < s0 + pr.W; ++k) {
-    const double p = pr.P[k] / kPs, xs = 0.5 * (pr.a.x[k] + pr.a.x[k + 1]) + x0_m, dx = pr.a.x[k + 1] - pr.a.x[k];
-    acc[F1] += dt * (pr.P[k] - P_zero_Pa) / kPs;
-    const int g = pr.P[k] <= thr_Pa ? 0 : 2;
-    acc[Kl1 + g] -= dt * p * xs;
-    acc[Kl0 + g] -= dt * xs;
-    const int bb = pr.branch[k] == DampingBranch::inflation ? 0 : 2;
-    acc[Bi1 + bb] -= p * dx;
-    acc[Bi0 + bb] -= dx;
-  }
-  return pr.known_lhs(s0) + pr.d.mass_kg * pr.d.gravity_mps2 * dt * static_cast<double>(pr.W);
-}
-
-// (1) integrated over each window: M Δv + M g T_w + friction = F1 Σ(P − P_zero)dt − Σ K(P)(x̄ + x0)dt − Σ B(P)Δx.
+// (1) integrated over each window, full form: M Δv + M g T_w + friction = F1 Σ(P − P_zero)dt − Σ K(P)(x̄ + x0)dt − Σ B(P)Δx.
 // Windows touching a branch seen in fewer than min_branch_windows fit windows are left out.
 inline FullEval eval_full(Problem& pr, double lag_s, double thr_Pa, double x0_m, double P_zero_Pa,
                           bool counts_only = false) {
-  pr.pressures(lag_s);
-  FullEval e;
-  for (auto& s : e.span) { s[0] = 1e300; s[1] = -1e300; }
-  std::vector<std::uint8_t> touch(pr.windows.size());
-  for (std::size_t i = 0; i < pr.windows.size(); ++i) {
-    const Window& w = pr.windows[i];
-    touch[i] = touched(pr, w.first, thr_Pa);
-    if (w.held_back) continue;
-    for (std::size_t k = w.first; k < w.first + pr.W; ++k) {
-      const double P = pr.P[k];
-      const int sb = P <= thr_Pa ? 0 : 1, db = pr.branch[k] == DampingBranch::inflation ? 2 : 3;
-      for (int b : {sb, db}) { e.span[b][0] = std::min(e.span[b][0], P); e.span[b][1] = std::max(e.span[b][1], P); }
-    }
-    e.n_low += (touch[i] & 1u) != 0; e.n_high += (touch[i] & 2u) != 0;
-    e.n_infl += (touch[i] & 4u) != 0; e.n_defl += (touch[i] & 8u) != 0;
-  }
-  const auto mw = static_cast<std::size_t>(pr.o.min_branch_windows);
-  const bool on[4] = {e.n_low >= mw, e.n_high >= mw, e.n_infl >= mw, e.n_defl >= mw};
-  e.active.assign(kCols, false);
-  e.active[F1] = on[0] || on[1];
-  for (int c : {Kl1, Kl0}) e.active[c] = on[0];
-  for (int c : {Kh1, Kh0}) e.active[c] = on[1];
-  for (int c : {Bi1, Bi0}) e.active[c] = on[2];
-  for (int c : {Bd1, Bd0}) e.active[c] = on[3];
+  const FreeRows& R = free_rows(pr, lag_s, thr_Pa);
+  FullEval e = counts(R, kCols);
+  e.active[F1] = R.on[kLow] || R.on[kHigh];
+  for (int c : {Kl1, Kl0}) e.active[c] = R.on[kLow];
+  for (int c : {Kh1, Kh0}) e.active[c] = R.on[kHigh];
+  for (int c : {Bi1, Bi0}) e.active[c] = R.on[kInfl];
+  for (int c : {Bd1, Bd0}) e.active[c] = R.on[kDefl];
   if (counts_only) return e;
-  std::uint8_t allowed = 0;
-  for (int i = 0; i < 4; ++i) allowed |= static_cast<std::uint8_t>(on[i] ? (1u << i) : 0u);
-  std::vector<std::size_t> used;
-  for (std::size_t i = 0; i < pr.windows.size(); ++i)
-    if (!pr.windows[i].held_back && (touch[i] & ~allowed) == 0) used.push_back(i);
-  Eigen::MatrixXd A(static_cast<Eigen::Index>(used.size()), kCols);
-  Eigen::VectorXd b(static_cast<Eigen::Index>(used.size()));
-  double acc[kCols];
-  for (std::size_t r = 0; r < used.size(); ++r) {
-    b(static_cast<Eigen::Index>(r)) = full_row(pr, pr.windows[used[r]].first, thr_Pa, x0_m, P_zero_Pa, acc);
-    for (int c = 0; c < kCols; ++c) A(static_cast<Eigen::Index>(r), c) = acc[c];
+  Eigen::MatrixXd A;
+  Eigen::VectorXd b;
+  full_rows(pr, R, usable_windows(pr, R, false), x0_m, P_zero_Pa, A, b);
+  e.ls = solve_ls(A, b, e.active);
+  return e;
+}
+
+// The free form's least squares for (τ̂, switch).
+inline FullEval eval_free(Problem& pr, double lag_s, double thr_Pa) {
+  const FreeRows& R = free_rows(pr, lag_s, thr_Pa);
+  FullEval e = counts(R, kFreeCols);
+  for (int c : {fKl1, fKl0, fGl1, fGl0}) e.active[c] = R.on[kLow];
+  for (int c : {fKh1, fKh0, fGh1, fGh0}) e.active[c] = R.on[kHigh];
+  for (int c : {fBi1, fBi0}) e.active[c] = R.on[kInfl];
+  for (int c : {fBd1, fBd0}) e.active[c] = R.on[kDefl];
+  const std::vector<std::size_t> u = usable_windows(pr, R, false);
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(u.size()), kFreeCols);
+  Eigen::VectorXd b(static_cast<Eigen::Index>(u.size()));
+  for (std::size_t r = 0; r < u.size(); ++r) {
+    A.row(static_cast<Eigen::Index>(r)) = R.A.row(static_cast<Eigen::Index>(u[r]));
+    b(static_cast<Eigen::Index>(r)) = R.known(static_cast<Eigen::Index>(u[r]));
   }
   e.ls = solve_ls(A, b, e.active);
   return e;
 }
 
-// Equation-error RMS of θ on the held-back windows (full model) [N·s].
-inline double heldback_eq_rms_full(const Problem& pr, const Eigen::VectorXd& th, double thr_Pa, double x0_m,
-                                   double P_zero_Pa, const std::vector<bool>& active, std::size_t& count) {
-  double ss = 0.0, acc[kCols];
-  count = 0;
-  for (const Window& w : pr.windows) {
-    if (!w.held_back) continue;
-    const double known = full_row(pr, w.first, thr_Pa, x0_m, P_zero_Pa, acc);
-    double pred = 0.0;
-    bool usable = true;
-    for (int c = 0; c < kCols; ++c) {
-      if (acc[c] != 0.0 && !active[static_cast<std::size_t>(c)]) usable = false;
-      pred += acc[c] * th(c);
+// x0 from a free solution: F − M g = G_s + x0 K_s on both spring branches, so G_l − G_h = −x0 (K_l − K_h)
+// (the common scale of K, G, B, which one load hardly fixes, cancels). Least squares over the excited span.
+// With one spring branch: its G_s(P) + M g = F1 (P − P_zero) − x0 K_s(P), given P_zero.
+inline double x0_from_free(const FullEval& e, double Mg, double P_zero_Pa) {
+  const Eigen::VectorXd& t = e.ls.theta;
+  auto K = [&](int s, double P) { return t(fKl1 + 2 * s) * P / kPs + t(fKl0 + 2 * s); };
+  auto G = [&](int s, double P) { return t(fGl1 + 2 * s) * P / kPs + t(fGl0 + 2 * s); };
+  const bool both = e.active[fKl0] && e.active[fKh0];
+  const int s = e.active[fKl0] ? kLow : kHigh;
+  const double lo = both ? std::min(e.span[kLow][0], e.span[kHigh][0]) : e.span[s][0];
+  const double hi = both ? std::max(e.span[kLow][1], e.span[kHigh][1]) : e.span[s][1];
+  double n00 = 0, n01 = 0, n11 = 0, r0 = 0, r1 = 0;
+  for (int i = 0; i <= 20; ++i) {
+    const double P = lo + (hi - lo) * i / 20.0;
+    if (both) {  // one unknown: x0
+      const double dK = K(kLow, P) - K(kHigh, P), dG = G(kLow, P) - G(kHigh, P);
+      n11 += dK * dK;
+      r1 -= dK * dG;
+    } else {  // (F1, x0): F1 (P − P_zero) − x0 K_s(P) = G_s(P) + M g
+      const double a0 = P - P_zero_Pa, a1 = -K(s, P), y = G(s, P) + Mg;
+      n00 += a0 * a0; n01 += a0 * a1; n11 += a1 * a1; r0 += a0 * y; r1 += a1 * y;
     }
-    if (!usable) continue;
-    ss += (known - pred) * (known - pred);
-    ++count;
   }
-  return count ? std::sqrt(ss / static_cast<double>(count)) : kNaN;
+  if (both) return r1 / n11;
+  return (n00 * r1 - n01 * r0) / (n00 * n11 - n01 * n01);
+}
+
+// Equation-error RMS of θ on the held-back windows (full form) [N·s].
+inline double heldback_eq_rms_full(Problem& pr, const Eigen::VectorXd& th, double lag_s, double thr_Pa, double x0_m,
+                                   double P_zero_Pa, std::size_t& count) {
+  const FreeRows& R = free_rows(pr, lag_s, thr_Pa);
+  Eigen::MatrixXd A;
+  Eigen::VectorXd b;
+  full_rows(pr, R, usable_windows(pr, R, true), x0_m, P_zero_Pa, A, b);
+  count = static_cast<std::size_t>(A.rows());
+  return count ? std::sqrt((A * th - b).squaredNorm() / static_cast<double>(count)) : kNaN;
 }
 
 // Output error of a parameter set on the held-back blocks: each run of consecutive held-back
@@ -387,21 +473,56 @@ inline ModelFitResult fit_model(const ModelFitData& data, const ModelFitOptions&
   }
   const int lag_points =
       std::max(2, static_cast<int>(std::round((opt.lag_max_s - opt.lag_min_s) / opt.lag_grid_s)) + 1);
-  const double lag_tol = 2e-6, x0_tol = 1e-7, thr_tol = 20.0;
-  const double x0_step = (opt.x0_max_m - opt.x0_min_m) / 59.0, thr_step = (thr_hi - thr_lo) / 79.0;
-  // Coordinate descent over the three separable parameters: coarse grids, then refinements.
-  x0 = D::grid_golden_min([&](double x) { return rss(lag_start, thr, x); }, opt.x0_min_m, opt.x0_max_m, 60, x0_tol);
-  double lag = D::grid_golden_min([&](double t) { return rss(t, thr, x0); }, opt.lag_min_s, opt.lag_max_s, lag_points, lag_tol);
-  for (int pass = 0; pass < 2; ++pass) {
-    if (fit_switch) {
-      const double lo = pass ? std::max(thr_lo, thr - 2 * thr_step) : thr_lo, hi = pass ? std::min(thr_hi, thr + 2 * thr_step) : thr_hi;
-      thr = D::grid_golden_min([&](double t) { return rss(lag, t, x0); }, lo, hi, pass ? 9 : 80, thr_tol);
-    }
-    x0 = D::grid_golden_min([&](double x) { return rss(lag, thr, x); }, std::max(opt.x0_min_m, x0 - 2 * x0_step),
-                            std::min(opt.x0_max_m, x0 + 2 * x0_step), 9, x0_tol);
-    lag = D::grid_golden_min([&](double t) { return rss(t, thr, x0); }, std::max(opt.lag_min_s, lag - 2 * opt.lag_grid_s),
-                             std::min(opt.lag_max_s, lag + 2 * opt.lag_grid_s), 9, lag_tol);
+  const double lag_tol = 2e-6, x0_tol = 1e-6, thr_tol = 20.0;
+  // x0 profiled out: for each (τ̂, switch), the full form's best x0 within ±kX0Window of the free form's
+  // estimate (scale-free; within 0.6 mm of the truth at every τ̂ of 0–50 ms on a 36 N muscle). Never a
+  // search over x0's whole range: the free form is the full form's limit x0 → ∞ (K_s x0 → −G_s) with
+  // the common scale of K, G, B free again, so the full form's RSS falls towards the free form's, below
+  // the truth's, as x0 grows (the light-load muscles of session 6 ended at x0 = 100 mm). Near the truth
+  // the RSS in x0 is narrow (×11 at 1.8 mm off on that muscle): a coordinate descent in (τ̂, switch, x0)
+  // stalled in its valley's side, hence the profile.
+  constexpr double kX0Window = 2e-3;
+  auto x0_at = [&](double lag_s, double t) {
+    const D::FullEval fe = D::eval_free(pr, lag_s, t);
+    const double xf = fe.ls.ok ? D::x0_from_free(fe, data.mass_kg * data.gravity_mps2, Pz) : D::kNaN;
+    if (!(xf > opt.x0_min_m && xf < opt.x0_max_m)) return D::kNaN;
+    return D::grid_golden_min([&](double y) { return rss(lag_s, t, y); }, std::max(opt.x0_min_m, xf - kX0Window),
+                              std::min(opt.x0_max_m, xf + kX0Window), 11, x0_tol);
+  };
+  auto rss_p = [&](double lag_s, double t) {
+    const double x = x0_at(lag_s, t);
+    return std::isfinite(x) ? rss(lag_s, t, x) : 1e300;
+  };
+  // A grid + golden-section step that never leaves a better current value (coordinate descent).
+  auto descend = [](auto&& f, double current, double lo, double hi, int points, double tol) {
+    const double t = D::grid_golden_min(f, lo, hi, points, tol);
+    return f(t) <= f(current) ? t : current;
+  };
+  // The switch's basin is ≈ ±1 kPa wide (a tick on the wrong branch costs ΔK·x_s ≈ 100 N; measured: RSS
+  // ×7 at 1 kPa off on a 47 N muscle, ×30 at 3 kPa): a 0.5 kPa grid within ±kSwitchBand of the prior's
+  // switch, then an 80-point grid over the whole range (a switch far from the prior's; kept only if better).
+  constexpr double kSwitchBand = 3e4, kSwitchGrid = 500.0;
+  double lag = lag_start;
+  auto lag_search = [&](double lo, double hi, int points) {
+    return descend([&](double t) { return rss_p(t, thr); }, lag, std::max(opt.lag_min_s, lo), std::min(opt.lag_max_s, hi),
+                   points, lag_tol);
+  };
+  lag = lag_search(opt.lag_min_s, opt.lag_max_s, lag_points);
+  if (fit_switch) {
+    const double blo = std::max(thr_lo, thr - kSwitchBand), bhi = std::min(thr_hi, thr + kSwitchBand);
+    thr = descend([&](double t) { return rss_p(lag, t); }, thr, blo, bhi,
+                  static_cast<int>(std::ceil((bhi - blo) / kSwitchGrid)) + 1, thr_tol);
+    thr = descend([&](double t) { return rss_p(lag, t); }, thr, thr_lo, thr_hi, 80, thr_tol);
+    lag = lag_search(lag - 5 * opt.lag_grid_s, lag + 5 * opt.lag_grid_s, 11);
   }
+  for (int pass = 0; pass < 2; ++pass) {
+    if (fit_switch)
+      thr = descend([&](double t) { return rss_p(lag, t); }, thr, std::max(thr_lo, thr - 2e3), std::min(thr_hi, thr + 2e3), 9,
+                    thr_tol);
+    lag = lag_search(lag - 2 * opt.lag_grid_s, lag + 2 * opt.lag_grid_s, 9);
+  }
+  const double x0_placed = x0_at(lag, thr);  // NaN: the data do not place it (x0 then not identified)
+  if (std::isfinite(x0_placed)) x0 = x0_placed;
   const D::FullEval e = D::eval_full(pr, lag, thr, x0, Pz);
   if (!e.ls.ok) {
     R.missing.push_back("data that determine the model: the least squares is singular (too little excitation)");
@@ -409,14 +530,14 @@ inline ModelFitResult fit_model(const ModelFitData& data, const ModelFitOptions&
   }
   // τ̂, the switch and x0: profile-likelihood intervals.
   double lo = 0, hi = 0;
-  D::profile_interval([&](double t) { return rss(t, thr, x0); }, lag, e.ls.rss, e.ls.dof, opt.lag_min_s, opt.lag_max_s,
+  D::profile_interval([&](double t) { return rss_p(t, thr); }, lag, e.ls.rss, e.ls.dof, opt.lag_min_s, opt.lag_max_s,
                       2e-5, lo, hi);
   R.lag_s = D::profiled(lag, lo, hi, std::max(hi - lag, lag - lo) <= opt.max_lag_halfwidth_s && hi < opt.lag_max_s);
   D::profile_interval([&](double x) { return rss(lag, thr, x); }, x0, e.ls.rss, e.ls.dof, opt.x0_min_m, opt.x0_max_m,
                       1e-6, lo, hi);
-  R.x0_m = D::profiled(x0, lo, hi, lo > opt.x0_min_m && hi < opt.x0_max_m);
+  R.x0_m = D::profiled(x0, lo, hi, std::isfinite(x0_placed) && lo > opt.x0_min_m && hi < opt.x0_max_m);
   if (fit_switch) {
-    D::profile_interval([&](double t) { return rss(lag, t, x0); }, thr, e.ls.rss, e.ls.dof, thr_lo, thr_hi, 50.0, lo, hi);
+    D::profile_interval([&](double t) { return rss_p(lag, t); }, thr, e.ls.rss, e.ls.dof, thr_lo, thr_hi, 50.0, lo, hi);
     R.switch_pressure_Pa = D::profiled(thr, lo, hi, lo > thr_lo && hi < thr_hi);
   }
   R.spring_low = D::affine(e.ls, D::Kl1, D::Kl0, e.active[D::Kl0], e.span[0], e.n_low, opt);
@@ -459,8 +580,7 @@ inline ModelFitResult fit_model(const ModelFitData& data, const ModelFitOptions&
 
   R.residual.fit_windows = e.ls.rows;
   R.residual.fit_rms_Ns = std::sqrt(e.ls.rss / static_cast<double>(e.ls.rows));
-  pr.pressures(lag);
-  R.residual.heldback_rms_Ns = D::heldback_eq_rms_full(pr, e.ls.theta, thr, x0, Pz, e.active, R.residual.heldback_windows);
+  R.residual.heldback_rms_Ns = D::heldback_eq_rms_full(pr, e.ls.theta, lag, thr, x0, Pz, R.residual.heldback_windows);
   if (R.complete()) D::heldback_output_error(pr, R.params, x0, lag, R.residual);
   return R;
 }
@@ -577,7 +697,8 @@ inline ScaleFitResult fit_scales(const ModelFitData& data, const PhysicalParams&
       Eigen::Vector3d th;
       for (int j = 0; j < 3; ++j) th(j) = active[static_cast<std::size_t>(j)] ? s.theta(j) : pri[j];
       R.residual.heldback_windows = held.size();
-      R.residual.heldback_rms_Ns = std::sqrt((A * th - b).squaredNorm() / static_cast<double>(held.size()));
+      const Eigen::VectorXd e = A * th - b;  // named: GCC 12's -Wuse-after-free misfires on the inline temporary
+      R.residual.heldback_rms_Ns = std::sqrt(e.squaredNorm() / static_cast<double>(held.size()));
       PhysicalParams p = nominal;
       p.mass_kg = data.mass_kg;
       p.gravity_mps2 = data.gravity_mps2;

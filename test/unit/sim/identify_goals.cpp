@@ -142,11 +142,12 @@ TEST(IdentifyGoals, ThreeMusclesOneSeed) {
 
 TEST(IdentifyGoals, Table) {
   const char* M = std::getenv("PMILC_IDENTIFY_GOALS");
-  if (!M) GTEST_SKIP() << "PMILC_IDENTIFY_GOALS=muscles [PMILC_IDENTIFY_SEEDS=3] prints the results table";
+  if (!M) GTEST_SKIP() << "PMILC_IDENTIFY_GOALS=muscles [PMILC_IDENTIFY_SEEDS=3] [PMILC_IDENTIFY_DRAW=7] prints the results table";
   const int muscles = std::atoi(M), seeds = std::getenv("PMILC_IDENTIFY_SEEDS") ? std::atoi(std::getenv("PMILC_IDENTIFY_SEEDS")) : 3;
   std::printf("| # | seed | F× | K× | B× | lag ms | load N | exp s | err %% F Klo Khi Binf Bdef | lag err ms | max|x1| mm / |x2| mm/s | "
               "max|z1| tr 20-100 | viol / breaches tr>=2 |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-  std::mt19937_64 g(7);
+  // PMILC_IDENTIFY_DRAW: the muscles' random draw (default 7, the table of session 6).
+  std::mt19937_64 g(std::getenv("PMILC_IDENTIFY_DRAW") ? std::strtoull(std::getenv("PMILC_IDENTIFY_DRAW"), nullptr, 10) : 7);
   for (int i = 0; i < muscles; ++i) {
     const pt::Muscle m = sample(g);
     for (int sd = 0; sd < seeds; ++sd) print_row(i, 1000 + 10 * i + sd, m, run(m, 1000 + 10 * i + sd, 100));
