@@ -359,7 +359,10 @@ int run(const RunOptions& o) {
   tele.start();
 
   const int code = report_realtime(o, loop->start());
-  if (code == 0 && !o.quiet) {
+  if (code == 0 && !o.quiet && o.identify) {  // the law named by the config does not run: say what does
+    std::fprintf(o.err, "pmilcd: running the identification experiment (at most %.0f s) on the %s backend; LCM %s\n",
+                 c.scenario.identify.max_total_s, std::string(b.backend->name()).c_str(), c.telemetry.url.c_str());
+  } else if (code == 0 && !o.quiet) {
     std::fprintf(o.err, "pmilcd: running %s on the %s backend, trial %lld onward, %s; LCM %s\n",
                  std::string(core::to_string(b.law->kind())).c_str(), std::string(b.backend->name()).c_str(), static_cast<long long>(mem.learned_trial + 1),
                  c.daemon.trials > 0 ? (std::to_string(c.daemon.trials) + " trials").c_str() : "until SIGINT/SIGTERM",
