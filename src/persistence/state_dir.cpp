@@ -1,6 +1,8 @@
 #include "pmilc/persistence/state_dir.hpp"
 
 #include <fcntl.h>
+#include <grp.h>
+#include <pwd.h>
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
@@ -26,7 +28,37 @@ std::string mode_text(mode_t m) {
   return b;
 }
 
+// Trusted: root and this user. As root that is root alone: a directory owned by the user who ran
+// sudo is another user's (its owner could swap what root then reads and drives the valve with).
 bool trusted_owner(uid_t uid) { return uid == 0 || uid == ::geteuid(); }
+
+std::string user_text(uid_t uid) {
+  std::string t = "uid " + std::to_string(uid);
+  struct passwd pw {}, *res = nullptr;
+  char buf[1024];
+  if (::getpwuid_r(uid, &pw, buf, sizeof buf, &res) == 0 && res != nullptr) t += " (" + std::string(pw.pw_name) + ")";
+  return t;
+}
+
+std::string group_text(gid_t gid) {
+  std::string t = "gid " + std::to_string(gid);
+  struct group gr {}, *res = nullptr;
+  char buf[4096];
+  if (::getgrgid_r(gid, &gr, buf, sizeof buf, &res) == 0 && res != nullptr) t += " (" + std::string(gr.gr_name) + ")";
+  return t;
+}
+
+// The other writer a mode lets in, for the refusal line: "every user" (o+w) or "group …" (g+w).
+std::string other_writer(const struct stat& st) {
+  return (st.st_mode & S_IWOTH) != 0 ? std::string("every user") : "the members of group " + group_text(st.st_gid);
+}
+
+std::string chmod_hint(const struct stat& st) { return (st.st_mode & S_IWOTH) != 0 ? "chmod go-w" : "chmod g-w"; }
+
+std::string not_trusted_text(uid_t uid) {
+  return user_text(uid) + (::geteuid() == 0 ? " (running as root: only root-owned directories are trusted)"
+                                            : " (neither root nor this user, " + user_text(::geteuid()) + ")");
+}
 
 // Drops trailing '/' ("dir/" would resolve a symlinked last component despite O_NOFOLLOW).
 fs::path without_trailing_slash(fs::path p) {
@@ -100,19 +132,22 @@ std::string insecure_ancestor(const fs::path& dir) {
     struct stat st {};
     if (::stat(a.c_str(), &st) != 0) return "cannot stat ancestor " + a.string() + ": " + std::strerror(errno);
     if (!trusted_owner(st.st_uid))
-      return "ancestor directory " + a.string() + " is owned by uid " + std::to_string(st.st_uid) +
-             " (neither root nor this user): its owner could replace the state directory";
+      return "ancestor directory " + a.string() + " is owned by " + not_trusted_text(st.st_uid) +
+             ": its owner could replace the state directory";
     if ((st.st_mode & (S_IWGRP | S_IWOTH)) == 0) continue;
     // Group/other-writable: safe only with the sticky bit and an entry below that we (or root)
-    // own, which its other writers then cannot rename or delete (as /tmp/<ours>).
+    // own, which its other writers then cannot rename or delete (as /tmp/<ours>). The ancestor's
+    // own owner is trusted (checked above), so a sticky directory of another user never passes.
     struct stat below {};
     const fs::path child = i == 0 ? abs : chain[i - 1];
-    const bool child_ok = ::lstat(child.c_str(), &below) != 0 ? errno == ENOENT  // created by us next
-                                                              : trusted_owner(below.st_uid);
+    const bool child_seen = ::lstat(child.c_str(), &below) == 0;
+    const bool child_ok = child_seen ? trusted_owner(below.st_uid) : errno == ENOENT;  // ENOENT: created by us next
     if ((st.st_mode & S_ISVTX) != 0 && child_ok) continue;
-    return "ancestor directory " + a.string() + " is writable by group or others (mode " + mode_text(st.st_mode) +
-           ((st.st_mode & S_ISVTX) != 0 ? ", sticky, but " + child.string() + " is not ours" : ", no sticky bit") +
-           "): another user could replace the state directory; chmod go-w " + a.string();
+    const std::string child_owner = child_seen ? "owned by " + user_text(below.st_uid) : std::string("not checkable");
+    return "ancestor directory " + a.string() + " is writable by " + other_writer(st) + " (mode " + mode_text(st.st_mode) +
+           ((st.st_mode & S_ISVTX) != 0 ? ", sticky, but " + child.string() + " below it is " + child_owner
+                                        : ", no sticky bit") +
+           "): they could replace the state directory; " + chmod_hint(st) + " " + a.string();
   }
   return {};
 }
@@ -172,12 +207,12 @@ std::string open_state_dir(const fs::path& dir_as_given, std::string_view file, 
     return refuse(where + (e == ELOOP || e == ENOTDIR ? "is a symlink or not a directory" : std::string("cannot open: ") + std::strerror(e)));
   }
   if (::fstat(l.fd_, &st) != 0) return refuse(where + "cannot stat: " + std::strerror(errno));
-  if (!trusted_owner(st.st_uid))
-    return refuse(where + "is owned by uid " + std::to_string(st.st_uid) + ", not by this user (uid " +
-           std::to_string(::geteuid()) + ") or root");
-  if ((st.st_mode & (S_IWGRP | S_IWOTH)) != 0 && (st.st_mode & S_ISVTX) == 0)
-    return refuse(where + "is writable by group or others (mode " + mode_text(st.st_mode) +
-           ", no sticky bit): another user could replace the file; chmod go-w it");
+  if (!trusted_owner(st.st_uid)) return refuse(where + "is owned by " + not_trusted_text(st.st_uid));
+  // The directory itself: no other writer at all, sticky or not (sticky keeps others from renaming
+  // our files, not from planting the save's temp name or command.nonce first: every save would fail).
+  if ((st.st_mode & (S_IWGRP | S_IWOTH)) != 0)
+    return refuse(where + "is writable by " + other_writer(st) + " (mode " + mode_text(st.st_mode) +
+           "): they could plant or replace its files; " + chmod_hint(st) + " " + abs.string());
   if (::flock(l.fd_, LOCK_EX | LOCK_NB) != 0) {
     const int e = errno;
     if (e != EWOULDBLOCK) return refuse(where + "cannot lock it: " + std::strerror(e));

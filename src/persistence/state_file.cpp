@@ -328,13 +328,13 @@ SaveResult save_state(const std::filesystem::path& dir_as_given, std::string_vie
   }
   const std::string fname(name);
   struct stat st{};
-  // An existing directory another user can write (without the sticky bit) lets that user replace the
-  // learned buffers by a rename: refuse it rather than silently writing there (a created one is 0700).
-  if (::fstat(d.fd, &st) == 0 && (st.st_mode & (S_IWGRP | S_IWOTH)) != 0 && (st.st_mode & S_ISVTX) == 0) {
+  // An existing directory another user can write lets that user replace the learned buffers by a
+  // rename (or, sticky, plant the temp name first): refuse it rather than write there (ours are 0700).
+  if (::fstat(d.fd, &st) == 0 && (st.st_mode & (S_IWGRP | S_IWOTH)) != 0) {
     char mode[8];
     std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
     return bad(0, std::string("directory is writable by group or others (mode ") + mode +
-                      ", no sticky bit): another user could replace the file; refusing to write (chmod go-w it)");
+                      "): another user could replace the file; refusing to write (chmod go-w it)");
   }
   if (::fstatat(d.fd, fname.c_str(), &st, AT_SYMLINK_NOFOLLOW) == 0 && S_ISLNK(st.st_mode))
     return bad(0, "is a symlink, refusing to write through it");

@@ -178,10 +178,15 @@ def case_state_dir_unusable():
     os.chmod(ww, 0o777)
     refused("world-writable ancestor", cfg, os.path.join(ww, "x", "state"), f"ancestor directory {ww} is writable")
     os.chmod(ww, 0o775)
-    refused("group-writable parent", cfg, os.path.join(ww, "state"), f"ancestor directory {ww} is writable")
+    refused("group-writable parent", cfg, os.path.join(ww, "state"),
+            f"ancestor directory {ww} is writable by the members of group gid {os.getegid()}")
     os.chmod(ww, 0o1777)  # sticky, and x below it ours: its other writers cannot rename x
     rc, out, err = run(cfg, os.path.join(ww, "x", "state"), ["--trials", "1", "--quiet"])
     check(rc == 0, f"control: sticky world-writable ancestor (as /tmp) with our dir below runs ({rc}: {err.strip()})")
+    shared = os.path.join(ww, "shared")
+    os.makedirs(shared)
+    os.chmod(shared, 0o1777)  # sticky keeps others from renaming our files, not from planting the temp name
+    refused("sticky world-writable state dir itself", cfg, shared, "is writable by every user (mode 1777)")
     if os.geteuid() == 0:
         foreign = os.path.join(d, "foreign")
         os.makedirs(foreign)

@@ -272,8 +272,9 @@ TEST_F(StateFile, RefusesAParentSymlinkOwnedByAnotherUser) {
   EXPECT_TRUE(fs::exists(root / "elsewhere" / "state" / "learning.state"));
 }
 
-// A pre-existing directory that group/others may write (no sticky bit) is refused for writing with one
-// line naming the mode, and nothing is created in it; a sticky one (like /tmp) and a 0755 one are used.
+// A pre-existing directory that group/others may write is refused for writing with one line naming the
+// mode, and nothing is created in it; a 0755 one is used. Sticky (1777, as /tmp) is refused too since
+// session 7 (issue 17 item 5): sticky stops others renaming our file, not planting the temp name first.
 TEST_F(StateFile, RefusesADirectoryOthersCanWrite) {
   fs::create_directories(dir);
   fs::permissions(dir, fs::perms::owner_all | fs::perms::group_all | fs::perms::others_read | fs::perms::others_exec);
@@ -283,7 +284,10 @@ TEST_F(StateFile, RefusesADirectoryOthersCanWrite) {
   EXPECT_EQ(w.message.find('\n'), std::string::npos);
   EXPECT_TRUE(fs::is_empty(dir));
   fs::permissions(dir, fs::perms::all | fs::perms::sticky_bit);  // 1777, as /tmp
-  EXPECT_TRUE(save_state(dir, "learning.state", make_state(2)).ok);
+  w = save_state(dir, "learning.state", make_state(2));
+  EXPECT_FALSE(w.ok);
+  EXPECT_NE(w.message.find("writable by group or others (mode 1777"), std::string::npos) << w.message;
+  EXPECT_TRUE(fs::is_empty(dir));
   fs::permissions(dir, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec | fs::perms::others_read |
                            fs::perms::others_exec);  // 0755
   EXPECT_TRUE(save_state(dir, "learning.state", make_state(3)).ok);
@@ -355,24 +359,49 @@ TEST_F(StateFile, StateDirIsLockedProbedAndItsAncestorsChecked) {
   EXPECT_EQ(open_state_dir(dir, "learning.state", 12080, b), "");
   b.release_and_remove_if_created_empty();
   EXPECT_TRUE(fs::exists(dir)) << "b did not create it: kept";
-  // Ancestors: group/other-writable without sticky refused (one line naming it); sticky accepted.
+  // Ancestors (issue 17 item 5, OpenSSH StrictModes): group/other-writable without sticky refused, in
+  // one line naming the directory and who else can write it; sticky with our entry below accepted (/tmp).
+  // The verdict comes from owners and mode bits, never from access(2): as root (this test's usual
+  // user here) every directory is writable, so a "can I write?" check would pass everything.
   const fs::path open_dir = root / "open";
   fs::create_directories(open_dir / "mine");
   fs::permissions(open_dir, fs::perms::all);
   std::string why = insecure_ancestor(open_dir / "mine" / "state");
-  EXPECT_NE(why.find("ancestor directory " + open_dir.string() + " is writable by group or others (mode 0777"),
+  EXPECT_NE(why.find("ancestor directory " + open_dir.string() + " is writable by every user (mode 0777, no sticky bit)"),
             std::string::npos)
       << why;
+  EXPECT_NE(why.find("chmod go-w " + open_dir.string()), std::string::npos) << why;
   EXPECT_EQ(why.find('\n'), std::string::npos);
+  fs::permissions(open_dir, fs::perms::owner_all | fs::perms::group_all);  // 0770
+  why = insecure_ancestor(open_dir / "mine" / "state");
+  EXPECT_NE(why.find("is writable by the members of group gid " + std::to_string(::getegid())), std::string::npos) << why;
+  EXPECT_NE(why.find("chmod g-w " + open_dir.string()), std::string::npos) << why;
+  fs::permissions(open_dir, fs::perms::all);
   StateDirLock c;
   EXPECT_NE(open_state_dir(open_dir / "mine" / "state", "learning.state", 1, c), "");
   EXPECT_FALSE(fs::exists(open_dir / "mine" / "state")) << "nothing created under a refused ancestor";
   fs::permissions(open_dir, fs::perms::all | fs::perms::sticky_bit);
   EXPECT_EQ(insecure_ancestor(open_dir / "mine" / "state"), "");
-  if (::geteuid() == 0) {  // another user's entry under the sticky dir, or another user's ancestor
+  EXPECT_EQ(insecure_ancestor(open_dir / "new"), "") << "a sticky parent, the state dir to be created by us";
+  // The state directory itself: no other writer, sticky or not (others could plant the temp file).
+  fs::create_directories(open_dir / "shared");
+  fs::permissions(open_dir / "shared", fs::perms::all | fs::perms::sticky_bit);
+  why = open_state_dir(open_dir / "shared", "learning.state", 1, c);
+  EXPECT_NE(why.find("is writable by every user (mode 1777): they could plant or replace its files"), std::string::npos) << why;
+  EXPECT_FALSE(c.held());
+  if (::geteuid() == 0) {  // root: chown makes the other user; only root-owned directories are trusted
     ASSERT_EQ(::chown((open_dir / "mine").c_str(), 65534, 65534), 0);
     why = insecure_ancestor(open_dir / "mine" / "state");
     EXPECT_NE(why.find("owned by uid 65534"), std::string::npos) << why;
+    EXPECT_NE(why.find("running as root: only root-owned directories are trusted"), std::string::npos) << why;
+    fs::create_directories(open_dir / "theirs");
+    ASSERT_EQ(::chown((open_dir / "theirs").c_str(), 65534, 65534), 0);
+    why = insecure_ancestor(open_dir / "theirs");  // an existing state dir of another user's below the sticky dir
+    EXPECT_NE(why.find("sticky, but " + (open_dir / "theirs").string() + " below it is owned by uid 65534"),
+              std::string::npos)
+        << why;
+  } else {
+    std::printf("foreign-owned ancestors not checked: chown needs root\n");
   }
   // Missing parent, empty path, a directory as the state file: refused, nothing created.
   EXPECT_NE(open_state_dir(root / "no" / "such", "learning.state", 1, c).find("does not exist"), std::string::npos);
