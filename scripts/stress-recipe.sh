@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # The documented emulator recipe (docs/hardware.md "Against the emulator"), RUNS times: pmilc-rig
-# --realtime on the unix CAN link, pmilcd --backend hw --realtime, 3 trials of configs/rig-hw.toml
+# on the unix CAN link (SCHED_FIFO 70 by default), pmilcd --backend hw --realtime, 3 trials of configs/rig-hw.toml
 # (T = 2 s). Per run: the trips with the stall each names (the daemon's own lateness record), and
 # the emulator's SENSOR gap distribution. Issue 17 item 2: goal 0 trips in 50 runs, idle and with
 # `stress-ng --cpu 1` beside it (STRESS="--cpu 1").
 # usage: scripts/stress-recipe.sh [RUNS=50] [BUILD=build]
 # env:   STRESS (stress-ng arguments, default none), TRIALS (default 3), RIG_ARGS (extra pmilc-rig
-#        arguments), WORK (default BUILD/stress-recipe). Runs inside a private network namespace
+#        arguments), WORK (default BUILD/stress-recipe), STRESS_WINDOW_S (default 170: stress-ng runs in
+#        windows of at most this long, on a shared machine) and STRESS_PAUSE_S (default 60: the pause
+#        between windows, no run during it). Runs inside a private network namespace
 #        (scripts/netns-run.sh: the daemon's telemetry stays there).
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -25,20 +27,30 @@ sock="$WORK/pmilc-rig.sock"
 # The recipe's "copy of configs/rig-hw.toml with link = unix:…".
 sed "s|^link = .*|link = \"unix:$sock\"|" "$root/configs/rig-hw.toml" > "$WORK/my-rig-hw.toml"
 
-stress_pid=""
-cleanup() { [ -n "$stress_pid" ] && kill "$stress_pid" 2>/dev/null && wait "$stress_pid" 2>/dev/null; }
-trap cleanup EXIT INT TERM
-if [ -n "$STRESS" ]; then
+stress_pid="" stress_t0=0 stress_s=0
+STRESS_WINDOW_S=${STRESS_WINDOW_S:-170}
+STRESS_PAUSE_S=${STRESS_PAUSE_S:-60}
+stop_stress() { [ -n "$stress_pid" ] && kill "$stress_pid" 2>/dev/null && wait "$stress_pid" 2>/dev/null
+                [ -n "$stress_pid" ] && stress_s=$((stress_s + SECONDS - stress_t0)); stress_pid=""; }
+start_stress() {
   # shellcheck disable=SC2086
-  stress-ng $STRESS --timeout "$((RUNS * 30 + 60))s" --quiet & stress_pid=$!
+  stress-ng $STRESS --timeout "$((STRESS_WINDOW_S + 15))s" --quiet & stress_pid=$!
+  stress_t0=$SECONDS
   sleep 1
-fi
+}
+trap stop_stress EXIT INT TERM
+[ -n "$STRESS" ] && start_stress
 echo "stress-recipe: $RUNS runs of $TRIALS trials, stress-ng ${STRESS:-(none)}; $(nproc) CPUs, load $(cut -d' ' -f1-3 /proc/loadavg)"
 tripped_runs=0 total_trips=0 worst_gap=0 failed=0
 for i in $(seq 1 "$RUNS"); do
+  # A run takes ≈ 10 s: a new stress window when this one would end inside the run.
+  if [ -n "$STRESS" ] && [ $((SECONDS - stress_t0 + 12)) -gt "$STRESS_WINDOW_S" ]; then
+    stop_stress; echo "stress-recipe: stress-ng paused ${STRESS_PAUSE_S} s (windows ≤ ${STRESS_WINDOW_S} s)"
+    sleep "$STRESS_PAUSE_S"; start_stress
+  fi
   rm -f "$sock"
   # shellcheck disable=SC2086
-  "$RIG" --can "pmilc_unix:$sock" --exit-when-host-leaves --realtime --gap-stats "$WORK/gaps-$i.json" ${RIG_ARGS:-} \
+  "$RIG" --can "pmilc_unix:$sock" --exit-when-host-leaves --gap-stats "$WORK/gaps-$i.json" ${RIG_ARGS:-} \
     > "$WORK/rig-$i.log" 2>&1 &
   rig=$!
   for _ in $(seq 50); do [ -S "$sock" ] && break; sleep 0.1; done
@@ -57,5 +69,6 @@ for i in $(seq 1 "$RUNS"); do
   grep 'supervisor trip:' "$WORK/pmilcd-$i.err" | sed 's/^/    /'
   [ "$rc" -eq 0 ] || tail -3 "$WORK/pmilcd-$i.err" | sed 's/^/    /'
 done
-echo "stress-recipe: $tripped_runs of $RUNS runs tripped ($total_trips trips), $failed exited non-zero; worst SENSOR gap ${worst_gap} µs; stress-ng ${STRESS:-(none)}"
+stop_stress
+echo "stress-recipe: $tripped_runs of $RUNS runs tripped ($total_trips trips), $failed exited non-zero; worst SENSOR gap ${worst_gap} µs; stress-ng ${STRESS:-(none)}${STRESS:+ for ${stress_s} s}"
 [ "$tripped_runs" -eq 0 ] && [ "$failed" -eq 0 ]

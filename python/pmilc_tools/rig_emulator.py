@@ -448,8 +448,9 @@ examples:
                    ".log candump, .asc, .blf, …), any link")
     p.add_argument("--quiet", action="store_true")
     t = p.add_argument_group("timing (the host trips sensor-stale on a SENSOR gap > its stale_after_s)")
-    t.add_argument("--realtime", action="store_true",
-                   help="SCHED_FIFO --rt-priority and locked memory (one line says so when not permitted)")
+    t.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=True,
+                   help="SCHED_FIFO --rt-priority and locked memory, on by default: a node keeps its period "
+                        "(one line says so when not permitted; --no-realtime: SCHED_OTHER)")
     t.add_argument("--rt-priority", type=int, default=70, metavar="1-99",
                    help="SCHED_FIFO priority for --realtime (default 70: above pmilcd's I/O threads, below its loop's 80)")
     t.add_argument("--gap-stats", nargs="?", const="-", metavar="FILE",
@@ -557,7 +558,7 @@ def run(a: argparse.Namespace) -> int:
     if not a.quiet:
         print(f"pmilc-rig: node on {a.link or a.can or a.lcm} at {a.rate_hz:g} Hz", file=sys.stderr, flush=True)
     if a.realtime:
-        enter_realtime(a.rt_priority)
+        enter_realtime(a.rt_priority, quiet=a.quiet)
     gaps = GapStats(a.gap_limit_ms * 1e-3)
     sensor_id = node.codec.frame_id(SENSOR)
     period = 1.0 / a.rate_hz
@@ -565,7 +566,7 @@ def run(a: argparse.Namespace) -> int:
     next_t = t_start  # absolute deadlines: next_t advances by exactly one period per tick
     try:
         with GcPaused() as gc_paused:
-            _node_loop(a, node, link, stop, gaps, sensor_id, period, t_start, next_t)
+            _node_loop(a, node, link, stop, gaps, sensor_id, period, t_start, next_t, gc_paused)
     except KeyboardInterrupt:
         pass
     finally:
@@ -577,13 +578,16 @@ def run(a: argparse.Namespace) -> int:
                 print(f"pmilc-rig: fault {f.kind} began at monotonic {f.onset_mono_s:.6f} s", file=sys.stderr)
     if a.gap_stats:
         gaps.report(a.gap_stats)
+        if gc_paused.slack_collections:
+            print(f"pmilc-rig: {gc_paused.slack_collections} young-generation collections between ticks "
+                  f"({gc_paused.slack_found} objects in cycles)", file=sys.stderr)
         if gc_paused.cycles_found:
             print(f"pmilc-rig: the collector found {gc_paused.cycles_found} objects in cycles after the run",
                   file=sys.stderr)
     return 0
 
 
-def _node_loop(a, node, link, stop, gaps, sensor_id, period, t_start, next_t) -> None:
+def _node_loop(a, node, link, stop, gaps, sensor_id, period, t_start, next_t, gc_paused) -> None:
     """The node's periodic loop: setpoints taken in until the next deadline, then one node tick."""
     while time.monotonic() - t_start < a.duration and not stop.is_set():
         # Take in setpoints until the next node tick is due.
@@ -607,6 +611,9 @@ def _node_loop(a, node, link, stop, gaps, sensor_id, period, t_start, next_t) ->
         next_t += period
         if now - next_t > 50 * period:  # we were descheduled: restart the schedule, do not burst
             next_t = now + period
+        # The collector (paused) gets its bounded turn here, after the SENSOR frame went out, and only
+        # with half a period to spare: never between a deadline and its frame.
+        gc_paused.collect_in_slack(next_t - time.monotonic(), 0.5 * period)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,8 +18,9 @@ import sys
 _MCL_CURRENT, _MCL_FUTURE = 1, 2
 
 
-def enter_realtime(priority: int, log=sys.stderr) -> bool:
-    """SCHED_FIFO `priority` and mlockall for this process; one clear line either way.
+def enter_realtime(priority: int, log=sys.stderr, quiet: bool = False) -> bool:
+    """SCHED_FIFO `priority` and mlockall for this process; one clear line either way (quiet: the
+    refusals only).
     -> True when SCHED_FIFO was set (memory locking failing alone only prints its line)."""
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
@@ -32,21 +33,38 @@ def enter_realtime(priority: int, log=sys.stderr) -> bool:
     if libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) != 0:
         print(f"pmilc-rig: mlockall failed ({os.strerror(ctypes.get_errno())}): page faults may add latency",
               file=log, flush=True)
-    print(f"pmilc-rig: SCHED_FIFO {priority}, memory locked", file=log, flush=True)
+    if not quiet:
+        print(f"pmilc-rig: SCHED_FIFO {priority}, memory locked", file=log, flush=True)
     return True
 
 
 class GcPaused:
     """Collects once, freezes the survivors (gc.freeze: never scanned again) and disables the
-    collector for the with-block: the hot loop creates no reference cycles (frames are bytes and
-    tuples), so nothing piles up; the collector is restored, and run once, on exit."""
+    collector for the with-block, so no automatic collection lands inside a tick. The hot loop makes
+    no reference cycles (frames are bytes and tuples); should something else (an exception's
+    traceback, a library) leave some, `collect_in_slack` collects the young generation only, bounded,
+    and only where the loop has time to spare before its next deadline. On exit the collector is
+    restored and run once."""
+
+    GEN0_BUDGET = 700  # CPython's own gen-0 threshold: objects allocated and not freed since the last pass
 
     def __enter__(self):
         self.was_enabled = gc.isenabled()
         gc.collect()
         gc.freeze()
         gc.disable()
+        self.slack_collections = 0
+        self.slack_found = 0
         return self
+
+    def collect_in_slack(self, slack_s: float, min_slack_s: float) -> bool:
+        """Called after a tick's work with the time left to its next deadline: a gen-0 pass (a few
+        hundred young objects: tens of µs) when the budget is used up and slack_s ≥ min_slack_s."""
+        if gc.get_count()[0] < self.GEN0_BUDGET or slack_s < min_slack_s:
+            return False
+        self.slack_found += gc.collect(0)
+        self.slack_collections += 1
+        return True
 
     def __exit__(self, *exc):
         gc.unfreeze()

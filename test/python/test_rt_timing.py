@@ -74,3 +74,31 @@ def test_rt_priority_out_of_range_is_refused():
     p = subprocess.run([sys.executable, "-m", "pmilc_tools.rig_emulator", "--can", "virtual:x", "--rt-priority", "0"],
                        capture_output=True, text=True, timeout=30)
     assert p.returncode == 2 and "--rt-priority 0: SCHED_FIFO priorities are 1-99" in p.stderr
+
+
+def test_collect_in_slack_is_bounded_and_only_with_time_to_spare():
+    # Cycles made inside the paused block are collected by the young-generation pass in the loop's
+    # slack (and only there): without it they would pile up for the whole run.
+    class Node:
+        pass
+
+    with GcPaused() as p:
+        for _ in range(5):
+            for _ in range(GcPaused.GEN0_BUDGET):
+                a, b = Node(), Node()
+                a.b, b.a = b, a  # a cycle: refcounting alone never frees it
+            del a, b
+            assert not p.collect_in_slack(slack_s=0.1e-3, min_slack_s=0.5e-3)  # no time to spare: none
+            t0 = time.perf_counter()
+            assert p.collect_in_slack(slack_s=0.9e-3, min_slack_s=0.5e-3)
+            # Bounded: one gen-0 pass over ~2 800 young objects. 5 ms is a loaded-host bound, not a target.
+            assert time.perf_counter() - t0 < 5e-3
+        assert p.slack_collections == 5 and p.slack_found >= 5 * 2 * GcPaused.GEN0_BUDGET
+        assert not p.collect_in_slack(slack_s=1.0, min_slack_s=0.5e-3)  # budget not reached: no pass
+
+
+def test_realtime_is_the_default_and_no_realtime_turns_it_off(tmp_path):
+    # The documented recipe (no flag) tries SCHED_FIFO 70; --no-realtime stays SCHED_OTHER, no line.
+    from pmilc_tools.rig_emulator import build_parser
+    assert build_parser().parse_args(["--can", "virtual:x"]).realtime is True
+    assert build_parser().parse_args(["--can", "virtual:x", "--no-realtime"]).realtime is False
