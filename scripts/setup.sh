@@ -40,3 +40,14 @@ if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; th
   .venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -e python
   echo "$want" > "$stamp"
 fi
+
+# LCM's tools in .venv/bin are pip console-script wrappers: a Python process that runs the real binary
+# as its child, so `lcm-logger … & kill $!` ended the wrapper and left the logger recording (and SIGINT,
+# ignored in a script's background job, never reached it). Link the ELF binaries in their place, so a
+# tool's PID is the tool (every run: a pip reinstall of lcm writes the wrappers again).
+lcm_bin="$(.venv/bin/python -c 'import lcm, os; print(os.path.realpath(os.path.join(os.path.dirname(lcm.__file__), "..", "bin")))')"
+for tool in "$lcm_bin"/lcm-*; do
+  name="$(basename "$tool")"
+  [ "$(head -c 4 "$tool" | tr -d '\0')" = "$(printf '\177ELF')" ] || continue  # shell scripts (lcm-spy) find their jar by their own path
+  [ "$(readlink .venv/bin/"$name")" = "$tool" ] || ln -sfn "$tool" .venv/bin/"$name"
+done

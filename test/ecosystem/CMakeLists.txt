@@ -14,6 +14,11 @@ add_test(NAME ecosystem_record_log
 set_tests_properties(ecosystem_record_log PROPERTIES FIXTURES_SETUP ecosystem_log TIMEOUT 60 SKIP_RETURN_CODE 77
   RUN_SERIAL TRUE ENVIRONMENT "PMILC_PYTHON=${PMILC_PYTHON}")
 
+# The venv's lcm-logger is the logger itself (scripts/setup.sh), so a script's `kill $!` stops it (≈ 1 s).
+add_test(NAME ecosystem_venv_logger_pid COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/venv_logger_pid.sh ${_venv_bin}
+                                                ${CMAKE_CURRENT_BINARY_DIR}/work-logger-pid)
+set_tests_properties(ecosystem_venv_logger_pid PROPERTIES TIMEOUT 20)
+
 add_test(NAME ecosystem_report_clean_env
          COMMAND ${PMILC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/report_clean_env.py ${_venv_bin} ${_log} ${_work})
 set_tests_properties(ecosystem_report_clean_env PROPERTIES FIXTURES_REQUIRED ecosystem_log TIMEOUT 120)
