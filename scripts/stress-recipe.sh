@@ -6,7 +6,8 @@
 # `stress-ng --cpu 1` beside it (STRESS="--cpu 1").
 # usage: scripts/stress-recipe.sh [RUNS=50] [BUILD=build]
 # env:   STRESS (stress-ng arguments, default none), TRIALS (default 3), RIG_ARGS (extra pmilc-rig
-#        arguments), WORK (default BUILD/stress-recipe), STRESS_WINDOW_S (default 170: stress-ng runs in
+#        arguments), IO_PRIORITY (sets realtime.io_priority in the config copy; 0 = I/O threads
+#        SCHED_OTHER; scripts/stress-io-priority.sh compares), WORK (default BUILD/stress-recipe), STRESS_WINDOW_S (default 170: stress-ng runs in
 #        windows of at most this long, on a shared machine) and STRESS_PAUSE_S (default 60: the pause
 #        between windows, no run during it). Runs inside a private network namespace
 #        (scripts/netns-run.sh: the daemon's telemetry stays there).
@@ -25,7 +26,8 @@ RIG="$root/.venv/bin/pmilc-rig"
 rm -rf "$WORK" && mkdir -p "$WORK"
 sock="$WORK/pmilc-rig.sock"
 # The recipe's "copy of configs/rig-hw.toml with link = unix:…".
-sed "s|^link = .*|link = \"unix:$sock\"|" "$root/configs/rig-hw.toml" > "$WORK/my-rig-hw.toml"
+sed -e "s|^link = .*|link = \"unix:$sock\"|" ${IO_PRIORITY:+-e "s|^io_priority = .*|io_priority = $IO_PRIORITY|"} \
+  "$root/configs/rig-hw.toml" > "$WORK/my-rig-hw.toml"
 
 stress_pid="" stress_t0=0 stress_s=0
 STRESS_WINDOW_S=${STRESS_WINDOW_S:-170}
@@ -65,7 +67,9 @@ for i in $(seq 1 "$RUNS"); do
   [ "$mx" != "-" ] && [ "${mx%.*}" -gt "$worst_gap" ] && worst_gap=${mx%.*}
   [ "$rc" -eq 0 ] || failed=$((failed + 1))
   if [ "$trips" -gt 0 ]; then tripped_runs=$((tripped_runs + 1)); total_trips=$((total_trips + trips)); fi
-  echo "run $i: exit $rc, trips $trips; rig SENSOR gaps p99 ${p99} µs max ${mx} µs, ${over} > 1250 µs; load $(cut -d' ' -f1 /proc/loadavg)"
+  # The link's own counts: ticks that found no new sample, frames dropped as older than max_sample_age_s.
+  link=$(grep -o 'reads_no_new=[0-9]*\|frames_too_old=[0-9]*' "$WORK/pmilcd-$i.err" | tr '\n' ' ')
+  echo "run $i: exit $rc, trips $trips; rig SENSOR gaps p99 ${p99} µs max ${mx} µs, ${over} > 1250 µs; link ${link:-(none)}; load $(cut -d' ' -f1 /proc/loadavg)"
   grep 'supervisor trip:' "$WORK/pmilcd-$i.err" | sed 's/^/    /'
   [ "$rc" -eq 0 ] || tail -3 "$WORK/pmilcd-$i.err" | sed 's/^/    /'
 done

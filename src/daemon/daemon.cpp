@@ -246,6 +246,21 @@ int run(const RunOptions& o) {
   if (!o.quiet && !s.model_notice.empty()) std::fprintf(o.err, "%s\n", s.model_notice.c_str());  // --quiet: errors only
   for (const std::string& n : mem.notes) std::fprintf(o.err, "%s\n", n.c_str());
 
+  // --realtime: memory is locked here, before the link opens, not by the loop thread at its start:
+  // mlockall(MCL_CURRENT) populates every mapping (≈ 11 ms under load here), and done while the hw link
+  // streams it starved the receive side into sensor-stale trips at trial 1 k 0–1 (issue 17 item 2, session 7).
+  // Refused here, the loop's own request tries again and reports under realtime.policy as before.
+  bool memory_locked_early = false;
+  if (c.realtime.enabled && c.realtime.lock_memory) {
+    runtime::RealtimeRequest lock;
+    lock.lock_memory = true;
+    lock.priority = 0;
+    const runtime::RealtimeReport r = runtime::apply_realtime(lock);
+    memory_locked_early = r.refusals.empty();
+    if (memory_locked_early)
+      for (const std::string& g : r.granted) std::fprintf(o.err, "pmilcd: realtime: %s\n", g.c_str());
+  }
+
   // --realtime: this thread, and so every thread it starts from here on (they inherit its policy:
   // the hw link's receive thread in configure(), the publisher, the telemetry/command receiver, state
   // saving), runs SCHED_FIFO io_priority; the loop thread then raises itself to realtime.priority.
@@ -315,6 +330,7 @@ int run(const RunOptions& o) {
   ls.probe = o.probe;
   ls.probe_ctx = o.probe_ctx;
   ls.trial_observer = theta_fit.get();
+  if (memory_locked_early) ls.realtime.lock_memory = false;  // MCL_FUTURE covers what is mapped from here on
   std::unique_ptr<ControlLoop> loop;
   try {
     loop = std::make_unique<ControlLoop>(std::move(ls));

@@ -11,11 +11,15 @@ is refused at start (exit 2, one line). Each check prints; any failure exits 1.
 """
 import os
 import re
+import shutil
 import subprocess
 import sys
 import time
 
 PMILCD, PY, SIM_CONFIG, HW_CONFIG, WORK = sys.argv[1:6]
+# A state file left by an earlier build's run (other settings) made the next run exit 2: start clean.
+shutil.rmtree(WORK, ignore_errors=True)
+os.makedirs(WORK)
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "hw"))
 from hw_case_common import Checks, prepare, realtime_allowed, start_emulator, stop_emulator  # noqa: E402
 
@@ -120,4 +124,11 @@ print(f"hw: threads {th}")
 check(rc == 0, f"hw --realtime: exit 0 ({rc}: {err.strip()[-300:]} {emu_out.strip()[-200:]})")
 check(th.get("pmilc-hw-rx") == [(FIFO, IO_PRIO)], f"hw link receive thread SCHED_FIFO {IO_PRIO} ({th.get('pmilc-hw-rx')})")
 check(th.get("pmilc-loop") == [(FIFO, LOOP_PRIO)], f"loop thread SCHED_FIFO {LOOP_PRIO} ({th.get('pmilc-loop')})")
+# Memory is locked once, before the link opens (mlockall populates every mapping: ≈ 10 ms that, taken
+# by the loop thread while the link streamed, tripped sensor-stale at trial 1 k 0–1), not by the loop.
+lines = err.splitlines()
+locked = [i for i, ln in enumerate(lines) if "realtime: memory locked (mlockall" in ln]
+io_line = [i for i, ln in enumerate(lines) if "realtime: I/O threads" in ln]
+check(len(locked) == 1 and io_line and locked[0] < io_line[0],
+      f"hw: memory locked once, before the I/O threads and the link start ({locked}, {io_line})")
 sys.exit(0 if check.ok else 1)
