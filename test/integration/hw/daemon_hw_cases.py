@@ -124,11 +124,14 @@ if ages:
     print(f"info: sample age median {ages[len(ages) // 2] * 1e-6:.3f} ms, p99 {ages[len(ages) * 99 // 100] * 1e-6:.3f} ms,"
           f" max {ages[-1] * 1e-6:.3f} ms (trial {oldest.trial} k {oldest.k});"
           f" ticks with age > 5 ms: {sum(1 for a in ages if a > 5e6)}")
-    # Every tick reports the age of the sample it used (now = the tick's wake-up − receipt stamp): > 0
-    # except when the frame arrived between the wake-up and the read (HwBackend clamps that to 0),
-    # which is rare: ≥ 95 % of ticks > 0, none negative.
+    # Every tick reports the age of the sample it used (now = the tick's wake-up − the frame's send stamp):
+    # > 0 except when the frame came between the wake-up and the read (HwBackend clamps that to 0). How
+    # often that happens is the phase of the node's clock against the host's (set by their start times)
+    # plus the host's jitter, not the product: was "≥ 95 % > 0", failed with 2 277 of 2 500 under stress-ng
+    # (session 7: median age 0.974 ms, i.e. the node sent just after the host woke). A stamp taken at read
+    # time instead of the send (the bug this guards) gives 0 on every tick with a new frame: still fails.
     pos = sum(1 for a in ages if a > 0)
-    check(ages[0] >= 0 and pos >= 0.95 * len(ages), f"sample_age_ns > 0 on {pos} of {len(ages)} ticks, none < 0")
+    check(ages[0] >= 0 and pos >= 0.5 * len(ages), f"sample_age_ns > 0 on {pos} of {len(ages)} ticks (≥ half), none < 0")
     # One node period plus the hop: the median well under 5 ms (unix) / 10 ms (LCM's receive thread).
     check(ages[len(ages) // 2] < (10e6 if LINK == "lcm" else 5e6), "median sample age plausible")
 
@@ -137,7 +140,9 @@ if link_failed:
     t = tripped[0]
     after = [s for s in states if s.wake_mono_us >= t.wake_mono_us]
     check(all(s.valve_pressure == SAFE_PA for s in after), "every tick after the trip commands the safe pressure")
-    check(d.returncode == 0 and all(v[2] for tr, v in rows.items() if tr > t.trial), "later trials held (TRIPPED)")
+    # Exit 5: trials ran tripped (issue 19 item 15; this line still asked for 0, so a link failure failed
+    # the case instead of reporting SKIP).
+    check(d.returncode == 5 and all(v[2] for tr, v in rows.items() if tr > t.trial), "later trials held (TRIPPED), exit 5")
     print(f"SKIP learning not judged: no new sample for > {STALE_AFTER_S} s (the link failed), sensor-stale at "
           f"trial {t.trial} k {t.k}")
     sys.exit(77 if check.ok else 1)
@@ -149,8 +154,16 @@ if LEARN:
         check(z5 < 0.8 * z1, f"learning: max|z1| trial 5 {z5:.3e} m < 0.8 × trial 1 {z1:.3e} m")
         check(not any(v[2] for v in rows.values()), "no trial tripped")
     check(not tripped, "no supervisor trip in PMILC_STATE")
-    # Staleness flagging starts at max_sample_age_s; the ticks stayed well inside it.
-    check(not ages or ages[-1] < MAX_AGE_S * 1e9, "all sample ages < max_sample_age_s")
+    # Staleness flagging starts at max_sample_age_s; the link kept every tick well inside it. Judged at
+    # the tick's deadline (age − its own wake-up lateness): a stall of the host that held the SCHED_FIFO
+    # loop itself past its deadline ages the sample by as much, and that is the host's, not the link's
+    # (session 7: failed once on a 67 ms stall under load). A link or receive thread that lags still fails.
+    link_age = max(((s.sample_age_ns - max(0, s.lateness_ns), s.trial, s.k, s.sample_age_ns, s.lateness_ns)
+                    for s in states), default=None)
+    check(link_age is None or link_age[0] < MAX_AGE_S * 1e9,
+          "all sample ages at the tick's deadline < max_sample_age_s" + (
+              f" (worst trial {link_age[1]} k {link_age[2]}: age {link_age[3] * 1e-6:.1f} ms, loop "
+              f"{link_age[4] * 1e-6:.1f} ms late)" if link_age else ""))
 else:
     want = pmilc_event_t.REASON_SENSOR_STALE if CASE == "freeze" else pmilc_event_t.REASON_SENSOR_FAULT
     trips = [e for e in events if e.severity == pmilc_event_t.SEVERITY_TRIP]
