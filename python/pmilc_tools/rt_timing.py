@@ -26,7 +26,8 @@ def enter_realtime(priority: int, log=sys.stderr, quiet: bool = False) -> bool:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except (PermissionError, OSError) as e:
         print(f"pmilc-rig: SCHED_FIFO {priority} not permitted ({e.strerror}; needs root, CAP_SYS_NICE or an "
-              f"RLIMIT_RTPRIO ≥ {priority}): running SCHED_OTHER, SENSOR gaps under load are likely",
+              f"RLIMIT_RTPRIO ≥ {priority}): running SCHED_OTHER, SENSOR gaps under load are likely "
+              f"(--no-realtime: do not ask)",
               file=log, flush=True)
         return False
     libc = ctypes.CDLL(None, use_errno=True)
