@@ -38,10 +38,11 @@ class StateDirLock {
 // Checks, in this order, and returns "" when usable or ONE line naming the problem:
 //   empty path · invalid file name · a missing parent (only the last component is created) ·
 //   a symlink on the way owned by another user · an ancestor another user could rename or
-//   replace (owned by neither root nor us, or group/other-writable without the sticky bit —
-//   sticky is accepted only when the entry below it is ours or root's: OpenSSH's StrictModes
-//   walk) · the directory itself (a symlink, not a directory, not ours, group/other-writable
-//   without sticky) · another process holding the lock (its PID named, from /proc/locks) ·
+//   replace (owned by neither root nor us — as root, by root alone —, or group/other-writable
+//   without the sticky bit; sticky is accepted only when the entry below it is ours or root's:
+//   OpenSSH's StrictModes walk, judged by owners and mode bits, never by access(2)) · the
+//   directory itself (a symlink, not a directory, not ours, group/other-writable even when
+//   sticky) · another process holding the lock (its PID named, from /proc/locks) ·
 //   `file` existing as anything but a regular file (a FIFO would block open(), a directory or
 //   a symlink would fail every save) · a probe file of probe_bytes (the state file's size)
 //   written, fsynced and removed (read-only, full, or quota-limited file systems).
