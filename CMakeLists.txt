@@ -27,6 +27,16 @@ target_include_directories(pmilc_core INTERFACE
 target_link_libraries(pmilc_core INTERFACE Eigen3::Eigen)
 target_compile_features(pmilc_core INTERFACE cxx_std_20)
 set_target_properties(pmilc_core PROPERTIES EXPORT_NAME core)
+# In this build tree the core's dense configure-time numerics (matrix exponential, eigen-solver,
+# complex LU: include/pmilc/core/numerics.hpp) are compiled once, in pmilc_core_numerics, instead of
+# in every translation unit that includes the loop analysis (include/pmilc/core/compiled.hpp). The
+# installed pmilc::core stays header-only: BUILD_INTERFACE only.
+add_library(pmilc_core_numerics STATIC src/core_numerics/numerics.cpp)
+target_include_directories(pmilc_core_numerics PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(pmilc_core_numerics PUBLIC Eigen3::Eigen PRIVATE pmilc_warnings)
+target_compile_definitions(pmilc_core_numerics PUBLIC PMILC_CORE_COMPILED)
+target_compile_features(pmilc_core_numerics PUBLIC cxx_std_20)
+target_link_libraries(pmilc_core INTERFACE $<BUILD_INTERFACE:pmilc_core_numerics>)
 
 # --- everything that is not the core -----------------------------------------
 find_package(tomlplusplus QUIET)

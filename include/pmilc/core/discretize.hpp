@@ -5,17 +5,17 @@
 //   x[k+1] = Ad x[k] + Bd u[k],  y[k] = C x[k] + D u[k],
 //   [Ad Bd; 0 I] = exp([A B; 0 0]·dt)                 (Van Loan's augmented matrix)
 // The matrix exponential is Eigen's (unsupported/MatrixFunctions: scaling and
-// squaring with Padé approximants). Configure-time only; nothing here runs per tick. The model
-// types are in state_space.hpp: include that instead where no exponential is taken (this header
-// is the only one that pulls in MatrixFunctions, ≈ 3× the compile time of a file using it).
+// squaring with Padé approximants), behind numerics::matrix_exponential: compiled once in the
+// project's build, inline for a header-only user (compiled.hpp). Configure-time only; nothing here
+// runs per tick. The model types are in state_space.hpp.
 #pragma once
 
 #include <Eigen/Core>
 #include <cmath>
 #include <stdexcept>
 #include <string>
-#include <unsupported/Eigen/MatrixFunctions>
 
+#include "pmilc/core/numerics.hpp"
 #include "pmilc/core/physical_model.hpp"
 #include "pmilc/core/reduced_model.hpp"
 #include "pmilc/core/state_space.hpp"
@@ -34,7 +34,7 @@ template <int Nx>
   Eigen::Matrix<double, Nx + 1, Nx + 1> M = Eigen::Matrix<double, Nx + 1, Nx + 1>::Zero();
   M.template topLeftCorner<Nx, Nx>() = c.A * dt_s;
   M.template topRightCorner<Nx, 1>() = c.B * dt_s;
-  const Eigen::Matrix<double, Nx + 1, Nx + 1> E = M.exp();
+  const Eigen::Matrix<double, Nx + 1, Nx + 1> E = numerics::matrix_exponential<Nx + 1>(M);
   DiscreteStateSpace<Nx> d;
   d.A = E.template topLeftCorner<Nx, Nx>();
   d.B = E.template topRightCorner<Nx, 1>();

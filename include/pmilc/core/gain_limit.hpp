@@ -12,11 +12,11 @@
 // spectral radius ρ(Φ) < 1. The limit kv* is the first kv on a geometric scan at
 // which ρ ≥ 1, refined by bisection (ρ need not be monotone in kv: taking the FIRST
 // crossing keeps [0, kv*) stable at every scanned point).
-// Configure-time only (allocates, uses Eigen's eigen-solver): never per tick.
+// Configure-time only (allocates, uses Eigen's eigen-solver through numerics.hpp): never per tick.
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
+#include <Eigen/LU>  // determinant() of the 2×2 estimator block (fixed size: cheap)
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -114,14 +114,15 @@ namespace detail {
 // Ascending coefficients of det(zI − Φ) (monic, degree n), expanded from Φ's eigenvalues;
 // rho (optional): the spectral radius, from the same eigenvalues.
 inline Eigen::VectorXd characteristic_polynomial(const Eigen::MatrixXd& Phi, double* rho = nullptr) {
-  Eigen::EigenSolver<Eigen::MatrixXd> es(balanced(Phi), false);
-  if (es.info() != Eigen::Success) throw std::invalid_argument("gain limit: eigenvalue computation failed");
+  Eigen::VectorXcd lambda;
+  if (!numerics::eigenvalues(balanced(Phi), lambda))
+    throw std::invalid_argument("gain limit: eigenvalue computation failed");
   const Eigen::Index n = Phi.rows();
   Eigen::VectorXcd c = Eigen::VectorXcd::Zero(n + 1);
   c(0) = 1.0;
-  if (rho) *rho = es.eigenvalues().cwiseAbs().maxCoeff();
+  if (rho) *rho = lambda.cwiseAbs().maxCoeff();
   for (Eigen::Index i = 0; i < n; ++i) {  // × (z − λ_i)
-    const std::complex<double> l = es.eigenvalues()(i);
+    const std::complex<double> l = lambda(i);
     for (Eigen::Index j = i + 1; j > 0; --j) c(j) = c(j - 1) - l * c(j);
     c(0) = -l * c(0);
   }

@@ -3,8 +3,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -13,6 +11,7 @@
 #include <vector>
 
 #include "pmilc/core/loop_model.hpp"
+#include "pmilc/core/numerics.hpp"
 
 namespace pmilc::core {
 
@@ -127,7 +126,7 @@ inline void check_grid(const LearningGrid& g, const LoopTiming& t, double c_hat)
   const Eigen::VectorXcd G = closed_loop_input(pl, t, est).cast<std::complex<double>>();
   const Eigen::Index n = Phi.rows();
   return detail::learning_sweep(grid, model, model_lag_s, c_hat, gamma, [&](std::complex<double> z) {
-    return (z * Eigen::MatrixXcd::Identity(n, n) - Phi).partialPivLu().solve(G)(0);
+    return numerics::first_of_solution(z * Eigen::MatrixXcd::Identity(n, n) - Phi, G);
   });
 }
 [[nodiscard]] inline LearningCheck learning_convergence_by_lu(const LoopPlant& pl, const LoopTiming& t,
@@ -158,14 +157,13 @@ inline void check_grid(const LearningGrid& g, const LoopTiming& t, double c_hat)
   const Eigen::VectorXd G = detail::closed_loop_input_from(Bd, t, est);
   auto fallback = [&] { return learning_convergence_by_lu(grid, pl, t, est, kv, r, model, model_lag_s, c_hat, gamma); };
   Eigen::VectorXd D;  // modal form of the balanced Φb = D⁻¹ΦD: T = (e1ᵀD)(zI − Φb)⁻¹(D⁻¹Γ)
-  Eigen::EigenSolver<Eigen::MatrixXd> es(balanced(Phi, &D), true);
-  if (es.info() != Eigen::Success) return fallback();
-  const Eigen::MatrixXcd V = es.eigenvectors();
-  const Eigen::PartialPivLU<Eigen::MatrixXcd> lu(V);
-  if (!(lu.rcond() >= 1e-10)) return fallback();
-  const Eigen::VectorXcd lam = es.eigenvalues();
-  const Eigen::VectorXcd res =
-      (D(0) * V.row(0)).transpose().cwiseProduct(lu.solve(G.cwiseQuotient(D).cast<std::complex<double>>()));
+  Eigen::VectorXcd lam;
+  Eigen::MatrixXcd V;
+  if (!numerics::eigen_decomposition(balanced(Phi, &D), lam, V)) return fallback();
+  Eigen::VectorXcd modal_input;  // V⁻¹·D⁻¹Γ, only where V is well conditioned
+  if (!numerics::solve_if_conditioned(V, G.cwiseQuotient(D).cast<std::complex<double>>(), 1e-10, modal_input))
+    return fallback();
+  const Eigen::VectorXcd res = (D(0) * V.row(0)).transpose().cwiseProduct(modal_input);
   auto modal = [&](std::complex<double> z) {
     std::complex<double> sum = 0.0;
     for (Eigen::Index i = 0; i < lam.size(); ++i) {  // r_i/(z − λ_i) = r_i·conj(d)/|d|²
@@ -179,7 +177,7 @@ inline void check_grid(const LearningGrid& g, const LoopTiming& t, double c_hat)
   for (const double w : {1e-6, 1.0, 100.0, 3.14159265358979 / t.dt_s}) {
     const std::complex<double> z = std::polar(1.0, w * t.dt_s);
     const std::complex<double> ref =
-        (z * Eigen::MatrixXcd::Identity(Phi.rows(), Phi.rows()) - Phic).partialPivLu().solve(Gc)(0);
+        numerics::first_of_solution(z * Eigen::MatrixXcd::Identity(Phi.rows(), Phi.rows()) - Phic, Gc);
     if (!(std::abs(modal(z) - ref) <= 1e-9 * std::abs(ref))) return fallback();
   }
   // T_i = Σ_m r_m·conj(z_i − λ_m)/|z_i − λ_m|², mode by mode over the whole grid (independent

@@ -11,12 +11,12 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "pmilc/core/discretize.hpp"
+#include "pmilc/core/numerics.hpp"
 
 namespace pmilc::core {
 
@@ -169,9 +169,10 @@ inline Eigen::MatrixXd closed_loop_matrix_from(const PlantMatrix& Ad, const Plan
 }
 
 [[nodiscard]] inline double spectral_radius(const Eigen::MatrixXd& Phi) {
-  Eigen::EigenSolver<Eigen::MatrixXd> es(balanced(Phi), false);
-  if (es.info() != Eigen::Success) throw std::invalid_argument("gain limit: eigenvalue computation failed");
-  return es.eigenvalues().cwiseAbs().maxCoeff();
+  Eigen::VectorXcd lambda;
+  if (!numerics::eigenvalues(balanced(Phi), lambda))
+    throw std::invalid_argument("gain limit: eigenvalue computation failed");
+  return lambda.cwiseAbs().maxCoeff();
 }
 
 namespace detail {

@@ -6,6 +6,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/LU>  // inverse()
 #include <cmath>
 #include <random>
 #include <utility>
