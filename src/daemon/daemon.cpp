@@ -247,8 +247,8 @@ int run(const RunOptions& o) {
   for (const std::string& n : mem.notes) std::fprintf(o.err, "%s\n", n.c_str());
 
   // --realtime: memory is locked here, before the link opens, not by the loop thread at its start:
-  // mlockall(MCL_CURRENT) populates every mapping (≈ 11 ms under load here), and done while the hw link
-  // streams it starved the receive side into sensor-stale trips at trial 1 k 0–1 (issue 17 item 2, session 7).
+  // mlockall(MCL_CURRENT) populates every mapping (7–11 ms under load here, strace), and done while the hw
+  // link streamed it was most likely behind a sensor-stale trip at trial 1 k 1 (issue 17 item 2, session 7).
   // Refused here, the loop's own request tries again and reports under realtime.policy as before.
   bool memory_locked_early = false;
   if (c.realtime.enabled && c.realtime.lock_memory) {
