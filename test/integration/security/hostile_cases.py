@@ -179,7 +179,7 @@ def case_state_dir_unusable():
     refused("world-writable ancestor", cfg, os.path.join(ww, "x", "state"), f"ancestor directory {ww} is writable")
     os.chmod(ww, 0o775)
     refused("group-writable parent", cfg, os.path.join(ww, "state"),
-            f"ancestor directory {ww} is writable by the members of group gid {os.getegid()}")
+            f"ancestor directory {ww} is writable by the members of group gid {os.stat(ww).st_gid}")
     os.chmod(ww, 0o1777)  # sticky, and x below it ours: its other writers cannot rename x
     rc, out, err = run(cfg, os.path.join(ww, "x", "state"), ["--trials", "1", "--quiet"])
     check(rc == 0, f"control: sticky world-writable ancestor (as /tmp) with our dir below runs ({rc}: {err.strip()})")

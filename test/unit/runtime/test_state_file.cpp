@@ -374,7 +374,9 @@ TEST_F(StateFile, StateDirIsLockedProbedAndItsAncestorsChecked) {
   EXPECT_EQ(why.find('\n'), std::string::npos);
   fs::permissions(open_dir, fs::perms::owner_all | fs::perms::group_all);  // 0770
   why = insecure_ancestor(open_dir / "mine" / "state");
-  EXPECT_NE(why.find("is writable by the members of group gid " + std::to_string(::getegid())), std::string::npos) << why;
+  struct stat open_st {};
+  ASSERT_EQ(::stat(open_dir.c_str(), &open_st), 0);  // its group: ours, or the parent's under a setgid parent
+  EXPECT_NE(why.find("is writable by the members of group gid " + std::to_string(open_st.st_gid)), std::string::npos) << why;
   EXPECT_NE(why.find("chmod g-w " + open_dir.string()), std::string::npos) << why;
   fs::permissions(open_dir, fs::perms::all);
   StateDirLock c;
