@@ -185,13 +185,37 @@ int print_stop_summary(const RunOptions& o, const ControlLoop& loop, const telem
   return status;
 }
 
+// The set-up, or the one line that refuses it (exit 2). The refusal crosses from the set-up thread below
+// as text, not as the exception: an exception handed through a std::future is freed by whichever thread
+// drops the last reference (libstdc++'s reference count, invisible to TSan: pmilcd_bad_input's `--backend
+// hw` refusal raced the detached thread's release of the runtime_error against the main thread's print).
+struct BuildOutcome {
+  Built built;
+  std::string refusal;  // non-empty: the line to print, nothing was built
+};
+
+BuildOutcome build_or_refusal(const RunOptions& o) {
+  auto refused = [](std::string line) {  // never an empty refusal: that would read as "built"
+    return BuildOutcome{{}, line.empty() || line == "pmilcd: " ? std::string("pmilcd: set-up refused (no reason given)") : line};
+  };
+  try {
+    return {build(o), {}};
+  } catch (const config::ConfigError& e) {
+    return refused(e.what());
+  } catch (const StartupError& e) {
+    return refused(e.what());
+  } catch (const std::exception& e) {
+    return refused(std::string("pmilcd: ") + e.what());
+  }
+}
+
 // build() in a thread while the main thread watches the stop flag (issue 19 item 9): the set-up of a long
 // trial (rcilc's schedule at N = 600 000: ≈ 7 s) is not interruptible inside the law's constructor, so a
 // stop abandons it — nothing has touched the disk or the valve yet — and the process ends at once.
-Built build_watching_stop(const RunOptions& o) {
-  if (!o.stop) return build(o);
-  auto task = std::make_shared<std::packaged_task<Built()>>([&o] { return build(o); });
-  std::future<Built> done = task->get_future();
+BuildOutcome build_watching_stop(const RunOptions& o) {
+  if (!o.stop) return build_or_refusal(o);
+  auto task = std::make_shared<std::packaged_task<BuildOutcome()>>([&o] { return build_or_refusal(o); });
+  std::future<BuildOutcome> done = task->get_future();
   std::thread([task] { (*task)(); }).detach();
   while (done.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) {
     if (o.stop->load(std::memory_order_relaxed)) {
@@ -208,19 +232,12 @@ bool stop_requested(const RunOptions& o) { return o.stop && o.stop->load(std::me
 }  // namespace
 
 int run(const RunOptions& o) {
-  Built b;
-  try {
-    b = build_watching_stop(o);
-  } catch (const config::ConfigError& e) {
-    std::fprintf(o.err, "%s\n", e.what());
-    return 2;
-  } catch (const StartupError& e) {
-    std::fprintf(o.err, "%s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(o.err, "pmilcd: %s\n", e.what());
+  BuildOutcome outcome = build_watching_stop(o);
+  if (!outcome.refusal.empty()) {
+    std::fprintf(o.err, "%s\n", outcome.refusal.c_str());
     return 2;
   }
+  Built& b = outcome.built;
   DaemonConfig& c = b.cfg;
   const config::Scenario& s = c.scenario;
 
