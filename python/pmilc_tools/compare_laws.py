@@ -499,7 +499,9 @@ def write_doc(doc: Path, runs: Runs, figures: dict[str, list[Path]], notes: dict
          "10–100; model error — ≤ 0.3 mm in trials 20–100. The tracking figures show rcilc",
          "against the best baseline (fewest violations, then smallest max|z1| over trials 20–100) on the CSV seed.", "",
          "Issue 14's robustness box (plant off from the model: rcilc, shipped and the gated option, as a table and a",
-         "heat map) is in [results-robust.md](results-robust.md) (scripts/robust-box.sh).", ""]
+         "heat map) is in [results-robust.md](results-robust.md) (scripts/robust-box.sh); every law of this page on",
+         "rig-realistic's box (rcilc with and without θ̂, rcilc-paper, pd-ilc, inverse-ilc, noilc) in its section",
+         "[Every law on the box](results-robust.md#every-law-on-the-box) (scripts/baselines-box.sh).", ""]
     if command:
         L += ["Produced by:", "", "```", command, "```", ""]
     if manifest:

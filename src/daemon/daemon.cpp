@@ -185,6 +185,25 @@ int print_stop_summary(const RunOptions& o, const ControlLoop& loop, const telem
   return status;
 }
 
+// [controller.theta] at the stop, the loop ended: the fit in flight (of the last trial; ≈ 10 ms on
+// rig-realistic) is waited for, at most kThetaStopWait, and a θ̂ built but not yet due is swapped in as the
+// resumed run's first trial would get it, so the final state file carries the newest θ̂
+// (docs/control.md "θ̂ in the trial domain"). Past the bound the file keeps the θ̂ the last trial ran with.
+constexpr std::chrono::milliseconds kThetaStopWait{5000};
+void settle_theta(theta::ThetaAdapter& t, std::int64_t next_trial, std::FILE* err) {
+  using S = theta::ThetaAdapter::Settled;
+  const S r = t.settle_at_stop(next_trial, kThetaStopWait);
+  const theta::Theta& c = t.current();
+  if (r == S::applied)
+    std::fprintf(err, "pmilcd: θ̂ of trial %lld's fit applied at the stop (K ×%.6g, B ×%.6g, valve lag %.6g ms): the state "
+                 "file carries it for trial %lld\n", static_cast<long long>(c.fitted_trial), c.spring_scale, c.damping_scale,
+                 c.lag_s * 1e3, static_cast<long long>(next_trial));
+  else if (r == S::timed_out)
+    std::fprintf(err, "pmilcd: θ̂: the fit of trial %lld still runs %lld ms after the stop: not saved (the state file "
+                 "keeps the θ̂ of trial %lld); exiting waits for it to end\n", static_cast<long long>(t.pending_trial()),
+                 static_cast<long long>(kThetaStopWait.count()), static_cast<long long>(c.fitted_trial));
+}
+
 // build() in a thread while the main thread watches the stop flag (issue 19 item 9): the set-up of a long
 // trial (rcilc's schedule at N = 600 000: ≈ 7 s) is not interruptible inside the law's constructor, so a
 // stop abandons it — nothing has touched the disk or the valve yet — and the process ends at once.
@@ -370,6 +389,7 @@ int run(const RunOptions& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   loop->request_stop();
   loop->join();
+  if (theta_fit && code == 0) settle_theta(*theta_fit, loop->next_trial(), o.err);
   // Safe state first, then the bookkeeping.
   b.backend->enter_safe_state();
   (void)b.backend->deactivate(nullptr);

@@ -57,9 +57,13 @@ bool PersistenceWorker::pass(bool final_pass) {
   // While the loop runs: only a published snapshot (hand-over, see BoundarySnapshot).
   // Before start() and after join() nothing writes the buffers: read them directly.
   BoundarySnapshot b;
+  bool theta_settled = false;  // the stop swapped in a θ̂ the last save does not have (ThetaAdapter::settle_at_stop)
   if (final_pass) {
     b = loop_.quiescent_snapshot();
-    if (b.seq == handled_seq_ && b.learned_trial == copy_trial_) return false;
+    theta_settled = b.theta.has_theta && copy_.theta &&
+                    (b.theta.spring_scale != copy_.theta->spring_scale || b.theta.damping_scale != copy_.theta->damping_scale ||
+                     b.theta.lag_s != copy_.theta->lag_s);
+    if (b.seq == handled_seq_ && b.learned_trial == copy_trial_ && !theta_settled) return false;
   } else if (!loop_.acquire_snapshot(b)) {
     return false;
   }
@@ -71,7 +75,7 @@ bool PersistenceWorker::pass(bool final_pass) {
   if (!final_pass) loop_.release_snapshot();  // handed back before the slow save/publish
   handled_seq_ = b.seq;
   copy_.data.swap(scratch_);
-  const bool changed = b.learned_trial != copy_trial_;
+  const bool changed = b.learned_trial != copy_trial_ || theta_settled;
   copy_trial_ = b.learned_trial;
   if (b.theta.has_theta)  // the θ̂ the next trial runs with: saved beside the buffers it reads
     copy_.theta = persistence::ThetaState{b.theta.spring_scale, b.theta.damping_scale, b.theta.lag_s,

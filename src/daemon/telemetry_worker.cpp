@@ -114,16 +114,41 @@ std::vector<TrialStats> TelemetryWorker::history() const {
   return history_;
 }
 
-void TelemetryWorker::print_header(std::FILE* out) {
-  std::fprintf(out, "%7s %13s %14s %6s %9s %14s %s\n", "trial", "max|z1| [m]", "max|z1'| [m/s]", "viol", "overruns",
-               "p99 late [us]", "note");
+void TelemetryWorker::print_header(std::FILE* out, bool theta) {
+  std::fprintf(out, "%7s %13s %14s %6s %9s %14s ", "trial", "max|z1| [m]", "max|z1'| [m/s]", "viol", "overruns",
+               "p99 late [us]");
+  // [controller.theta]: the θ̂ the next trial runs with, and the last completed fit's 95 % intervals.
+  if (theta) std::fprintf(out, "%7s %7s %8s %-58s ", "theta K", "theta B", "lag [ms]", "last fit: trial, K, B, lag [ms] (95 % intervals)");
+  std::fprintf(out, "%s\n", "note");
 }
+
+namespace {
+// One factor of the last fit: "K [lo,hi]" (×scale, fmt), or "K held" when the trial did not identify it.
+void fit_cell(char (&b)[48], const char* name, const pipeline::FitInterval& f, double scale, int digits) {
+  if (f.identified)
+    std::snprintf(b, sizeof b, "%s [%.*f,%.*f]", name, digits, f.lo * scale, digits, f.hi * scale);
+  else
+    std::snprintf(b, sizeof b, "%s held", name);
+}
+}  // namespace
 
 void TelemetryWorker::print_row(std::FILE* out, const TrialStats& s) {
   const char* note = s.tripped ? "TRIPPED (buffers kept)" : (s.learned ? "" : "learning paused");
-  std::fprintf(out, "%7lld %13.4e %14.4e %6lld %9lld %14.1f %s\n", static_cast<long long>(s.trial), s.max_abs_z1,
+  std::fprintf(out, "%7lld %13.4e %14.4e %6lld %9lld %14.1f ", static_cast<long long>(s.trial), s.max_abs_z1,
                s.max_abs_z1dot, static_cast<long long>(s.constraint_violations), static_cast<long long>(s.overruns),
-               static_cast<double>(s.lateness_p99_ns) * 1e-3, note);
+               static_cast<double>(s.lateness_p99_ns) * 1e-3);
+  if (s.theta.has_theta) {
+    const pipeline::ThetaFitReport& f = s.theta.fit;
+    char fit[200] = "-", k[48], b[48], lag[48];
+    if (f.trial != 0) {
+      fit_cell(k, "K", f.spring, 1.0, 4);
+      fit_cell(b, "B", f.damping, 1.0, 4);
+      fit_cell(lag, "lag", f.lag_s, 1e3, 2);
+      std::snprintf(fit, sizeof fit, "t%lld %s %s %s", static_cast<long long>(f.trial), k, b, lag);
+    }
+    std::fprintf(out, "%7.4f %7.4f %8.3f %-58s ", s.theta.spring_scale, s.theta.damping_scale, s.theta.lag_s * 1e3, fit);
+  }
+  std::fprintf(out, "%s\n", note);
 }
 
 void TelemetryWorker::drain() {
@@ -135,7 +160,7 @@ void TelemetryWorker::drain() {
       history_.push_back(s);
     }
     if (o_.table && o_.out) {
-      if (!header_printed_) print_header(o_.out);
+      if (!header_printed_) print_header(o_.out, s.theta.has_theta);
       header_printed_ = true;
       print_row(o_.out, s);
       std::fflush(o_.out);
@@ -168,6 +193,14 @@ void TelemetryWorker::drain() {
       m.theta_lag_s = s.theta.lag_s;
       m.theta_fitted_trial = s.theta.fitted_trial;
       m.theta_applied_trial = s.theta.applied_trial;
+      m.theta_fit_trial = s.theta.fit.trial;
+      const pipeline::FitInterval* f[3] = {&s.theta.fit.spring, &s.theta.fit.damping, &s.theta.fit.lag_s};
+      for (int i = 0; i < 3; ++i) {
+        m.theta_fit_identified[i] = f[i]->identified;
+        m.theta_fit_value[i] = f[i]->value;
+        m.theta_fit_lo[i] = f[i]->lo;
+        m.theta_fit_hi[i] = f[i]->hi;
+      }
       pub_->publish_trial(m);
     }
   }

@@ -101,17 +101,17 @@ std::string difference_message(const pmilc_lcm::pmilc_state_t& m, const core::Ti
          ": logged " + num(f.logged) + ", replayed " + num(f.replayed);
 }
 
-// [controller.theta]: the θ̂ a trial ran with, as the daemon logged it with the trial's buffers.
-theta::Theta logged_theta(const pmilc_lcm::pmilc_buffers_t& b) {
-  return theta::Theta{b.theta_spring_scale, b.theta_damping_scale, b.theta_lag_s, b.theta_fitted_trial,
-                      b.theta_applied_trial};
-}
 bool same_model(const theta::Theta& a, const theta::Theta& b) noexcept {
   return same_bits(a.spring_scale, b.spring_scale) && same_bits(a.damping_scale, b.damping_scale) &&
          same_bits(a.lag_s, b.lag_s);
 }
 
 }  // namespace
+
+theta::Theta logged_theta(const pmilc_lcm::pmilc_buffers_t& b) {
+  return theta::Theta{b.theta_spring_scale, b.theta_damping_scale, b.theta_lag_s, b.theta_fitted_trial,
+                      b.theta_applied_trial};
+}
 
 daemon::DaemonConfig logged_config(const LogIndex& ix) {
   if (!ix.config) {

@@ -89,8 +89,31 @@ WhatIfResult what_if(const LogIndex& ix, const WhatIfOptions& o) {
   study::StudyOptions so;
   so.first_trial = static_cast<int>(first);
   so.iterations = static_cast<int>(last - first + 1);
+  const auto b = load_buffers(ix, first);
+  // [controller.theta] in the what-if config: θ̂ starts from the θ̂ the logged trial ran with (logged with
+  // its buffers) when it lies in the what-if box, so the what-if law starts where the daemon's model was.
+  theta::Theta start_theta;
+  if (s.controller.theta.enabled) {
+    if (b && b->has_theta) {
+      const theta::Theta t = logged_theta(*b);
+      const std::string out = theta::outside_box(t, s.controller.theta);
+      char m[160];
+      std::snprintf(m, sizeof m, "K ×%.6g, B ×%.6g, valve lag %.6g ms", t.spring_scale, t.damping_scale, t.lag_s * 1e3);
+      if (out.empty()) {
+        start_theta = t;
+        so.theta_start = &start_theta;
+        res.notes.push_back("θ̂: starts from the logged θ̂ of trial " + std::to_string(first) + " (" + m + ")");
+      } else {
+        res.notes.push_back("θ̂: the logged θ̂ of trial " + std::to_string(first) + " (" + m + ") is not used (" + out +
+                            "): θ̂ starts from the what-if config's model");
+      }
+    } else {
+      res.notes.push_back("θ̂: the log has no θ̂ for trial " + std::to_string(first) + ": θ̂ starts from the what-if config's model");
+    }
+  } else if (b && b->has_theta) {
+    res.notes.push_back("θ̂: the log's θ̂ is not used ([controller.theta] is off in the what-if config)");
+  }
   so.prepare_law = [&](core::Controller& law) {
-    const auto b = load_buffers(ix, first);
     if (!b) return;
     bool fits = static_cast<std::size_t>(b->n) == N && static_cast<std::size_t>(b->c) == law.channel_count();
     for (std::size_t ch = 0; fits && ch < law.channel_count(); ++ch) fits = b->channel_names[ch] == law.channel_name(ch);

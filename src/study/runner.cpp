@@ -127,6 +127,7 @@ StudyResult run_study(const config::Scenario& s, const StudyOptions& o) {
       m.theta_lag_s = t.lag_s;
     }
     pipe.end_trial(true);  // the study learns from every trial
+    if (theta_fit) m.theta_fit = theta_fit->report().fit;
     static_cast<pipeline::TrialMetrics&>(m) = acc.finish();
     m.saturated_fraction = static_cast<double>(m.saturated) / static_cast<double>(N);
     m.has_cef = rcilc_law;

@@ -50,15 +50,19 @@ void ThetaAdapter::on_tick(const pipeline::TickResult& r) noexcept {
 }
 
 // RT, at the boundary after trial e.trial: a due model in (O(1)), then this trial's buffer to the fit.
+void ThetaAdapter::swap_in_built(std::int64_t first_trial) noexcept {
+  law_.exchange_model(static_cast<core::SampledRcilc&>(*built_));
+  current_ = built_theta_;
+  current_.applied_trial = first_trial;
+  ++swaps_;
+  state_.store(kIdle, std::memory_order_release);  // the fit destroys the old parts with its next job
+}
+
 void ThetaAdapter::on_trial_end(const pipeline::TrialEnd& e, core::Controller&) noexcept {
   const std::int64_t next = e.trial + 1;
-  if (state_.load(std::memory_order_acquire) == kBuilt && apply_trial_ <= next) {
-    law_.exchange_model(static_cast<core::SampledRcilc&>(*built_));
-    current_ = built_theta_;
-    current_.applied_trial = next;
-    ++swaps_;
-    state_.store(kIdle, std::memory_order_release);  // the fit destroys the old parts with its next job
-  }
+  const int st = state_.load(std::memory_order_acquire);
+  if (st != kJob) fit_seen_ = fit_done_;  // the fit is not writing it (a fixed-size copy)
+  if (st == kBuilt && apply_trial_ <= next) swap_in_built(next);
   if (!e.learned || recorded_ != N_) return;  // a paused/tripped trial, or a partial one: not fitted
   if (state_.load(std::memory_order_acquire) != kIdle) {
     ++skipped_;
@@ -71,7 +75,10 @@ void ThetaAdapter::on_trial_end(const pipeline::TrialEnd& e, core::Controller&) 
   write_ ^= 1;
   recorded_ = 0;
   state_.store(kJob, std::memory_order_release);
-  if (mode_ == ThetaMode::inline_fit) run_job();
+  if (mode_ == ThetaMode::inline_fit) {
+    run_job();
+    fit_seen_ = fit_done_;  // inline: this trial's own fit
+  }
 }
 
 pipeline::TrialReport ThetaAdapter::report() const noexcept {
@@ -82,12 +89,36 @@ pipeline::TrialReport ThetaAdapter::report() const noexcept {
   r.lag_s = current_.lag_s;
   r.fitted_trial = current_.fitted_trial;
   r.applied_trial = current_.applied_trial;
+  r.fit = fit_seen_;
   return r;
 }
 
 void ThetaAdapter::wait_idle() const noexcept {
   while (state_.load(std::memory_order_acquire) == kJob) std::this_thread::sleep_for(std::chrono::milliseconds(1));
 }
+
+ThetaAdapter::Settled ThetaAdapter::settle_at_stop(std::int64_t next_trial, std::chrono::milliseconds budget) noexcept {
+  const auto deadline = std::chrono::steady_clock::now() + budget;
+  int st = state_.load(std::memory_order_acquire);
+  const bool had_job = st == kJob;
+  while (st == kJob && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    st = state_.load(std::memory_order_acquire);
+  }
+  if (st == kJob) return Settled::timed_out;
+  fit_seen_ = fit_done_;
+  if (st == kBuilt) {
+    swap_in_built(next_trial);
+    return Settled::applied;
+  }
+  return had_job ? Settled::unchanged : Settled::nothing_pending;
+}
+
+namespace {
+pipeline::FitInterval interval(const core::FitParameter& p) {
+  return pipeline::FitInterval{p.value, p.lo, p.hi, p.identified};
+}
+}  // namespace
 
 // The fit side (allocates): fit, and when θ̂ moved, rebuild the law from the scaled model. A refused
 // build (config error) keeps the running law; it is reported by last_update() and never reaches the loop.
@@ -96,6 +127,8 @@ void ThetaAdapter::run_job() noexcept {
   const Buffer& b = buf_[job_buffer_];
   try {
     last_update_ = update_theta(s_, job_prior_, TrialData{b.x_m, b.command_Pa, b.valid, b.initial_pressure_Pa}, job_trial_);
+    const core::ScaleFitResult& f = last_update_.fit;
+    fit_done_ = pipeline::ThetaFitReport{job_trial_, interval(f.spring), interval(f.damping), interval(f.lag_s)};
     const Theta& t = last_update_.theta;
     if (t.spring_scale == job_prior_.spring_scale && t.damping_scale == job_prior_.damping_scale &&
         t.lag_s == job_prior_.lag_s) {

@@ -57,3 +57,23 @@ def test_not_a_sweep_csv_exits_with_one_line(tmp_path: Path) -> None:
         box_heatmap.main(["--run", f"x={bad}", "--figure", str(tmp_path / "f.png")])
     with pytest.raises(SystemExit, match="NAME=FILE"):
         box_heatmap.main(["--run", "nofile", "--figure", str(tmp_path / "f.png")])
+
+
+def test_a_section_keeps_the_page_and_the_page_keeps_its_sections(tmp_path: Path) -> None:
+    # scripts/baselines-box.sh writes one section of the page scripts/robust-box.sh writes whole: each run
+    # replaces only its own part.
+    a = sweep_csv(tmp_path / "a.csv", [("rig", "nominal", "nominal", 1, 0, 0, 3e-5, 2e-5, "ok")])
+    b = sweep_csv(tmp_path / "b.csv", [("rig", "nominal", "nominal", 1, 0, 0, 5e-5, 4e-5, "ok")])
+    fig, doc = tmp_path / "box.png", tmp_path / "box.md"
+    page = ["--figure", str(fig), "--doc", str(doc)]
+    assert box_heatmap.main(["--run", f"shipped={a}", *page, "--command", "whole page"]) == 0
+    sec = ["--figure", str(tmp_path / "laws.png"), "--doc", str(doc), "--section", "Every law"]
+    assert box_heatmap.main(["--run", f"noilc={b}", *sec, "--command", "first", "--intro", "the laws"]) == 0
+    assert box_heatmap.main(["--run", f"noilc={b}", *sec, "--command", "second"]) == 0  # replaced, not appended
+    text = doc.read_text()
+    assert "whole page" in text and text.count("## Every law") == 1 and "second" in text and "first" not in text
+    assert "| rig | nominal ×1 | 0 / 0 / 0.050 / 0.040 mm / 0 |" in text
+    assert box_heatmap.main(["--run", f"shipped={a}", *page, "--command", "page again"]) == 0
+    text = doc.read_text()
+    assert "page again" in text and "whole page" not in text and text.count("## Every law") == 1 and "second" in text
+    assert text.index("page again") < text.index("## Every law")

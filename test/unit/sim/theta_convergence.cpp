@@ -1,5 +1,5 @@
 // Issue 14 item 2: the trial-domain θ̂ of "rcilc" (src/theta) on the sim. configs/rig-realistic.toml with
-// the plant off from the model on one factor at the box's edge ([plant.model_error], valve.lag_s against
+// the plant off from the model on one factor at each of the box's six K/B/lag edges ([plant.model_error], valve.lag_s against
 // [controller.sampled] model_valve_lag_s = 10 ms); θ̂ must reach the plant's truth — K and B factors
 // within 2 %, τ̂ within 1 ms (the issue's goal) — by trial 20, stay in its [controller.theta] box, and
 // hold what one trial does not identify.
@@ -61,6 +61,18 @@ TEST_P(ThetaEdge, ConvergesToThePlantByTrial20) {
   std::printf("%s: trial 21 runs K %.4f B %.4f lag %.3f ms; max|z1| trial 1 %.3f mm, trial 21 %.3f mm\n", e.name,
               t20.theta_spring_scale, t20.theta_damping_scale, t20.theta_lag_s * 1e3, r.trials[0].max_abs_z1 * 1e3,
               t20.max_abs_z1 * 1e3);
+  // What one trial identifies (the estimator's 95 % intervals, reported with every trial): on an edge the
+  // 0.5 Hz sine excites all three, each interval narrower than the goal's tolerance, so the goal is
+  // checked on every factor; a factor not identified would be held (WhatATrialDoesNotIdentifyIsHeld).
+  const pmilc::pipeline::ThetaFitReport& f = r.trials[19].theta_fit;  // trial 20's own fit
+  std::printf("%s: fit of trial %lld: K %.4f [%.4f, %.4f]  B %.4f [%.4f, %.4f]  lag %.2f [%.2f, %.2f] ms\n", e.name,
+              static_cast<long long>(f.trial), f.spring.value, f.spring.lo, f.spring.hi, f.damping.value, f.damping.lo,
+              f.damping.hi, f.lag_s.value * 1e3, f.lag_s.lo * 1e3, f.lag_s.hi * 1e3);
+  EXPECT_EQ(f.trial, 20);
+  EXPECT_TRUE(f.spring.identified && f.damping.identified && f.lag_s.identified);
+  EXPECT_LT(f.spring.hi - f.spring.lo, 0.02 * e.K);
+  EXPECT_LT(f.damping.hi - f.damping.lo, 0.02 * e.B);
+  EXPECT_LT(f.lag_s.hi - f.lag_s.lo, 1e-3);
   EXPECT_NEAR(t20.theta_spring_scale, e.K, 0.02 * e.K);
   EXPECT_NEAR(t20.theta_damping_scale, e.B, 0.02 * e.B);
   EXPECT_NEAR(t20.theta_lag_s, e.lag_s, 1e-3);
@@ -71,8 +83,13 @@ TEST_P(ThetaEdge, ConvergesToThePlantByTrial20) {
 
 INSTANTIATE_TEST_SUITE_P(Edges, ThetaEdge,
                          ::testing::Values(Edge{"K+", 1.10, 1.0, 0.010}, Edge{"B-", 1.0, 0.80, 0.010},
-                                           Edge{"lag+", 1.0, 1.0, 0.015}),
-                         [](const auto& i) { return std::string(i.param.name[0] == 'K' ? "Kplus" : i.param.name[0] == 'B' ? "Bminus" : "LagPlus"); });
+                                           Edge{"lag+", 1.0, 1.0, 0.015}, Edge{"K-", 0.90, 1.0, 0.010},
+                                           Edge{"B+", 1.0, 1.20, 0.010}, Edge{"lag-", 1.0, 1.0, 0.007}),
+                         [](const auto& i) {
+                           std::string n = i.param.name;
+                           return (n[0] == 'K' ? std::string("K") : n[0] == 'B' ? std::string("B") : std::string("Lag")) +
+                                  (n.back() == '+' ? (n[0] == 'l' ? "Plus" : "plus") : (n[0] == 'l' ? "Minus" : "minus"));
+                         });
 
 TEST(Theta, StaysInItsBoxWhenThePlantIsOutside) {
   // The plant's K at 1.3× lies outside the box [0.85, 1.15]: θ̂ goes to the edge and stops there.

@@ -50,7 +50,7 @@ class TelemetryWorker {
   [[nodiscard]] std::vector<TrialStats> history() const;
 
   // Table layout (also used by tests that parse it).
-  static void print_header(std::FILE* out);
+  static void print_header(std::FILE* out, bool theta = false);  // theta: the θ̂ columns ([controller.theta] on)
   static void print_row(std::FILE* out, const TrialStats& s);
 
  private:

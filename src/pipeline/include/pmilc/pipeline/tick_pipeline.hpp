@@ -18,6 +18,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 #include "pmilc/core/controller.hpp"
 #include "pmilc/core/estimator.hpp"
@@ -52,13 +53,28 @@ struct TrialEnd {
   std::int64_t trial = 0;  // the trial that just ended
   bool learned = false;    // its buffers were swapped in (false: paused or tripped; the last good kept)
 };
-// What a trial-domain observer reports beside the trial summary: the θ̂ (src/theta) the next trial runs with.
+// One factor of θ̂'s last fit (core::fit_scales): its estimate and 95 % interval, and whether the trial
+// identified it (not identified: NaN or an interval too wide; θ̂ then holds that factor).
+struct FitInterval {
+  double value = std::numeric_limits<double>::quiet_NaN();
+  double lo = std::numeric_limits<double>::quiet_NaN(), hi = std::numeric_limits<double>::quiet_NaN();
+  bool identified = false;
+};
+// The last completed fit of θ̂: what one trial's data identify (docs/control.md "θ̂ in the trial domain").
+struct ThetaFitReport {
+  std::int64_t trial = 0;     // the trial it fitted (0: no fit completed yet)
+  FitInterval spring, damping;  // K, B factors [1]
+  FitInterval lag_s;            // τ̂ [s]
+};
+// What a trial-domain observer reports beside the trial summary: the θ̂ (src/theta) the next trial runs
+// with, and its last completed fit.
 struct TrialReport {
   bool has_theta = false;
   double spring_scale = 1.0, damping_scale = 1.0;  // K, B factors of the law's model [1]
   double lag_s = 0.0;                              // τ̂ [s]
   std::int64_t fitted_trial = 0;                   // the trial whose data gave it (0: the configured model)
   std::int64_t applied_trial = 0;                  // the first trial that ran with it (0: from the start)
+  ThetaFitReport fit;
 };
 class TrialObserver {
  public:

@@ -13,6 +13,7 @@
 
 #include "pmilc/daemon/daemon_config.hpp"
 #include "pmilc/replay/log_index.hpp"
+#include "pmilc/theta/theta.hpp"
 
 namespace pmilc::replay {
 
@@ -20,6 +21,10 @@ namespace pmilc::replay {
 // log (LOG.toml). Throws LogError naming both places if neither exists, or on a
 // version mismatch (log_format_version, state_format_version, settings hash).
 [[nodiscard]] daemon::DaemonConfig logged_config(const LogIndex& ix);
+
+// [controller.theta]: the θ̂ a trial ran with, as the daemon logged it with the trial's buffers
+// (meaningful when b.has_theta).
+[[nodiscard]] theta::Theta logged_theta(const pmilc_lcm::pmilc_buffers_t& b);
 
 struct VerifyOptions {
   std::int64_t from_trial = 0;   // 0: the first trial with logged buffers

@@ -11,6 +11,7 @@
 
 #include "pmilc/config/scenario.hpp"
 #include "pmilc/core/controller.hpp"
+#include "pmilc/pipeline/tick_pipeline.hpp"
 #include "pmilc/pipeline/trial_metrics.hpp"
 #include "pmilc/theta/theta.hpp"
 
@@ -25,6 +26,7 @@ struct TrialMetrics : pipeline::TrialMetrics {
   // [controller.theta] enabled: the θ̂ this trial ran with (src/theta).
   bool has_theta = false;
   double theta_spring_scale = 1.0, theta_damping_scale = 1.0, theta_lag_s = 0.0;
+  pipeline::ThetaFitReport theta_fit;  // the fit of this trial's data (inline): estimates, 95 % intervals (not in the JSON)
 };
 
 // The metrics' gains of a scenario: ks (9), kb and κ1 ([controller.barrier]), the CEF's p, q, the valve range.

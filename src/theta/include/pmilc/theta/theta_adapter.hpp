@@ -14,6 +14,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <thread>
@@ -50,6 +51,14 @@ class ThetaAdapter final : public pipeline::TrialObserver {
   // Blocks until the fit in flight (if any) has finished (tests, shutdown; never the RT thread).
   void wait_idle() const noexcept;
 
+  // At the daemon's stop, after the RT loop has ended (never while it runs): waits at most `budget` for
+  // the fit in flight, then swaps in a θ̂ built but not yet due, as the first trial of a resumed run
+  // (next_trial) would get it, so the final state file carries the newest θ̂. The fit cannot be
+  // interrupted: past the budget it is left to finish (the destructor joins it) and its θ̂ is not saved.
+  enum class Settled { nothing_pending, applied, unchanged, timed_out };
+  [[nodiscard]] Settled settle_at_stop(std::int64_t next_trial, std::chrono::milliseconds budget) noexcept;
+  [[nodiscard]] std::int64_t pending_trial() const noexcept { return job_trial_; }  // the trial the last job fitted
+
  private:
   struct Buffer {
     std::vector<double> x_m, command_Pa;
@@ -57,6 +66,7 @@ class ThetaAdapter final : public pipeline::TrialObserver {
     double initial_pressure_Pa = 0.0;
   };
   void run_job() noexcept;  // the fit + rebuild of job_ (worker thread or inline)
+  void swap_in_built(std::int64_t first_trial) noexcept;  // RT (or after the loop): the built model in
   void worker_main() noexcept;
 
   config::Scenario s_;
@@ -82,6 +92,9 @@ class ThetaAdapter final : public pipeline::TrialObserver {
   std::unique_ptr<core::Controller> built_;  // the rebuilt law (after a swap: the old model parts)
   std::unique_ptr<core::Controller> configured_;  // the configured model's law (its switch guard), built once
   ThetaUpdate last_update_;
+  // The last completed fit's intervals: written by the fit before it leaves kJob, copied by the RT thread
+  // at a boundary where the state is not kJob (so never both at once), reported from the RT copy.
+  pipeline::ThetaFitReport fit_done_, fit_seen_;
   std::thread worker_;
 };
 
