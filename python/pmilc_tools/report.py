@@ -114,7 +114,14 @@ def scan(path: str, prefix: str, chosen: set[int], keep_last: bool) -> Scan:
                 except ValueError:
                     s.undecodable += 1
                     continue
-                s.summaries.append({k: getattr(t, k) for k in t.__slots__})
+                row = {}
+                for k in t.__slots__:  # array fields (θ̂'s fit: K, B, lag) as one CSV column per element
+                    v = getattr(t, k)
+                    if isinstance(v, (list, tuple)):
+                        row.update({f"{k}_{i}": x for i, x in enumerate(v)})
+                    else:
+                        row[k] = v
+                s.summaries.append(row)
             elif c == ch_event:
                 try:
                     e = pmilc_event_t.decode(ev.data)
