@@ -94,6 +94,17 @@ TEST(ThetaSwap, RtSideAllocatesNothingAndTheBoundaryIsO1) {
               boundary_ns.empty() ? 0.0 : *std::max_element(boundary_ns.begin(), boundary_ns.end()), tick_max_ns);
   EXPECT_LT(swap_max, 1e6);
   EXPECT_NE(theta.current().spring_scale, 1.0);
+  // The daemon's stop (loop ended): the fit of the last trial, in flight, is waited for and its θ̂ swapped in
+  // for the resumed run's first trial, so the final state file carries it (daemon.cpp settle_theta).
+  using Settled = pmilc::theta::ThetaAdapter::Settled;
+  const Settled st = theta.settle_at_stop(kTrials + 1, std::chrono::seconds(5));
+  EXPECT_TRUE(st == Settled::applied || st == Settled::unchanged) << static_cast<int>(st);
+  EXPECT_EQ(theta.report().fit.trial, kTrials) << "the last trial's fit is reported after the stop";
+  if (st == Settled::applied) {
+    EXPECT_EQ(theta.current().fitted_trial, kTrials);
+    EXPECT_EQ(theta.current().applied_trial, kTrials + 1);
+  }
+  EXPECT_EQ(theta.settle_at_stop(kTrials + 2, std::chrono::seconds(5)), Settled::nothing_pending);
 }
 
 TEST(ThetaSwap, ExchangeModelIsConstantTime) {
