@@ -49,7 +49,7 @@ void ThetaAdapter::on_tick(const pipeline::TickResult& r) noexcept {
   ++recorded_;
 }
 
-// RT, at the boundary after trial e.trial: a due model in (O(1)), then this trial's buffer to the fit.
+// The built model into the running law (O(1) vector moves), θ̂ = the built one from first_trial on.
 void ThetaAdapter::swap_in_built(std::int64_t first_trial) noexcept {
   law_.exchange_model(static_cast<core::SampledRcilc&>(*built_));
   current_ = built_theta_;
@@ -58,6 +58,7 @@ void ThetaAdapter::swap_in_built(std::int64_t first_trial) noexcept {
   state_.store(kIdle, std::memory_order_release);  // the fit destroys the old parts with its next job
 }
 
+// RT, at the boundary after trial e.trial: a due model in (O(1)), then this trial's buffer to the fit.
 void ThetaAdapter::on_trial_end(const pipeline::TrialEnd& e, core::Controller&) noexcept {
   const std::int64_t next = e.trial + 1;
   const int st = state_.load(std::memory_order_acquire);

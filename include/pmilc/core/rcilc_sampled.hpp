@@ -195,10 +195,15 @@ class SampledRcilc final : public Controller {
   // switch phases move with θ̂, while the adopted feed-forward still crosses P_th where the configured
   // model's does (learning is off there, so it never moved): the configured law's guard must stay
   // (measured on the B −20 % edge of rig-realistic: without it, 227 barrier breaches from trial 10 on).
-  void keep_switch_guard_of(const SampledRcilc& reference) noexcept {
+  // For the same reason the branch side clamp (switch_side_margin_Pa ≥ 0) is the reference's: the sides
+  // of P_th the adopted feed-forward keeps are where the configured warm start crosses (measured with
+  // the gated option, rig-realistic edges: the θ̂ model's own sides gave K− 1 239 and B+ 844 breaches).
+  // Allocates (a copy of the clamp): off the RT thread only, like the build it completes.
+  void keep_switch_guard_of(const SampledRcilc& reference) {
     const std::size_t n = std::min(sc_.gamma.size(), reference.sc_.gamma.size());
     for (std::size_t k = 0; k < n; ++k)
       if (reference.sc_.gamma[k] == 0.0) sc_.gamma[k] = 0.0;
+    if (sc_.side && reference.sc_.side) sc_.side = reference.sc_.side;
   }
 
   [[nodiscard]] const SampledRcilcOutput& last_output() const noexcept { return last_; }
