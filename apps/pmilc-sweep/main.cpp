@@ -95,6 +95,7 @@ void apply_set(pmilc::config::ControllerSection& c, const std::string& kv) {
       {"switch_guard_s", [&](double v) { g.switch_guard_s = v; }},
       {"switch_guard_after_s", [&](double v) { g.switch_guard_after_s = v; }},
       {"switch_side_margin_Pa", [&](double v) { g.switch_side_margin_Pa = v; }},
+      {"switch_command_hold_s", [&](double v) { g.switch_command_hold_s = v; }},
       {"q_grid_ticks", [&](double v) { g.q_grid_ticks = static_cast<int>(v); }},
   };
   const auto eq = kv.find('=');

@@ -261,6 +261,7 @@ ControllerSection read_controller(const TableReader& t, const std::string& sourc
   g.switch_guard_s = sm.number("switch_guard_s", g.switch_guard_s, Range::closed(0.0, 1e4), "s");
   g.switch_guard_after_s = sm.number("switch_guard_after_s", g.switch_guard_after_s, Range::closed(-1.0, 1e4), "s");
   g.switch_side_margin_Pa = sm.number("switch_side_margin_Pa", g.switch_side_margin_Pa, Range::closed(-1.0, 1e5), "Pa");
+  g.switch_command_hold_s = sm.number("switch_command_hold_s", g.switch_command_hold_s, Range::closed(0.0, 1e4), "s");
   g.q_grid_ticks = static_cast<int>(sm.integer("q_grid_ticks", g.q_grid_ticks, 0, 1000));
   const TableReader th = t.table("theta");
   c.theta = read_theta(th);

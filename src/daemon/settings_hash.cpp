@@ -77,6 +77,7 @@ std::array<std::uint64_t, kSections.size()> section_hashes(const config::Scenari
       // Options added later enter only when set, so the shipped settings keep their hashes (state files resume).
       if (q.switch_side_margin_Pa >= 0.0) ctl.d(q.switch_side_margin_Pa);
       if (q.switch_guard_after_s >= 0.0) ctl.d(q.switch_guard_after_s);
+      if (q.switch_command_hold_s > 0.0) ctl.d(q.switch_command_hold_s);
       break;
     }
     case core::ControllerKind::rcilc_paper:

@@ -33,6 +33,7 @@ std::unique_ptr<core::Controller> make_sampled_rcilc(const config::Scenario& s) 
   o.switch_guard_s = g.switch_guard_s;
   o.switch_guard_after_s = g.switch_guard_after_s;
   o.switch_side_margin_Pa = g.switch_side_margin_Pa;
+  o.switch_command_hold_s = g.switch_command_hold_s;
   o.q_grid_ticks = g.q_grid_ticks;
   o.P0_Pa = model.P0_Pa;
   o.valve_min_Pa = s.valve.min_Pa;

@@ -29,14 +29,22 @@ class BranchSideClamp {
   BranchSideClamp() = default;
   // P_ff: the warm-start feed-forward pressure per tick [Pa]; threshold: P_th of (44) [Pa];
   // margin ≥ 0: how far from P_th the learned feed-forward stays on its side [Pa].
-  BranchSideClamp(const std::vector<double>& P_ff_Pa, double threshold_Pa, double margin_Pa)
-      : high_(P_ff_Pa.size()), bound_(P_ff_Pa.size()) {
+  // hold_ticks: for this many ticks from each crossing of the warm start on, the whole command (feed-forward
+  // plus feedback) is kept on the side too (hold(k)): see SampledRcilcSettings::switch_command_hold_s.
+  BranchSideClamp(const std::vector<double>& P_ff_Pa, double threshold_Pa, double margin_Pa, std::size_t hold_ticks = 0)
+      : high_(P_ff_Pa.size()), hold_(P_ff_Pa.size(), 0), bound_(P_ff_Pa.size()) {
     for (std::size_t k = 0; k < P_ff_Pa.size(); ++k) {
       high_[k] = P_ff_Pa[k] > threshold_Pa ? 1 : 0;
       const double m = std::min(margin_Pa, std::abs(P_ff_Pa[k] - threshold_Pa));  // ≤ the warm start's distance
       bound_[k] = high_[k] ? threshold_Pa + m : threshold_Pa - m;
     }
+    const std::size_t N = high_.size();
+    for (const std::size_t sw : switches())
+      if (high_[sw])  // entries into the high-K branch only (docs/control.md, "Session 7")
+        for (std::size_t j = 0; j < std::min(hold_ticks, N); ++j) hold_[(sw + j) % N] = 1;
   }
+  // Whether the whole command of phase k is kept on its side (the first hold_ticks after a crossing).
+  [[nodiscard]] bool hold(std::size_t k) const noexcept { return hold_[k] != 0; }
   // The feed-forward pressure of phase k kept on its side [Pa] (the same value if it already is).
   [[nodiscard]] double clamp(std::size_t k, double P_ff_Pa) const noexcept {
     return high_[k] ? std::max(P_ff_Pa, bound_[k]) : std::min(P_ff_Pa, bound_[k]);
@@ -55,6 +63,7 @@ class BranchSideClamp {
 
  private:
   std::vector<std::uint8_t> high_;
+  std::vector<std::uint8_t> hold_;  // 1: the command too is kept on the side at this phase
   std::vector<double> bound_;  // per phase [Pa]
 };
 

@@ -149,6 +149,7 @@ class SampledRcilc final : public Controller {
         o.u_r = -o.kv_eff * (o.z2 + s_.position_ratio * o.z1);
       }
       o.u = std::clamp(o.u_ilc + o.u_r, u_lo_, u_hi_);
+      if (sc_.side && sc_.side->hold(k)) o.u = sc_.side->clamp(k, s_.P0_Pa + o.u) - s_.P0_Pa;  // after a crossing
       memory_.current(kd, kChannelZ1) = o.z1;
     }
     memory_.current(k, kChannelUilc) = o.u_ilc;
@@ -213,6 +214,8 @@ class SampledRcilc final : public Controller {
   // γ*_k: the frozen-phase learning limit at phase k (γ_k ≤ gain_margin·γ*_k).
   [[nodiscard]] double learning_gain_limit(std::size_t k) const noexcept { return sc_.learning_limit[k % sc_.learning_limit.size()]; }
   [[nodiscard]] const GaussianKernels& q_filter() const noexcept { return q_; }
+  // The side clamp of switch_side_margin_Pa ≥ 0 (branch_side.hpp), or null.
+  [[nodiscard]] const BranchSideClamp* side_clamp() const noexcept { return sc_.side ? &*sc_.side : nullptr; }
   // M of the learning row's grid (1: every row exact).
   [[nodiscard]] int q_grid_ticks() const noexcept { return rows_ ? rows_->grid_step() : 1; }
 

@@ -58,6 +58,13 @@ struct SampledRcilcSettings {
   // P_th the warm start is on at each phase, by this margin [Pa] (branch_side.hpp); the guard above
   // then sits on the warm start's crossings. < 0: off (the guard on the exact input's switches).
   double switch_side_margin_Pa = -1.0;
+  // With the side clamp: for this long after each crossing of the warm start, the whole command
+  // P0 + u_ilc + u_r (not only the learned part) stays on the new side [s]; 0: off. Right after a
+  // crossing the plant's response to a pressure that falls back across P_th has the wrong sign, and
+  // the barrier feedback, reacting to the error, pulled the command back (the slow valve then crossed
+  // tens of ms late). The hold only shortens u_r towards 0 (the bound is between u_ilc and u_ilc + u_r),
+  // so the gain cap η·kv*_k still holds.
+  double switch_command_hold_s = 0.0;
   // The learning row is evaluated exactly on a grid every M ticks (its cost spread over the ticks
   // before it is needed) and cubic-interpolated between (q_filter_rows.hpp): Q⋆e is band-limited.
   // 0 = auto, M = ⌊σ/(10·dt)⌋ (5 at σ = 50 ms: ≤ 1.8e-6 m position-equivalent worst case, 3.5×
@@ -81,6 +88,7 @@ inline const SampledRcilcSettings& checked_settings(const SampledRcilcSettings& 
   if (!(s.switch_guard_s >= 0.0) || std::isnan(s.learning_gain_window_s) || std::isnan(s.switch_guard_after_s))
     bad("switch_guard must be >= 0 s (switch_guard_after: < 0 = the same)");
   if (std::isnan(s.switch_side_margin_Pa)) bad("switch_side_margin must be a number (< 0: off)");
+  if (!(s.switch_command_hold_s >= 0.0)) bad("switch_command_hold must be >= 0 s");
   if (!(s.valve_max_Pa > s.valve_min_Pa) || !(s.P0_Pa >= s.valve_min_Pa && s.P0_Pa <= s.valve_max_Pa))
     bad("need valve_min < valve_max and P0 inside the valve range");
   if (!(t.dt_s > 0.0)) bad("dt must be > 0");
@@ -246,7 +254,8 @@ inline void bound_learning_gain(SampledRcilcSchedule& sc, const SampledRcilcSett
   }
   detail::schedule_gain_limit(sc, s, model, tr, timing, estimator);
   if (s.switch_side_margin_Pa >= 0.0)
-    sc.side.emplace(warm_start_pressure(tr, s.model_valve_lag_s, timing.dt_s), model.spring_threshold_Pa, s.switch_side_margin_Pa);
+    sc.side.emplace(warm_start_pressure(tr, s.model_valve_lag_s, timing.dt_s), model.spring_threshold_Pa, s.switch_side_margin_Pa,
+                    static_cast<std::size_t>(std::lround(s.switch_command_hold_s / timing.dt_s)));
   detail::schedule_learning(sc, s, model, tr, timing.dt_s);
   detail::bound_learning_gain(sc, s, tr, timing, estimator);
   sc.inv_c_learn.resize(N);

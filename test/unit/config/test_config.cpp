@@ -244,6 +244,8 @@ TEST(ConfigBad, EachErrorIsOneLineNamingTheKey) {
        "controller.sampled.switch_guard_s"},
       {"sampled: switch guard after below -1", kGood + "\n[controller.sampled]\nswitch_guard_after_s = -2\n",
        "controller.sampled.switch_guard_after_s"},
+      {"sampled: negative command hold", kGood + "\n[controller.sampled]\nswitch_command_hold_s = -0.01\n",
+       "controller.sampled.switch_command_hold_s"},
       {"sampled: gain margin of 1 (no margin)", kGood + "\n[controller.sampled]\ngain_margin = 1.0\n",
        "controller.sampled.gain_margin"},
       {"sampled: learning gain 2 (divergent)", kGood + "\n[controller.sampled]\nlearning_gain = 2.0\n",

@@ -420,3 +420,64 @@ TEST(SampledRcilc, SideClampKeepsTheWarmStartsSideAndNeverMovesIt) {
   EXPECT_EQ(c.clamp(4, 1.0e5), 1.0e5);  // on its side: unchanged
   EXPECT_EQ(c.switches(), (std::vector<std::size_t>{2, 5}));  // high→low at 2, low→high at 5; 5 → 0 stays high
 }
+
+// switch_command_hold_s: for hold_ticks after each entry of the warm start into the high-K side, the
+// whole command is kept on that side; exits to the low side hold nothing (measured: clipping the
+// feedback there moved the 10 kg valve crossing a tick ahead of the τ̂·dP/dt impulse, docs/control.md).
+TEST(SampledRcilc, CommandHoldOnlyAfterEntriesIntoTheHighSide) {
+  const double th = 1.75528e5;
+  const std::vector<double> ws{1.9e5, th + 500.0, th, th - 300.0, 1.6e5, th + 4000.0, 1.9e5, 1.6e5};
+  const pc::BranchSideClamp none(ws, th, 2000.0);
+  const pc::BranchSideClamp c(ws, th, 2000.0, 2);
+  EXPECT_EQ(c.switches(), (std::vector<std::size_t>{0, 2, 5, 7}));  // into high at 0 (from 7, periodic) and 5
+  std::vector<std::size_t> held;
+  for (std::size_t k = 0; k < ws.size(); ++k) {
+    if (c.hold(k)) held.push_back(k);
+    EXPECT_FALSE(none.hold(k));
+    EXPECT_EQ(c.bound(k), none.bound(k));  // the hold changes no bound
+  }
+  // entries into the high side: 5 (from 4) and 0 (from 7, periodic): 2 ticks each
+  EXPECT_EQ(held, (std::vector<std::size_t>{0, 1, 5, 6}));
+}
+
+// In the law: on held phases P0 + u stays on the warm start's side, and the hold only shortens the
+// feedback towards 0 (|u_r| never grows, so kv_eff ≤ η·kv*_k still bounds it); elsewhere nothing changes.
+TEST(SampledRcilc, CommandHoldKeepsTheCommandOnItsSideAndOnlyShortensTheFeedback) {
+  pc::SampledRcilcSettings s = settings();
+  s.switch_side_margin_Pa = 2000.0;
+  s.switch_guard_s = 0.02;
+  s.switch_guard_after_s = 0.01;
+  pc::SampledRcilc plain = make_law(s);
+  s.switch_command_hold_s = 0.03;
+  pc::SampledRcilc held = make_law(s);
+  const auto& ref = target_reference();
+  std::size_t hold_phases = 0, shortened = 0;
+  for (std::size_t t = 0; t < 3 * ref.size(); ++t) {
+    const std::size_t k = t % ref.size();
+    pc::TickInput in;
+    in.k = k;
+    in.ref = ref[k];
+    // a large error that pushes u_r both ways (the barrier feedback reacts with either sign)
+    in.x.x1 = ref[(k + 1999) % 2000].x1 + 0.004 * std::sin(0.05 * static_cast<double>(t));
+    in.x.x2 = ref[(k + 1999) % 2000].x2 + 0.02 * std::cos(0.031 * static_cast<double>(t));
+    pc::TickOutput a, b;
+    plain.step(in, a);
+    held.step(in, b);
+    ASSERT_EQ(a.u_ilc, b.u_ilc) << "t = " << t;  // the hold leaves the learned part alone (same errors: same memory)
+    const pc::SampledRcilcOutput& o = held.last_output();
+    ASSERT_LE(o.kv_eff, 0.5 * held.gain_limit(k) * (1 + 1e-12));
+    if (held.side_clamp() && held.side_clamp()->hold(k)) {
+      ++hold_phases;
+      const double P = s.P0_Pa + b.u;
+      ASSERT_EQ(held.side_clamp()->clamp(k, P), P) << "t = " << t;  // on its side
+      ASSERT_LE(std::abs(b.u_robust), std::abs(a.u_robust) + 1e-9) << "t = " << t;
+      ASSERT_GE(b.u_robust * a.u_robust, 0.0) << "t = " << t;  // same sign or 0: only shortened
+      shortened += b.u_robust != a.u_robust ? 1 : 0;
+    } else {
+      ASSERT_EQ(a.u, b.u) << "t = " << t;
+    }
+    if (k + 1 == ref.size()) { plain.end_trial(); held.end_trial(); }
+  }
+  EXPECT_EQ(hold_phases, 3u * 30u);  // rig-realistic's default model: one entry into the high side per trial
+  EXPECT_GT(shortened, 0u);          // the hold did act
+}

@@ -157,6 +157,7 @@ struct SampledRcilcGains {        // [controller.sampled]: the product's "rcilc"
   double learning_gain_window_s = 0.0;  // c̃_k = max c over ±window [s]; 0 = local c_k, < 0 = whole trial
   double switch_guard_s = 0.05;     // no learning within ±guard of a spring-branch switch [s]
   double switch_guard_after_s = -1.0;  // the guard's width after a switch [s]; < 0 = switch_guard_s
+  double switch_command_hold_s = 0.0;  // with the side clamp: the whole command kept on the side for this long after a crossing [s]
   double switch_side_margin_Pa = -1.0;  // ≥ 0: learn by the switches, P_ff kept on the warm start's side of P_th [Pa]
   int q_grid_ticks = 0;             // learning row exact every M ticks, cubic between; 0 = auto (σ/10), 1 = every row
 };
