@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Issue 14's robustness box, outside CI (docs/control.md, "Robustness box"): the full box on the three
 # shipped loads × seeds 1–3 at 100 trials for the shipped law and for the gated option (side clamp, guard
-# 20 ms before / 10 ms after the switches), then the 500-trial no-drift check on the nominal plant and the
+# 20 ms before / 10 ms after the switches, the command held on the high side 30 ms after each entry), then the 500-trial no-drift check on the nominal plant and the
 # corners of rig-realistic (both settings), then the table and the heat map (docs/results-robust.md,
 # docs/results/robust/box-heatmap.png, python/pmilc_tools/box_heatmap.py).
 #   scripts/robust-box.sh                 OPTION="--set KEY=VALUE ..." overrides the option's settings
@@ -13,7 +13,7 @@ BUILD="${BUILD:-$ROOT/build}"
 OUT="${OUT:-$BUILD/robust-box}"
 PY="${PMILC_PYTHON:-$ROOT/.venv/bin/python}"
 SWEEP="$BUILD/bin/pmilc-sweep"
-OPTION="${OPTION:---set switch_side_margin_Pa=2000 --set switch_guard_s=0.02 --set switch_guard_after_s=0.01}"
+OPTION="${OPTION:---set switch_side_margin_Pa=2000 --set switch_guard_s=0.02 --set switch_guard_after_s=0.01 --set switch_command_hold_s=0.03}"
 [[ -x "$SWEEP" ]] || { echo "robust-box: $SWEEP missing (cmake --build $BUILD --target pmilc-sweep)" >&2; exit 2; }
 mkdir -p "$OUT"
 LOADS=(--config "$ROOT/configs/rig-realistic.toml" --config "$ROOT/configs/rig-realistic-10kg.toml"

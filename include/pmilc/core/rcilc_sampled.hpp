@@ -196,10 +196,15 @@ class SampledRcilc final : public Controller {
   // switch phases move with θ̂, while the adopted feed-forward still crosses P_th where the configured
   // model's does (learning is off there, so it never moved): the configured law's guard must stay
   // (measured on the B −20 % edge of rig-realistic: without it, 227 barrier breaches from trial 10 on).
-  void keep_switch_guard_of(const SampledRcilc& reference) noexcept {
+  // The side clamp (switch_side_margin_Pa ≥ 0) is kept too, for the same reason: it holds the crossings
+  // where the configured warm start has them; the θ̂ model's sides would move them in one swap (measured
+  // with θ̂ on and the side clamp from the θ̂ model: rig-realistic B+ 307 breach ticks in 30 trials).
+  // Off the RT thread (copies a table).
+  void keep_switch_guard_of(const SampledRcilc& reference) {
     const std::size_t n = std::min(sc_.gamma.size(), reference.sc_.gamma.size());
     for (std::size_t k = 0; k < n; ++k)
       if (reference.sc_.gamma[k] == 0.0) sc_.gamma[k] = 0.0;
+    if (sc_.side && reference.sc_.side) sc_.side = reference.sc_.side;
   }
 
   [[nodiscard]] const SampledRcilcOutput& last_output() const noexcept { return last_; }

@@ -481,3 +481,25 @@ TEST(SampledRcilc, CommandHoldKeepsTheCommandOnItsSideAndOnlyShortensTheFeedback
   EXPECT_EQ(hold_phases, 3u * 30u);  // rig-realistic's default model: one entry into the high side per trial
   EXPECT_GT(shortened, 0u);          // the hold did act
 }
+
+// θ̂ (keep_switch_guard_of): a law rebuilt from another model keeps the configured law's side clamp, whose
+// crossings the kept feed-forward has (measured with the θ̂ model's own clamp: rig-realistic B+ 307 breach
+// ticks in 30 trials). Here the other model is τ̂ = 15 ms against 10: its warm start and bounds differ.
+TEST(SampledRcilc, RebuiltLawKeepsTheConfiguredSideClamp) {
+  pc::SampledRcilcSettings s = settings();
+  s.switch_side_margin_Pa = 2000.0;
+  s.switch_command_hold_s = 0.03;
+  const pc::SampledRcilc configured = make_law(s);
+  s.model_valve_lag_s = 0.015;
+  pc::SampledRcilc rebuilt = make_law(s);
+  ASSERT_TRUE(configured.side_clamp() && rebuilt.side_clamp());
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < target_reference().size(); ++k)
+    differ += configured.side_clamp()->bound(k) != rebuilt.side_clamp()->bound(k) ? 1 : 0;
+  ASSERT_GT(differ, 0u);
+  rebuilt.keep_switch_guard_of(configured);
+  for (std::size_t k = 0; k < target_reference().size(); ++k) {
+    ASSERT_EQ(rebuilt.side_clamp()->bound(k), configured.side_clamp()->bound(k)) << "k = " << k;
+    ASSERT_EQ(rebuilt.side_clamp()->hold(k), configured.side_clamp()->hold(k)) << "k = " << k;
+  }
+}

@@ -167,6 +167,43 @@ TEST(BoxSweep, SwitchSideOptionOnTheBox) { check_box(side_box(), {0.45e-3, 1.0e-
 // corners 0.85 against 1.0 mm), so losing the after-switch learning fails here.
 TEST(BoxSweep, GuardAfterSwitchOptionOnTheBox) { check_box(side_after_box(), {0.35e-3, 0.85e-3, 0.8, 40}); }
 
+// switch_command_hold_s (session 7) on the 10 kg load, where it matters: the side clamp 2 kPa, guard 20 ms
+// before / 10 ms after each switch, with and without the 30 ms hold of the command after each entry into the
+// high-K side. Measured (30 trials, seed 1) on the lag+ edge (15 ms against the model's 10): without the hold
+// 4.48 mm worst trials 20–30 (the slow valve misses the grazing low→high crossing and it drifts into the next
+// trial), with it 0.285 mm; nominal 0.019 mm both; every other 10 kg edge bit-identical with and without.
+// Limits: lag+ ≤ 0.45 mm with the hold (fails without it), 0 violations and 0 breaches on every edge.
+TEST(BoxSweep, CommandHoldMakesTheSlowValveCrossOnTheHeavyLoad) {
+  pmilc::config::Scenario s = pmilc::config::load_scenario(std::string(PMILC_CONFIGS_DIR) + "/rig-realistic-10kg.toml");
+  s.controller.sampled.switch_guard_s = 0.02;
+  s.controller.sampled.switch_guard_after_s = 0.01;
+  s.controller.sampled.switch_side_margin_Pa = 2000.0;
+  sw::PointSet which;
+  which.corners = false;
+  std::vector<sw::SweepRun> runs;
+  for (const sw::PlantPoint& p : sw::box_points(sw::Box{}, which, 0.01, s.sensor.noise_std_m))
+    if (p.label == "nominal" || p.label == "lag+" || p.label == "lag-" || p.label == "B-") runs.push_back({s.name, p, 1});
+  ASSERT_EQ(runs.size(), 4u);
+  sw::SweepOptions o;
+  o.trials = kTrials;
+  o.threads = 2;
+  const std::vector<sw::SweepRow> without = sw::run_sweep({s}, runs, o);
+  s.controller.sampled.switch_command_hold_s = 0.03;
+  const std::vector<sw::SweepRow> with = sw::run_sweep({s}, runs, o);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const std::string& l = runs[i].plant.label;
+    ASSERT_TRUE(with[i].error.empty()) << l << ": " << with[i].error;
+    EXPECT_EQ(with[i].violations, 0) << l;
+    EXPECT_EQ(with[i].breaches_from_2, 0) << l;
+    if (l == "lag+") {
+      EXPECT_LE(with[i].worst_from_20_m, 0.45e-3);
+      EXPECT_GT(without[i].worst_from_20_m, 2.0e-3);  // the failure the hold removes is still there without it
+    } else {
+      EXPECT_LE(with[i].worst_from_20_m, l == "nominal" ? 0.05e-3 : 0.15e-3) << l;
+    }
+  }
+}
+
 // [plant.drift] (issue 14's slow-drift goal, shortened): F, K, B of the nominal plant drifting by
 // +0.04 % per trial (8 % over 200 trials) for 60 trials; the shipped law stays ≤ 0.2 mm from trial 20
 // with 0 violations and 0 breaches (measured 0.068 mm worst, trials 20–60, seed 1: 0.049 mm at trial 20,
