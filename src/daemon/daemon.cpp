@@ -185,13 +185,56 @@ int print_stop_summary(const RunOptions& o, const ControlLoop& loop, const telem
   return status;
 }
 
+// [controller.theta] at the stop, the loop ended: the fit in flight (of the last trial; ≈ 10 ms on
+// rig-realistic) is waited for, at most kThetaStopWait, and a θ̂ built but not yet due is swapped in as the
+// resumed run's first trial would get it, so the final state file carries the newest θ̂
+// (docs/control.md "θ̂ in the trial domain"). Past the bound the file keeps the θ̂ the last trial ran with.
+constexpr std::chrono::milliseconds kThetaStopWait{5000};
+void settle_theta(theta::ThetaAdapter& t, std::int64_t next_trial, std::FILE* err) {
+  using S = theta::ThetaAdapter::Settled;
+  const S r = t.settle_at_stop(next_trial, kThetaStopWait);
+  const theta::Theta& c = t.current();
+  if (r == S::applied)
+    std::fprintf(err, "pmilcd: θ̂ of trial %lld's fit applied at the stop (K ×%.6g, B ×%.6g, valve lag %.6g ms): the state "
+                 "file carries it for trial %lld\n", static_cast<long long>(c.fitted_trial), c.spring_scale, c.damping_scale,
+                 c.lag_s * 1e3, static_cast<long long>(next_trial));
+  else if (r == S::timed_out)
+    std::fprintf(err, "pmilcd: θ̂: the fit of trial %lld still runs %lld ms after the stop: not saved (the state file "
+                 "keeps the θ̂ of trial %lld); exiting waits for it to end\n", static_cast<long long>(t.pending_trial()),
+                 static_cast<long long>(kThetaStopWait.count()), static_cast<long long>(c.fitted_trial));
+}
+
+// The set-up, or the one line that refuses it (exit 2). The refusal crosses from the set-up thread below
+// as text, not as the exception: an exception handed through a std::future is freed by whichever thread
+// drops the last reference (libstdc++'s reference count, invisible to TSan: pmilcd_bad_input's `--backend
+// hw` refusal raced the detached thread's release of the runtime_error against the main thread's print).
+struct BuildOutcome {
+  Built built;
+  std::string refusal;  // non-empty: the line to print, nothing was built
+};
+
+BuildOutcome build_or_refusal(const RunOptions& o) {
+  auto refused = [](std::string line) {  // never an empty refusal: that would read as "built"
+    return BuildOutcome{{}, line.empty() || line == "pmilcd: " ? std::string("pmilcd: set-up refused (no reason given)") : line};
+  };
+  try {
+    return {build(o), {}};
+  } catch (const config::ConfigError& e) {
+    return refused(e.what());
+  } catch (const StartupError& e) {
+    return refused(e.what());
+  } catch (const std::exception& e) {
+    return refused(std::string("pmilcd: ") + e.what());
+  }
+}
+
 // build() in a thread while the main thread watches the stop flag (issue 19 item 9): the set-up of a long
 // trial (rcilc's schedule at N = 600 000: ≈ 7 s) is not interruptible inside the law's constructor, so a
 // stop abandons it — nothing has touched the disk or the valve yet — and the process ends at once.
-Built build_watching_stop(const RunOptions& o) {
-  if (!o.stop) return build(o);
-  auto task = std::make_shared<std::packaged_task<Built()>>([&o] { return build(o); });
-  std::future<Built> done = task->get_future();
+BuildOutcome build_watching_stop(const RunOptions& o) {
+  if (!o.stop) return build_or_refusal(o);
+  auto task = std::make_shared<std::packaged_task<BuildOutcome()>>([&o] { return build_or_refusal(o); });
+  std::future<BuildOutcome> done = task->get_future();
   std::thread([task] { (*task)(); }).detach();
   while (done.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) {
     if (o.stop->load(std::memory_order_relaxed)) {
@@ -208,19 +251,12 @@ bool stop_requested(const RunOptions& o) { return o.stop && o.stop->load(std::me
 }  // namespace
 
 int run(const RunOptions& o) {
-  Built b;
-  try {
-    b = build_watching_stop(o);
-  } catch (const config::ConfigError& e) {
-    std::fprintf(o.err, "%s\n", e.what());
-    return 2;
-  } catch (const StartupError& e) {
-    std::fprintf(o.err, "%s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(o.err, "pmilcd: %s\n", e.what());
+  BuildOutcome outcome = build_watching_stop(o);
+  if (!outcome.refusal.empty()) {
+    std::fprintf(o.err, "%s\n", outcome.refusal.c_str());
     return 2;
   }
+  Built& b = outcome.built;
   DaemonConfig& c = b.cfg;
   const config::Scenario& s = c.scenario;
 
@@ -245,6 +281,21 @@ int run(const RunOptions& o) {
   for (const std::string& n : s.notices) std::fprintf(o.err, "%s\n", n.c_str());
   if (!o.quiet && !s.model_notice.empty()) std::fprintf(o.err, "%s\n", s.model_notice.c_str());  // --quiet: errors only
   for (const std::string& n : mem.notes) std::fprintf(o.err, "%s\n", n.c_str());
+
+  // --realtime: memory is locked here, before the link opens, not by the loop thread at its start:
+  // mlockall(MCL_CURRENT) populates every mapping (7–11 ms under load here, strace), and done while the hw
+  // link streamed it was most likely behind a sensor-stale trip at trial 1 k 1 (issue 17 item 2, session 7).
+  // Refused here, the loop's own request tries again and reports under realtime.policy as before.
+  bool memory_locked_early = false;
+  if (c.realtime.enabled && c.realtime.lock_memory) {
+    runtime::RealtimeRequest lock;
+    lock.lock_memory = true;
+    lock.priority = 0;
+    const runtime::RealtimeReport r = runtime::apply_realtime(lock);
+    memory_locked_early = r.refusals.empty();
+    if (memory_locked_early)
+      for (const std::string& g : r.granted) std::fprintf(o.err, "pmilcd: realtime: %s\n", g.c_str());
+  }
 
   // --realtime: this thread, and so every thread it starts from here on (they inherit its policy:
   // the hw link's receive thread in configure(), the publisher, the telemetry/command receiver, state
@@ -315,6 +366,7 @@ int run(const RunOptions& o) {
   ls.probe = o.probe;
   ls.probe_ctx = o.probe_ctx;
   ls.trial_observer = theta_fit.get();
+  if (memory_locked_early) ls.realtime.lock_memory = false;  // MCL_FUTURE covers what is mapped from here on
   std::unique_ptr<ControlLoop> loop;
   try {
     loop = std::make_unique<ControlLoop>(std::move(ls));
@@ -373,6 +425,7 @@ int run(const RunOptions& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   loop->request_stop();
   loop->join();
+  if (theta_fit && code == 0) settle_theta(*theta_fit, loop->next_trial(), o.err);
   // Safe state first, then the bookkeeping.
   b.backend->enter_safe_state();
   (void)b.backend->deactivate(nullptr);

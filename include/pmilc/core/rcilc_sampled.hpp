@@ -149,6 +149,7 @@ class SampledRcilc final : public Controller {
         o.u_r = -o.kv_eff * (o.z2 + s_.position_ratio * o.z1);
       }
       o.u = std::clamp(o.u_ilc + o.u_r, u_lo_, u_hi_);
+      if (sc_.side && sc_.side->hold(k)) o.u = sc_.side->clamp(k, s_.P0_Pa + o.u) - s_.P0_Pa;  // after a crossing
       memory_.current(kd, kChannelZ1) = o.z1;
     }
     memory_.current(k, kChannelUilc) = o.u_ilc;
@@ -195,10 +196,15 @@ class SampledRcilc final : public Controller {
   // switch phases move with θ̂, while the adopted feed-forward still crosses P_th where the configured
   // model's does (learning is off there, so it never moved): the configured law's guard must stay
   // (measured on the B −20 % edge of rig-realistic: without it, 227 barrier breaches from trial 10 on).
-  void keep_switch_guard_of(const SampledRcilc& reference) noexcept {
+  // For the same reason the branch side clamp (switch_side_margin_Pa ≥ 0) is the reference's: the sides
+  // of P_th the adopted feed-forward keeps are where the configured warm start crosses (measured with
+  // the gated option, rig-realistic edges: the θ̂ model's own sides gave K− 1 239 and B+ 844 breaches).
+  // Allocates (a copy of the clamp): off the RT thread only, like the build it completes.
+  void keep_switch_guard_of(const SampledRcilc& reference) {
     const std::size_t n = std::min(sc_.gamma.size(), reference.sc_.gamma.size());
     for (std::size_t k = 0; k < n; ++k)
       if (reference.sc_.gamma[k] == 0.0) sc_.gamma[k] = 0.0;
+    if (sc_.side && reference.sc_.side) sc_.side = reference.sc_.side;
   }
 
   [[nodiscard]] const SampledRcilcOutput& last_output() const noexcept { return last_; }
@@ -213,6 +219,8 @@ class SampledRcilc final : public Controller {
   // γ*_k: the frozen-phase learning limit at phase k (γ_k ≤ gain_margin·γ*_k).
   [[nodiscard]] double learning_gain_limit(std::size_t k) const noexcept { return sc_.learning_limit[k % sc_.learning_limit.size()]; }
   [[nodiscard]] const GaussianKernels& q_filter() const noexcept { return q_; }
+  // The side clamp of switch_side_margin_Pa ≥ 0 (branch_side.hpp), or null.
+  [[nodiscard]] const BranchSideClamp* side_clamp() const noexcept { return sc_.side ? &*sc_.side : nullptr; }
   // M of the learning row's grid (1: every row exact).
   [[nodiscard]] int q_grid_ticks() const noexcept { return rows_ ? rows_->grid_step() : 1; }
 
