@@ -177,7 +177,11 @@ def ttl_run(name, cfg, extra=()):
     stop.set()
     t.join()
     t2.join()
-    check(p.returncode == 0, f"{name}: exit 0 ({p.returncode}: {err.strip()[-200:]})")
+    # Exit 0, or 5 when the one trial ran tripped (a host stall past the stale window, named on stderr: seen under
+    # stress-ng, "sample age at the trip 25.7 ms"): a tripped trial still publishes every tick, and what this case
+    # judges is the TTL of those datagrams, not the host's scheduling (the datagram count is checked below).
+    tripped = p.returncode == 5 and "ran tripped" in err
+    check(p.returncode == 0 or tripped, f"{name}: exit 0, or 5 with the trip named ({p.returncode}: {err.strip()[-200:]})")
     wire = [ttl for ifname, ttl in seen if ifname == "veth1"]
     print(f"{name}: captured (interface, TTL): " + str({k: seen.count(k) for k in sorted(set(seen))}) +
           f"; local member received {len(local)} with TTLs {sorted(set(local))}")

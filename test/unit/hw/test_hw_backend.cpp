@@ -4,6 +4,7 @@
 // calibration formulas (calibration.hpp); tolerances are stated where a double is compared.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -399,19 +400,39 @@ TEST_F(HwBackendTest, WaitPolicyBlocksUntilAFreshSampleOrTheTimeout) {
   EXPECT_GE(waited, 19'000'000);  // ppoll may return up to its timer slack early? no: never early by > 1 ms
   EXPECT_LT(waited, 200'000'000); // generous upper bound for a loaded 2-core CI machine
   EXPECT_EQ(be->counters().wait_timeouts, 1u);
-  // A sample sent 5 ms into the wait ends it.
-  std::thread sender([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    node.send(sensor(33423, seq));
-  });
-  t = mono_ns();
-  ASSERT_TRUE(be->read(t, out));
-  const auto waited2 = mono_ns() - t;
-  sender.join();
-  EXPECT_FALSE(out.status & hal::kSensorStale);
-  EXPECT_EQ(out.position_m, 655 * (0.1 / 65536.0));
-  EXPECT_GE(waited2, 4'000'000);
-  EXPECT_LT(waited2, 19'000'000);
+  // A sample sent 5 ms into the wait ends it: the backend's own timeout counter says which ended the wait.
+  // (The old "< 19 ms after the read began" measured the host's scheduling of the sender: under stress-ng it sent
+  // 15 ms late and the read returned at 20.4 ms.) When the host ran the sender past the wait's 20 ms timeout,
+  // that attempt cannot judge the wait: up to three attempts.
+  bool judged = false;
+  for (int attempt = 0; attempt < 3 && !judged; ++attempt) {
+    std::atomic<std::int64_t> sent_ns{0};
+    const std::uint8_t this_seq = seq++;
+    const auto timeouts_before = be->counters().wait_timeouts;
+    std::thread sender([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      sent_ns.store(mono_ns());
+      node.send(sensor(33423, this_seq));
+    });
+    t = mono_ns();
+    ASSERT_TRUE(be->read(t, out));
+    const auto returned = mono_ns();
+    sender.join();
+    const bool timed_out = be->counters().wait_timeouts != timeouts_before;
+    if (timed_out && sent_ns.load() - t >= 19'000'000) {  // the host ran the sender after the timeout
+      settle();
+      ASSERT_TRUE(be->read(mono_ns(), out));  // take the late sample out of the link before the next attempt
+      continue;
+    }
+    judged = true;
+    EXPECT_FALSE(timed_out) << "the 20 ms timeout, not the sample sent " << (sent_ns.load() - t) / 1000
+                            << " µs into the wait, ended it";
+    EXPECT_FALSE(out.status & hal::kSensorStale);
+    EXPECT_EQ(out.position_m, 655 * (0.1 / 65536.0));
+    EXPECT_GE(returned - t, 4'000'000);   // it waited for the sample (the sender slept 5 ms)
+    EXPECT_GE(returned, sent_ns.load());  // and returned only after it was sent
+  }
+  EXPECT_TRUE(judged) << "the sender ran past the wait's timeout in all three attempts: the host, not the wait";
 }
 
 TEST_F(HwBackendTest, ReadWriteAllocateNothingOver100kTicks) {
